@@ -1,0 +1,117 @@
+//! The typed model the parser builds and the expander consumes.
+
+use proc_macro2::Span;
+use syn::{Ident, ImplItem, ImplItemFn, ItemImpl};
+
+/// The shape of an argument or result of a model function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// `S`.
+    Scalar,
+    /// `[S; n]`.
+    Vector(usize),
+    /// `[[S; cols]; rows]`.
+    Matrix(usize, usize),
+}
+
+impl Shape {
+    /// How the shape is written, with `S` for the scalar.
+    pub fn describe(self) -> String {
+        match self {
+            Shape::Scalar => "S".to_string(),
+            Shape::Vector(n) => format!("[S; {n}]"),
+            Shape::Matrix(r, c) => format!("[[S; {c}]; {r}]"),
+        }
+    }
+}
+
+/// A shape with the span of the type it was read from.
+#[derive(Clone, Copy, Debug)]
+pub struct Spanned<T> {
+    pub value: T,
+    pub span: Span,
+}
+
+/// The role a function of the impl block plays in the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    Drift,
+    Anchor,
+    Metric,
+    Terminal,
+    TerminalConstraint,
+    Symmetry,
+}
+
+impl Role {
+    /// The recognised function names, with their roles.
+    pub const NAMED: [(&'static str, Role); 5] = [
+        ("drift", Role::Drift),
+        ("anchor", Role::Anchor),
+        ("metric", Role::Metric),
+        ("terminal", Role::Terminal),
+        ("terminal_constraint", Role::TerminalConstraint),
+    ];
+
+    /// Argument names the role expects (for messages).
+    pub fn arguments(self) -> &'static [&'static str] {
+        match self {
+            Role::Drift | Role::Terminal | Role::TerminalConstraint => &["q", "v"],
+            Role::Anchor | Role::Metric | Role::Symmetry => &["q"],
+        }
+    }
+
+    /// How the role's signature is written, for messages.
+    pub fn signature(self) -> &'static str {
+        match self {
+            Role::Drift => "fn drift<S: Scalar>(&self, q: [S; d], v: [S; d]) -> [S; d]",
+            Role::Anchor => "fn anchor<S: Scalar>(&self, q: [S; d]) -> [[S; m]; d]",
+            Role::Metric => "fn metric<S: Scalar>(&self, q: [S; d]) -> [[S; m]; m]",
+            Role::Terminal => "fn terminal<S: Scalar>(&self, q: [S; d], v: [S; d]) -> S",
+            Role::TerminalConstraint => {
+                "fn terminal_constraint<S: Scalar>(&self, q: [S; d], v: [S; d]) -> [S; k]"
+            }
+            Role::Symmetry => "#[symmetry] fn name<S: Scalar>(&self, q: [S; d]) -> [S; d]",
+        }
+    }
+}
+
+/// A model function with its parsed signature.
+pub struct ModelFn {
+    pub role: Role,
+    pub ident: Ident,
+    /// The scalar type parameter (`S`).
+    pub scalar: Ident,
+    pub args: Vec<Spanned<Shape>>,
+    pub ret: Spanned<Shape>,
+    /// For `drift`: whether the body reads its velocity argument.
+    pub reads_velocity: bool,
+    pub item: ImplItemFn,
+}
+
+/// The parsed model.
+pub struct Model {
+    /// The impl block with the model attributes stripped (bodies not yet rewritten).
+    pub item: ItemImpl,
+    pub drift: Option<ModelFn>,
+    pub anchor: Option<ModelFn>,
+    pub metric: Option<ModelFn>,
+    pub terminal: Option<ModelFn>,
+    pub terminal_constraint: Option<ModelFn>,
+    pub symmetries: Vec<ModelFn>,
+    /// `#[helper]` functions (generic over a scalar parameter, if named here).
+    pub helpers: Vec<(ImplItemFn, Option<Ident>)>,
+    /// Everything else of the impl block (constants, types), passed through.
+    pub others: Vec<ImplItem>,
+}
+
+/// The dimensions the validator established.
+#[derive(Clone, Copy, Debug)]
+pub struct Dims {
+    /// Degrees of freedom `d`.
+    pub dof: usize,
+    /// Controls `m`.
+    pub controls: usize,
+    /// Terminal constraints `k` (0: none).
+    pub constraints: usize,
+}

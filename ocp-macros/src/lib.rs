@@ -1,0 +1,49 @@
+//! The `#[ocp_system]` model compiler.
+//!
+//! A small compiler in three stages, one module each:
+//!
+//! 1. [`parse`]: the annotated `impl` block into the typed model of [`ir`] (which function
+//!    plays which role, and the shape of every argument and result);
+//! 2. [`validate`]: the checks that need the whole model (required functions, dimensions
+//!    that agree, `m ≤ d`, …), every problem a `syn::Error` at the user's span, all reported
+//!    at once;
+//! 3. [`expand`]: the implementation of `ocp::System` for the model, plus the user's functions
+//!    with mixed `f64`/scalar arithmetic made to type-check ([`rewrite`]).
+//!
+//! After an error, [`fallback`] emits the errors with a stub implementation so that the user
+//! sees one message per mistake, not a cascade.
+
+mod errors;
+mod expand;
+mod fallback;
+mod ir;
+mod parse;
+mod rewrite;
+mod validate;
+
+use proc_macro::TokenStream;
+
+/// Compiles a control system model into an implementation of `ocp::System`.
+///
+/// Put it on the inherent `impl` block of the model type. Recognised functions (each
+/// generic over one scalar type parameter `S: Scalar`, taking `&self`):
+///
+/// | function | signature | meaning |
+/// |---|---|---|
+/// | `drift` (required) | `(q: [S; d], v: [S; d]) -> [S; d]` | `f(q, q̇)` |
+/// | `anchor` (required) | `(q: [S; d]) -> [[S; m]; d]` | `ρ(q)`, column α = control field α |
+/// | `metric` | `(q: [S; d]) -> [[S; m]; m]` | `g(q)` (default: identity) |
+/// | `terminal` | `(q: [S; d], v: [S; d]) -> S` | `φ(q(T), q̇(T))` (default: 0) |
+/// | `terminal_constraint` | `(q: [S; d], v: [S; d]) -> [S; k]` | `ψ(q(T), q̇(T)) = 0` |
+/// | `#[symmetry] fn any_name` | `(q: [S; d]) -> [S; d]` | generator `ξ(q)` of a symmetry |
+/// | `#[helper] fn any_name` | anything | a helper the model functions call |
+///
+/// Inside these bodies an `f64` (literal, parameter or local) may stand on either side of
+/// `+ - * /` next to a scalar: the macro lifts both operands of every arithmetic operator
+/// into `S`.
+#[proc_macro_attribute]
+pub fn ocp_system(args: TokenStream, input: TokenStream) -> TokenStream {
+    let args = proc_macro2::TokenStream::from(args);
+    let input = proc_macro2::TokenStream::from(input);
+    expand::ocp_system(args, input).into()
+}

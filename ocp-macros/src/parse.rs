@@ -1,0 +1,439 @@
+//! Stage 1: the annotated item into the typed [`Model`].
+
+use proc_macro2::{TokenStream, TokenTree};
+use quote::ToTokens;
+use syn::{
+    Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, Pat, ReturnType, Type,
+};
+
+use crate::errors::Errors;
+use crate::ir::{Model, ModelFn, Role, Shape, Spanned};
+
+/// Parses the attribute arguments and the item. Returns `None` when the item is not an
+/// inherent impl block at all (the error is recorded and the item is passed on untouched).
+pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Option<Model> {
+    if !args.is_empty() {
+        errors.error(&args, "`#[ocp_system]` takes no arguments");
+    }
+    let item: Item = match syn::parse2(input) {
+        Ok(item) => item,
+        Err(e) => {
+            errors.push(e);
+            return None;
+        }
+    };
+    let mut imp = match item {
+        Item::Impl(imp) => imp,
+        other => {
+            errors.push(syn::Error::new(
+                item_name_span(&other),
+                "`#[ocp_system]` goes on the inherent `impl` block of a model type, \
+                 e.g. `#[ocp_system] impl MyModel { fn drift<S: Scalar>(…) … }`",
+            ));
+            return None;
+        }
+    };
+    if let Some((_, path, _)) = &imp.trait_ {
+        errors.error(
+            path,
+            "`#[ocp_system]` goes on an inherent `impl` block (`impl MyModel { … }`), \
+             not on a trait implementation",
+        );
+        return None;
+    }
+
+    let mut model = Model {
+        item: imp.clone(),
+        drift: None,
+        anchor: None,
+        metric: None,
+        terminal: None,
+        terminal_constraint: None,
+        symmetries: Vec::new(),
+        helpers: Vec::new(),
+        others: Vec::new(),
+    };
+    for item in std::mem::take(&mut imp.items) {
+        match item {
+            ImplItem::Fn(f) => function(f, &mut model, errors),
+            other => model.others.push(other),
+        }
+    }
+    model.item = imp;
+    Some(model)
+}
+
+fn item_name_span(item: &Item) -> proc_macro2::Span {
+    use syn::spanned::Spanned as _;
+    match item {
+        Item::Struct(s) => s.ident.span(),
+        Item::Enum(e) => e.ident.span(),
+        Item::Fn(f) => f.sig.ident.span(),
+        Item::Trait(t) => t.ident.span(),
+        Item::Mod(m) => m.ident.span(),
+        Item::Union(u) => u.ident.span(),
+        Item::Type(t) => t.ident.span(),
+        Item::Const(c) => c.ident.span(),
+        Item::Static(s) => s.ident.span(),
+        other => other.span(),
+    }
+}
+
+/// Removes the marker attribute `name` from `attrs`, returning it if present.
+fn take_marker(attrs: &mut Vec<syn::Attribute>, name: &str) -> Option<syn::Attribute> {
+    let pos = attrs.iter().position(|a| a.path().is_ident(name))?;
+    Some(attrs.remove(pos))
+}
+
+fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
+    let symmetry = take_marker(&mut f.attrs, "symmetry");
+    let helper = take_marker(&mut f.attrs, "helper");
+    for marker in symmetry.iter().chain(helper.iter()) {
+        if !matches!(marker.meta, syn::Meta::Path(_)) {
+            errors.error(&marker.meta, "this marker takes no arguments");
+        }
+    }
+    let name = f.sig.ident.to_string();
+    let named = Role::NAMED.iter().find(|(n, _)| *n == name).map(|(_, r)| *r);
+
+    if let (Some(s), Some(_)) = (&symmetry, &helper) {
+        errors.error(s, "a function is either a `#[symmetry]` or a `#[helper]`, not both");
+        return;
+    }
+    if let Some(h) = helper {
+        if named.is_some() {
+            errors.error(&h, format!("`{name}` is a model function and cannot be a `#[helper]`"));
+            return;
+        }
+        let scalar = f.sig.generics.type_params().next().map(|p| p.ident.clone());
+        model.helpers.push((f, scalar));
+        return;
+    }
+    let role = match (symmetry, named) {
+        (Some(s), Some(_)) => {
+            errors.error(
+                &s,
+                format!(
+                    "`{name}` is a model function; give the symmetry generator a name of its own"
+                ),
+            );
+            return;
+        }
+        (Some(_), None) => Role::Symmetry,
+        (None, Some(role)) => role,
+        (None, None) => {
+            errors.error(&f.sig.ident, unknown_function_message(&name));
+            return;
+        }
+    };
+    let Some(parsed) = signature(f, role, errors) else {
+        return;
+    };
+    let slot = match role {
+        Role::Drift => &mut model.drift,
+        Role::Anchor => &mut model.anchor,
+        Role::Metric => &mut model.metric,
+        Role::Terminal => &mut model.terminal,
+        Role::TerminalConstraint => &mut model.terminal_constraint,
+        Role::Symmetry => {
+            if model.symmetries.iter().any(|s| s.ident == parsed.ident) {
+                errors.error(&parsed.ident, format!("duplicate symmetry `{name}`"));
+            } else {
+                model.symmetries.push(parsed);
+            }
+            return;
+        }
+    };
+    if slot.is_some() {
+        errors.error(&parsed.ident, format!("duplicate model function `{name}`"));
+    } else {
+        *slot = Some(parsed);
+    }
+}
+
+fn unknown_function_message(name: &str) -> String {
+    let closest = Role::NAMED
+        .iter()
+        .map(|(n, _)| (*n, edit_distance(name, n)))
+        .min_by_key(|(_, d)| *d)
+        .filter(|(n, d)| *d <= (n.len() / 3).max(2));
+    let known = "`drift`, `anchor`, `metric`, `terminal`, `terminal_constraint`";
+    match closest {
+        Some((n, _)) => format!("unknown model function `{name}`; did you mean `{n}`?"),
+        None => format!(
+            "unknown model function `{name}`; expected one of {known}, a `#[symmetry]` \
+             generator, or a function marked `#[helper]`"
+        ),
+    }
+}
+
+/// Levenshtein distance.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> {
+    let sig = &f.sig;
+    let name = sig.ident.to_string();
+    let mut errs = Errors::default();
+
+    // Receiver.
+    match sig.inputs.first() {
+        Some(FnArg::Receiver(r)) if r.reference.is_some() && r.mutability.is_none() => {}
+        Some(FnArg::Receiver(r)) => errs.error(r, format!("`{name}` takes `&self`")),
+        _ => errs.error(
+            &sig.ident,
+            format!("`{name}` takes `&self` first: `{}`", role.signature()),
+        ),
+    }
+
+    // The scalar type parameter.
+    let type_params: Vec<_> = sig.generics.type_params().collect();
+    for p in &sig.generics.params {
+        if let GenericParam::Const(c) = p {
+            errs.error(c, "model functions take no const parameters; write array lengths as literals");
+        }
+    }
+    let scalar = match type_params.as_slice() {
+        [] => {
+            let plain = sig
+                .inputs
+                .iter()
+                .filter_map(|a| match a {
+                    FnArg::Typed(t) => Some(&*t.ty),
+                    FnArg::Receiver(_) => None,
+                })
+                .chain(match &sig.output {
+                    ReturnType::Type(_, t) => Some(&**t),
+                    ReturnType::Default => None,
+                })
+                .find_map(find_float);
+            match plain {
+                Some(ty) => errs.error(
+                    ty,
+                    format!(
+                        "model functions are generic over the scalar: write \
+                         `fn {name}<S: Scalar>(…)` and use `S` instead of `{}` (the model is \
+                         evaluated on dual numbers for its derivatives)",
+                        ty.to_token_stream()
+                    ),
+                ),
+                None => errs.error(
+                    &sig.ident,
+                    format!("`{name}` must be generic over the scalar: `{}`", role.signature()),
+                ),
+            }
+            None
+        }
+        [p] => {
+            if p.bounds.is_empty() && sig.generics.where_clause.is_none() {
+                errs.error(
+                    p,
+                    format!("the scalar parameter needs the `Scalar` bound: `<{}: Scalar>`", p.ident),
+                );
+            }
+            Some(p.ident.clone())
+        }
+        [_, second, ..] => {
+            errs.error(second, "model functions take exactly one type parameter, the scalar");
+            None
+        }
+    };
+
+    let typed: Vec<_> = sig
+        .inputs
+        .iter()
+        .filter_map(|a| match a {
+            FnArg::Typed(t) => Some(t),
+            FnArg::Receiver(_) => None,
+        })
+        .collect();
+    let expected = role.arguments();
+    if typed.len() != expected.len() {
+        let what = if typed.is_empty() {
+            sig.ident.to_token_stream()
+        } else {
+            sig.inputs.to_token_stream()
+        };
+        errs.error(
+            what,
+            format!(
+                "`{name}` takes {} argument{} ({}) besides `&self`, found {}: `{}`",
+                expected.len(),
+                if expected.len() == 1 { "" } else { "s" },
+                expected.join(", "),
+                typed.len(),
+                role.signature()
+            ),
+        );
+    }
+
+    let mut args = Vec::new();
+    let mut ret = None;
+    if let Some(s) = &scalar {
+        for arg in &typed {
+            if let Some(shape) = shape(&arg.ty, s, &mut errs) {
+                args.push(shape);
+            }
+        }
+        match &sig.output {
+            ReturnType::Default => errs.error(
+                &sig.ident,
+                format!("`{name}` must return a value: `{}`", role.signature()),
+            ),
+            ReturnType::Type(_, ty) => ret = shape(ty, s, &mut errs),
+        }
+    }
+
+    let reads_velocity = match typed.get(1) {
+        Some(arg) if role == Role::Drift => {
+            let names = pattern_idents(&arg.pat);
+            let body = f.block.to_token_stream();
+            names.iter().any(|n| !n.starts_with('_') && mentions(body.clone(), n))
+        }
+        _ => true,
+    };
+
+    let ok = errs.is_empty();
+    if let Err(e) = errs.finish() {
+        errors.push(e);
+    }
+    if !ok || args.len() != expected.len() {
+        return None;
+    }
+    Some(ModelFn {
+        role,
+        ident: sig.ident.clone(),
+        scalar: scalar?,
+        args,
+        ret: ret?,
+        reads_velocity,
+        item: f,
+    })
+}
+
+/// The first `f64`/`f32` in a type, if any.
+fn find_float(ty: &Type) -> Option<&Type> {
+    match ty {
+        Type::Path(p) if p.path.is_ident("f64") || p.path.is_ident("f32") => Some(ty),
+        Type::Array(a) => find_float(&a.elem),
+        Type::Reference(r) => find_float(&r.elem),
+        Type::Paren(p) => find_float(&p.elem),
+        Type::Group(g) => find_float(&g.elem),
+        Type::Slice(s) => find_float(&s.elem),
+        _ => None,
+    }
+}
+
+/// Reads `S`, `[S; n]` or `[[S; c]; r]`.
+fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<Shape>> {
+    use syn::spanned::Spanned as _;
+    let span = ty.span();
+    match ty {
+        Type::Paren(p) => shape(&p.elem, scalar, errors),
+        Type::Group(g) => shape(&g.elem, scalar, errors),
+        Type::Path(p) if p.qself.is_none() && p.path.is_ident(scalar) => Some(Spanned {
+            value: Shape::Scalar,
+            span,
+        }),
+        Type::Path(p) if p.path.is_ident("f64") || p.path.is_ident("f32") => {
+            errors.error(
+                ty,
+                format!(
+                    "use the scalar parameter `{scalar}` instead of `{}`: model functions are \
+                     evaluated on dual numbers for their derivatives",
+                    p.path.to_token_stream()
+                ),
+            );
+            None
+        }
+        Type::Array(a) => {
+            let inner = shape(&a.elem, scalar, errors)?;
+            let n = array_len(&a.len, errors)?;
+            match inner.value {
+                Shape::Scalar => Some(Spanned { value: Shape::Vector(n), span }),
+                Shape::Vector(c) => Some(Spanned { value: Shape::Matrix(n, c), span }),
+                Shape::Matrix(..) => {
+                    errors.error(ty, "model functions take scalars, vectors `[S; n]` and matrices `[[S; m]; n]`, not deeper arrays");
+                    None
+                }
+            }
+        }
+        Type::Reference(r) => {
+            errors.error(
+                ty,
+                format!(
+                    "take arrays by value: `{}`",
+                    r.elem.to_token_stream()
+                ),
+            );
+            None
+        }
+        _ => {
+            errors.error(
+                ty,
+                format!("expected `{scalar}`, `[{scalar}; n]` or `[[{scalar}; m]; n]`"),
+            );
+            None
+        }
+    }
+}
+
+fn array_len(len: &Expr, errors: &mut Errors) -> Option<usize> {
+    if let Expr::Lit(syn::ExprLit { lit: Lit::Int(i), .. }) = len {
+        if let Ok(n) = i.base10_parse::<usize>() {
+            if n == 0 {
+                errors.error(len, "dimensions must be at least 1");
+                return None;
+            }
+            return Some(n);
+        }
+    }
+    errors.error(
+        len,
+        "array lengths in model signatures must be integer literals (the macro reads the \
+         dimensions from them)",
+    );
+    None
+}
+
+fn pattern_idents(pat: &Pat) -> Vec<String> {
+    let mut out = Vec::new();
+    collect_idents(pat, &mut out);
+    out
+}
+
+fn collect_idents(pat: &Pat, out: &mut Vec<String>) {
+    match pat {
+        Pat::Ident(i) => out.push(i.ident.to_string()),
+        Pat::Slice(s) => s.elems.iter().for_each(|p| collect_idents(p, out)),
+        Pat::Tuple(t) => t.elems.iter().for_each(|p| collect_idents(p, out)),
+        Pat::Paren(p) => collect_idents(&p.pat, out),
+        Pat::Reference(r) => collect_idents(&r.pat, out),
+        Pat::Type(t) => collect_idents(&t.pat, out),
+        // Anything unusual counts as read.
+        Pat::Wild(_) => {}
+        _ => out.push(String::new()),
+    }
+}
+
+/// Whether `name` occurs as an identifier in `tokens` (an empty name always does).
+fn mentions(tokens: TokenStream, name: &str) -> bool {
+    name.is_empty()
+        || tokens.into_iter().any(|t| match t {
+            TokenTree::Ident(i) => i == name,
+            TokenTree::Group(g) => mentions(g.stream(), name),
+            _ => false,
+        })
+}

@@ -1,0 +1,410 @@
+//! Derivative bundles ("jets") of the model functions at one point, and the new Lagrangian's
+//! jet built from them.
+//!
+//! The generated code evaluates each model function once on dual numbers seeded only in the
+//! variables that matter and unpacks the result into these structs; everything else is linear
+//! algebra on `d × d` blocks. With `s(q, q̇) = λ·f(q, q̇)` and `c(q) = ½ λᵀ b(q) λ`, the new
+//! Lagrangian `L = −λ̇·q̇ − s − c` has gradient and Hessian entirely in terms of
+//! `f, ∂f/∂q, ∂f/∂q̇, ∇²s, ∇c, ∇²c, b, ∂(bλ)/∂q` (see [`LagrangianJet::new`]).
+
+use crate::error::ModelError;
+use crate::scalar::Scalar;
+use crate::state::{Matrix, State, Vector};
+use nalgebra::{SMatrix, SVector};
+use num_dual::{Dual2SVec64, DualSVec64};
+
+/// The drift `f(q, q̇)` with its first derivatives and the second derivatives of the
+/// costate-weighted drift `s = λ·f` (λ fixed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriftJet<const D: usize> {
+    /// `f(q, q̇)`.
+    pub f: Vector<D>,
+    /// `∂f/∂q` (row i = component f_i).
+    pub jq: Matrix<D>,
+    /// `∂f/∂q̇`.
+    pub jv: Matrix<D>,
+    /// `∂²s/∂q²`.
+    pub hqq: Matrix<D>,
+    /// `∂²s/∂q∂q̇` (row: q, column: q̇).
+    pub hqv: Matrix<D>,
+    /// `∂²s/∂q̇²`.
+    pub hvv: Matrix<D>,
+}
+
+/// The control terms at `(q, λ)`: `b = ρ g⁻¹ ρᵀ`, the running cost `c = ½ λᵀ b λ`, the
+/// control law `u = g⁻¹ ρᵀ λ`, with the q-derivatives the Euler–Lagrange equations need.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlJet<const D: usize, const M: usize> {
+    /// `c = ½ λᵀ b(q) λ = ½ uᵀ g u`.
+    pub cost: f64,
+    /// `∇_q c`.
+    pub grad: Vector<D>,
+    /// `∇²_q c`.
+    pub hess: Matrix<D>,
+    /// `b(q) = ρ(q) g(q)⁻¹ ρ(q)ᵀ`.
+    pub b: Matrix<D>,
+    /// `b(q) λ`.
+    pub b_lam: Vector<D>,
+    /// `∂(b λ)/∂q` (row i = component i of bλ).
+    pub d_b_lam: Matrix<D>,
+    /// `u = g(q)⁻¹ ρ(q)ᵀ λ`.
+    pub u: SVector<f64, M>,
+}
+
+/// The terminal cost `φ(q, q̇)` with gradient and Hessian in `(q, q̇)` (parts 0 = q, 1 = q̇).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TerminalJet<const D: usize> {
+    /// `φ`.
+    pub value: f64,
+    /// `(∇_q φ, ∇_q̇ φ)`.
+    pub grad: [Vector<D>; 2],
+    /// Hessian blocks `[[φ_qq, φ_qq̇], [φ_q̇q, φ_q̇q̇]]`.
+    pub hess: [[Matrix<D>; 2]; 2],
+}
+
+impl<const D: usize> TerminalJet<D> {
+    /// `φ ≡ 0`.
+    pub fn zero() -> Self {
+        Self {
+            value: 0.0,
+            grad: [Vector::zeros(); 2],
+            hess: [[Matrix::zeros(); 2]; 2],
+        }
+    }
+}
+
+/// The new Lagrangian `L(q, λ, q̇, λ̇) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ` at one point with its
+/// gradient and Hessian, in `d`-blocks ordered `(q, λ, q̇, λ̇)` = parts `0, 1, 2, 3`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LagrangianJet<const D: usize> {
+    /// `L`.
+    pub value: f64,
+    /// `(L_q, L_λ, L_q̇, L_λ̇)`.
+    pub grad: [Vector<D>; 4],
+    /// `∂²L/∂(·)∂(·)` in blocks, symmetric.
+    pub hess: [[Matrix<D>; 4]; 4],
+}
+
+impl<const D: usize> LagrangianJet<D> {
+    /// Assembles the jet of L at `(y, ẏ)` from the drift and control jets (evaluated at the
+    /// same point):
+    ///
+    /// ```text
+    /// L_q = −(∂f/∂q)ᵀλ − ∇c     L_λ = −f − bλ     L_q̇ = −λ̇ − (∂f/∂q̇)ᵀλ     L_λ̇ = −q̇
+    /// L_qq = −s_qq − c_qq   L_qλ = −(∂f/∂q + ∂(bλ)/∂q)ᵀ   L_qq̇ = −s_qq̇   L_λλ = −b
+    /// L_λq̇ = −∂f/∂q̇   L_q̇q̇ = −s_q̇q̇   L_q̇λ̇ = −I   (all other blocks 0)
+    /// ```
+    pub fn new<const M: usize>(
+        y: &State<D>,
+        ydot: &State<D>,
+        drift: &DriftJet<D>,
+        control: &ControlJet<D, M>,
+    ) -> Self {
+        let (lam, v, mu) = (&y.lam, &ydot.q, &ydot.lam);
+        let value = -mu.dot(v) - lam.dot(&drift.f) - control.cost;
+        let grad = [
+            -(drift.jq.tr_mul(lam)) - control.grad,
+            -drift.f - control.b_lam,
+            -mu - drift.jv.tr_mul(lam),
+            -v,
+        ];
+        let z = Matrix::<D>::zeros();
+        let id = Matrix::<D>::identity();
+        let h_ql = -(drift.jq + control.d_b_lam).transpose();
+        let hess = [
+            [-drift.hqq - control.hess, h_ql, -drift.hqv, z],
+            [h_ql.transpose(), -control.b, -drift.jv, z],
+            [-drift.hqv.transpose(), -drift.jv.transpose(), -drift.hvv, -id],
+            [z, z, -id, z],
+        ];
+        Self { value, grad, hess }
+    }
+}
+
+// ----------------------------------------------------------------------------------------
+// Seeding and unpacking of dual numbers, used by the generated code.
+
+/// `x` as first-order duals seeded in the variables `offset .. offset + D` of `N`.
+pub fn seed_dual<const D: usize, const N: usize>(
+    x: &Vector<D>,
+    offset: usize,
+) -> [DualSVec64<N>; D] {
+    core::array::from_fn(|i| DualSVec64::from_re(x[i]).derivative(offset + i))
+}
+
+/// `x` as first-order duals that carry no derivative (constants).
+pub fn constant_dual<const D: usize, const N: usize>(x: &Vector<D>) -> [DualSVec64<N>; D] {
+    core::array::from_fn(|i| DualSVec64::from_re(x[i]))
+}
+
+/// `x` as second-order duals seeded in the variables `offset .. offset + D` of `N`.
+pub fn seed_dual2<const D: usize, const N: usize>(
+    x: &Vector<D>,
+    offset: usize,
+) -> [Dual2SVec64<N>; D] {
+    core::array::from_fn(|i| Dual2SVec64::from_re(x[i]).derivative(offset + i))
+}
+
+/// `x` as second-order duals that carry no derivative (constants).
+pub fn constant_dual2<const D: usize, const N: usize>(x: &Vector<D>) -> [Dual2SVec64<N>; D] {
+    core::array::from_fn(|i| Dual2SVec64::from_re(x[i]))
+}
+
+/// Gradient of a first-order dual (zero where nothing was seeded).
+pub fn gradient<const N: usize>(x: &DualSVec64<N>) -> SVector<f64, N> {
+    x.eps.0.unwrap_or_else(SVector::zeros)
+}
+
+/// Gradient of a second-order dual.
+pub fn gradient2<const N: usize>(x: &Dual2SVec64<N>) -> SVector<f64, N> {
+    x.v1.0.map(|m| m.transpose()).unwrap_or_else(SVector::zeros)
+}
+
+/// Hessian of a second-order dual.
+pub fn hessian2<const N: usize>(x: &Dual2SVec64<N>) -> SMatrix<f64, N, N> {
+    x.v2.0.unwrap_or_else(SMatrix::zeros)
+}
+
+/// Copies the `(r, c)` `D × D` block of an `N × N` matrix.
+fn sub_block<const D: usize, const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    r: usize,
+    c: usize,
+) -> Matrix<D> {
+    Matrix::from_fn(|i, j| m[(r * D + i, c * D + j)])
+}
+
+/// Unpacks `f(q, q̇)` evaluated on `Dual2SVec64<N>` (N = 2d, seeds `q` then `q̇`) into a
+/// [`DriftJet`], contracting the component Hessians with `λ`: `∇²s = Σ_i λ_i ∇²f_i`.
+///
+/// A drift that does not read `q̇` is evaluated on `Dual2SVec64<d>` with `q` seeds only
+/// (`N = d`); then the `q̇` blocks are zero.
+pub fn drift_jet<const D: usize, const N: usize>(
+    f: &[Dual2SVec64<N>; D],
+    lam: &Vector<D>,
+) -> DriftJet<D> {
+    const { assert!(N == 2 * D || N == D) };
+    let mut jet = DriftJet {
+        f: Vector::from_fn(|i, _| f[i].re),
+        jq: Matrix::zeros(),
+        jv: Matrix::zeros(),
+        hqq: Matrix::zeros(),
+        hqv: Matrix::zeros(),
+        hvv: Matrix::zeros(),
+    };
+    let mut h = SMatrix::<f64, N, N>::zeros();
+    for (i, fi) in f.iter().enumerate() {
+        let g = gradient2(fi);
+        for j in 0..D {
+            jet.jq[(i, j)] = g[j];
+        }
+        if N == 2 * D {
+            for j in 0..D {
+                jet.jv[(i, j)] = g[D + j];
+            }
+        }
+        if let Some(hi) = fi.v2.0 {
+            h += hi * lam[i];
+        }
+    }
+    jet.hqq = sub_block(&h, 0, 0);
+    if N == 2 * D {
+        jet.hqv = sub_block(&h, 0, 1);
+        jet.hvv = sub_block(&h, 1, 1);
+    }
+    jet
+}
+
+/// `(∂f/∂q)ᵀλ` and `(∂f/∂q̇)ᵀλ` from `f` evaluated on first-order duals (N = 2d, seeds `q` then
+/// `q̇`; or, for a drift that does not read `q̇`, N = d with seeds `q` only, and then the second
+/// vector is zero).
+pub fn drift_costate_gradient<const D: usize, const N: usize>(
+    f: &[DualSVec64<N>; D],
+    lam: &Vector<D>,
+) -> (Vector<D>, Vector<D>) {
+    const { assert!(N == 2 * D || N == D) };
+    let mut g = SVector::<f64, N>::zeros();
+    for (fi, l) in f.iter().zip(lam.iter()) {
+        g += gradient(fi) * *l;
+    }
+    if N == 2 * D {
+        (
+            Vector::from_fn(|i, _| g[i]),
+            Vector::from_fn(|i, _| g[D + i]),
+        )
+    } else {
+        (Vector::from_fn(|i, _| g[i]), Vector::zeros())
+    }
+}
+
+/// Solves `g z = w` by Cholesky (`g` symmetric positive definite; only its lower triangle is
+/// read), in any scalar. The pivots are checked on their real parts.
+pub fn cholesky_solve<S: Scalar, const M: usize>(
+    g: &[[S; M]; M],
+    w: &[S; M],
+) -> Result<[S; M], ModelError> {
+    let scale = (0..M).map(|i| g[i][i].re().abs()).fold(0.0, f64::max);
+    let mut l = [[S::zero(); M]; M];
+    for j in 0..M {
+        let mut d = g[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        let dv = d.re();
+        if !(dv.is_finite() && dv > 1e-14 * scale) {
+            return Err(ModelError::MetricNotPositiveDefinite { pivot: j, value: dv });
+        }
+        let djj = d.sqrt();
+        l[j][j] = djj;
+        for i in j + 1..M {
+            let mut s = g[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s / djj;
+        }
+    }
+    let mut z = *w;
+    for i in 0..M {
+        for k in 0..i {
+            let t = l[i][k] * z[k];
+            z[i] -= t;
+        }
+        z[i] /= l[i][i];
+    }
+    for i in (0..M).rev() {
+        for k in i + 1..M {
+            let t = l[k][i] * z[k];
+            z[i] -= t;
+        }
+        z[i] /= l[i][i];
+    }
+    Ok(z)
+}
+
+/// Checks that the (real part of the) metric is symmetric.
+fn check_symmetric<S: Scalar, const M: usize>(g: &[[S; M]; M]) -> Result<(), ModelError> {
+    for row in 0..M {
+        for col in 0..row {
+            let (a, b) = (g[row][col].re(), g[col][row].re());
+            if (a - b).abs() > 1e-12 * (1.0 + a.abs().max(b.abs())) {
+                return Err(ModelError::MetricNotSymmetric { row, col });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Builds the [`ControlJet`] from `ρ(q)` and `g(q)` evaluated on `Dual2SVec64<d>` seeded in
+/// `q` (`metric = None` means `g = I`):
+/// `w = ρᵀλ`, `z = g⁻¹ w = u`, `c = ½ w·z`, `bλ = ρ z`, `b = ρ g⁻¹ ρᵀ`.
+pub fn control_jet<const D: usize, const M: usize>(
+    anchor: &[[Dual2SVec64<D>; M]; D],
+    metric: Option<&[[Dual2SVec64<D>; M]; M]>,
+    lam: &Vector<D>,
+) -> Result<ControlJet<D, M>, ModelError> {
+    let mut w = [Dual2SVec64::<D>::from_re(0.0); M];
+    for (a, wa) in w.iter_mut().enumerate() {
+        for i in 0..D {
+            *wa += anchor[i][a] * lam[i];
+        }
+    }
+    let z = match metric {
+        Some(g) => {
+            check_symmetric(g)?;
+            cholesky_solve(g, &w)?
+        }
+        None => w,
+    };
+    let mut c = Dual2SVec64::<D>::from_re(0.0);
+    for a in 0..M {
+        c += w[a] * z[a];
+    }
+    c *= 0.5;
+    let b_lam: [Dual2SVec64<D>; D] = core::array::from_fn(|i| {
+        let mut s = Dual2SVec64::<D>::from_re(0.0);
+        for a in 0..M {
+            s += anchor[i][a] * z[a];
+        }
+        s
+    });
+    // b = ρ g⁻¹ ρᵀ on real parts: column by column through g⁻¹ ρᵀ.
+    let rho = SMatrix::<f64, D, M>::from_fn(|i, a| anchor[i][a].re);
+    let ginv_rhot = match metric {
+        Some(g) => {
+            let g0: [[f64; M]; M] = core::array::from_fn(|a| core::array::from_fn(|b| g[a][b].re));
+            let mut out = SMatrix::<f64, M, D>::zeros();
+            for i in 0..D {
+                let col: [f64; M] = core::array::from_fn(|a| rho[(i, a)]);
+                let sol = cholesky_solve(&g0, &col)?;
+                for a in 0..M {
+                    out[(a, i)] = sol[a];
+                }
+            }
+            out
+        }
+        None => rho.transpose(),
+    };
+    Ok(ControlJet {
+        cost: c.re,
+        grad: gradient2(&c),
+        hess: hessian2(&c),
+        b: rho * ginv_rhot,
+        b_lam: Vector::from_fn(|i, _| b_lam[i].re),
+        d_b_lam: Matrix::from_fn(|i, j| gradient2(&b_lam[i])[j]),
+        u: SVector::from_fn(|a, _| z[a].re),
+    })
+}
+
+/// Unpacks `φ(q, q̇)` evaluated on `Dual2SVec64<N>` (N = 2d, seeds `q` then `q̇`).
+pub fn terminal_jet<const D: usize, const N: usize>(phi: &Dual2SVec64<N>) -> TerminalJet<D> {
+    const { assert!(N == 2 * D) };
+    let g = gradient2(phi);
+    let h = hessian2(phi);
+    TerminalJet {
+        value: phi.re,
+        grad: [
+            Vector::from_fn(|i, _| g[i]),
+            Vector::from_fn(|i, _| g[D + i]),
+        ],
+        hess: [
+            [sub_block(&h, 0, 0), sub_block(&h, 0, 1)],
+            [sub_block(&h, 1, 0), sub_block(&h, 1, 1)],
+        ],
+    }
+}
+
+/// Unpacks terminal constraints `ψ(q, q̇)` evaluated on `Dual2SVec64<N>` (N = 2d): writes
+/// `ψ_j` into `value[j]`, `(∇_q ψ_j, ∇_q̇ ψ_j)` into `grad[j]` and returns the
+/// multiplier-weighted Hessian `Σ_j ν_j ∇²ψ_j` in blocks.
+pub fn constraint_jet<const D: usize, const N: usize, const K: usize>(
+    psi: &[Dual2SVec64<N>; K],
+    nu: &[f64],
+    value: &mut [f64],
+    grad: &mut [[Vector<D>; 2]],
+) -> [[Matrix<D>; 2]; 2] {
+    const { assert!(N == 2 * D) };
+    let mut h = SMatrix::<f64, N, N>::zeros();
+    for (j, p) in psi.iter().enumerate() {
+        value[j] = p.re;
+        let g = gradient2(p);
+        grad[j] = [
+            Vector::from_fn(|i, _| g[i]),
+            Vector::from_fn(|i, _| g[D + i]),
+        ];
+        h += hessian2(p) * nu[j];
+    }
+    [
+        [sub_block(&h, 0, 0), sub_block(&h, 0, 1)],
+        [sub_block(&h, 1, 0), sub_block(&h, 1, 1)],
+    ]
+}
+
+/// Unpacks a symmetry generator `ξ(q)` evaluated on `DualSVec64<d>` seeded in `q` into
+/// `(ξ(q), Dξ(q))`.
+pub fn generator_jet<const D: usize>(xi: &[DualSVec64<D>; D]) -> (Vector<D>, Matrix<D>) {
+    (
+        Vector::from_fn(|i, _| xi[i].re),
+        Matrix::from_fn(|i, j| gradient(&xi[i])[j]),
+    )
+}

@@ -1,0 +1,28 @@
+//! Runtime of `ocp`: the model trait that `#[ocp_system]` implements, the discrete
+//! Lagrangians, boundary conditions and solvers for optimal control problems of
+//! control-affine mechanical systems with a quadratic running cost.
+//!
+//! See the `ocp` crate for the user-facing documentation.
+
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod jet;
+pub mod scalar;
+pub mod scheme;
+pub mod state;
+pub mod system;
+
+pub use error::ModelError;
+pub use scalar::{IntoScalar, Scalar};
+pub use scheme::Scheme;
+pub use state::{Block, Matrix, State, Vector};
+pub use system::System;
+
+#[doc(hidden)]
+pub mod __private {
+    pub use crate::jet::*;
+    pub use crate::scalar::lift;
+    pub use nalgebra::{SMatrix, SVector};
+    pub use num_dual::{Dual2SVec64, DualSVec64};
+}

@@ -1,0 +1,157 @@
+//! Points of the extended configuration space `Y = Q × R^d` and the 2×2 block structure the
+//! discrete equations have on it.
+
+use core::ops::{Add, AddAssign, Mul, Neg, Sub};
+use nalgebra::{SMatrix, SVector};
+
+/// A vector in `R^d`.
+pub type Vector<const D: usize> = SVector<f64, D>;
+/// A `d × d` matrix.
+pub type Matrix<const D: usize> = SMatrix<f64, D, D>;
+
+/// An element of `R^{2d}` split as `(q, λ)`.
+///
+/// The same shape serves for a point `y = (q, λ)`, its velocity `ẏ = (q̇, λ̇)`, its momentum
+/// `p = (p_q, p_λ)` and a residual row block of the discrete Euler–Lagrange equations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State<const D: usize> {
+    /// Configuration part (or its velocity, or `p_q`).
+    pub q: Vector<D>,
+    /// Costate part (or its velocity, or `p_λ`).
+    pub lam: Vector<D>,
+}
+
+impl<const D: usize> State<D> {
+    /// `(q, λ)`.
+    pub fn new(q: Vector<D>, lam: Vector<D>) -> Self {
+        Self { q, lam }
+    }
+
+    /// `(0, 0)`.
+    pub fn zeros() -> Self {
+        Self::new(Vector::zeros(), Vector::zeros())
+    }
+
+    /// From the flat layout `[q_1 … q_d, λ_1 … λ_d]`.
+    pub fn from_slice(x: &[f64]) -> Self {
+        Self::new(
+            Vector::from_fn(|i, _| x[i]),
+            Vector::from_fn(|i, _| x[D + i]),
+        )
+    }
+
+    /// Writes the flat layout `[q_1 … q_d, λ_1 … λ_d]` into `out[..2d]`.
+    pub fn write_to(&self, out: &mut [f64]) {
+        out[..D].copy_from_slice(self.q.as_slice());
+        out[D..2 * D].copy_from_slice(self.lam.as_slice());
+    }
+
+    /// Part `0` (q) or `1` (λ).
+    pub fn part(&self, i: usize) -> &Vector<D> {
+        if i == 0 { &self.q } else { &self.lam }
+    }
+
+    /// Euclidean dot product in `R^{2d}`.
+    pub fn dot(&self, other: &Self) -> f64 {
+        self.q.dot(&other.q) + self.lam.dot(&other.lam)
+    }
+
+    /// Largest absolute entry.
+    pub fn amax(&self) -> f64 {
+        self.q.amax().max(self.lam.amax())
+    }
+
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q.iter().chain(self.lam.iter()).all(|x| x.is_finite())
+    }
+}
+
+impl<const D: usize> Add for State<D> {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self::new(self.q + o.q, self.lam + o.lam)
+    }
+}
+impl<const D: usize> AddAssign for State<D> {
+    fn add_assign(&mut self, o: Self) {
+        self.q += o.q;
+        self.lam += o.lam;
+    }
+}
+impl<const D: usize> Sub for State<D> {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Self::new(self.q - o.q, self.lam - o.lam)
+    }
+}
+impl<const D: usize> Neg for State<D> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        Self::new(-self.q, -self.lam)
+    }
+}
+impl<const D: usize> Mul<State<D>> for f64 {
+    type Output = State<D>;
+    fn mul(self, s: State<D>) -> State<D> {
+        State::new(s.q * self, s.lam * self)
+    }
+}
+
+/// A `2d × 2d` matrix in `d × d` blocks, indexed `[row part][column part]` with part
+/// `0 = q`, `1 = λ`: the Jacobian of a `State`-valued map with respect to a `State`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Block<const D: usize>(pub [[Matrix<D>; 2]; 2]);
+
+impl<const D: usize> Block<D> {
+    /// The zero block.
+    pub fn zeros() -> Self {
+        Self([[Matrix::zeros(); 2]; 2])
+    }
+
+    /// Entry `(i, j)` of the full `2d × 2d` matrix.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.0[i / D][j / D][(i % D, j % D)]
+    }
+
+    /// `A x`.
+    pub fn mul_state(&self, x: &State<D>) -> State<D> {
+        let b = &self.0;
+        State::new(
+            b[0][0] * x.q + b[0][1] * x.lam,
+            b[1][0] * x.q + b[1][1] * x.lam,
+        )
+    }
+
+    /// `Aᵀ`.
+    pub fn transpose(&self) -> Self {
+        let b = &self.0;
+        Self([
+            [b[0][0].transpose(), b[1][0].transpose()],
+            [b[0][1].transpose(), b[1][1].transpose()],
+        ])
+    }
+}
+
+impl<const D: usize> Add for Block<D> {
+    type Output = Self;
+    fn add(mut self, o: Self) -> Self {
+        self += o;
+        self
+    }
+}
+impl<const D: usize> AddAssign for Block<D> {
+    fn add_assign(&mut self, o: Self) {
+        for r in 0..2 {
+            for c in 0..2 {
+                self.0[r][c] += o.0[r][c];
+            }
+        }
+    }
+}
+impl<const D: usize> Neg for Block<D> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        Self(self.0.map(|row| row.map(|m| -m)))
+    }
+}

@@ -1,0 +1,167 @@
+//! The model trait: what `#[ocp_system]` generates for a control system, and the continuous
+//! objects of the new Lagrangian that follow from it.
+
+use crate::error::ModelError;
+use crate::jet::{ControlJet, DriftJet, LagrangianJet, TerminalJet};
+use crate::state::{Matrix, State, Vector};
+use nalgebra::{SMatrix, SVector};
+
+/// A control-affine mechanical system `q̈ = f(q, q̇) + ρ(q) u` with running cost `½ uᵀ g(q) u`
+/// and terminal cost `φ(q(T), q̇(T))`, with `D` degrees of freedom and `M ≤ D` controls.
+///
+/// Implemented by `#[ocp_system]`: the required methods evaluate the user's model functions
+/// on `f64` or on dual numbers seeded where derivatives are needed. The provided methods are
+/// the continuous objects of the new Lagrangian (MATH.md §2)
+///
+/// ```text
+/// L(q, λ, q̇, λ̇) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ,     b = ρ g⁻¹ ρᵀ,
+/// ```
+///
+/// where `λ` is the costate of the velocity with the normal multiplier `λ0 = −1`. A point of
+/// `Y` is a [`State`] `y = (q, λ)`; its velocity `ẏ = (q̇, λ̇)` and momentum `p = (p_q, p_λ)` use
+/// the same type.
+pub trait System<const D: usize, const M: usize> {
+    /// The model's name (the implementing type).
+    const NAME: &'static str;
+    /// Names of the `#[symmetry]` generators, in declaration order.
+    const SYMMETRIES: &'static [&'static str];
+    /// Number `k` of terminal constraints `ψ(q(T), q̇(T)) = 0` the model declares (0: none).
+    const TERMINAL_CONSTRAINTS: usize;
+
+    /// The drift `f(q, q̇)`.
+    fn drift(&self, q: &Vector<D>, v: &Vector<D>) -> Vector<D>;
+
+    /// `f`, `∂f/∂q`, `∂f/∂q̇` and the Hessian of `s = λ·f` in `(q, q̇)`.
+    fn drift_jet(&self, q: &Vector<D>, v: &Vector<D>, lam: &Vector<D>) -> DriftJet<D>;
+
+    /// `((∂f/∂q)ᵀλ, (∂f/∂q̇)ᵀλ)`, first order only.
+    fn drift_costate_gradient(
+        &self,
+        q: &Vector<D>,
+        v: &Vector<D>,
+        lam: &Vector<D>,
+    ) -> (Vector<D>, Vector<D>);
+
+    /// The anchor `ρ(q)` (column α = control field α).
+    fn anchor(&self, q: &Vector<D>) -> SMatrix<f64, D, M>;
+
+    /// The metric `g(q)` of the running cost (identity unless the model declares one).
+    fn metric(&self, q: &Vector<D>) -> SMatrix<f64, M, M>;
+
+    /// `b`, `u`, `c = ½ λᵀbλ` and their `q`-derivatives; an error if `g(q)` is not symmetric
+    /// positive definite.
+    fn control_jet(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<ControlJet<D, M>, ModelError>;
+
+    /// The terminal cost `φ(q, q̇)` with gradient and Hessian (`φ ≡ 0` unless declared).
+    fn terminal_jet(&self, q: &Vector<D>, v: &Vector<D>) -> TerminalJet<D>;
+
+    /// The terminal constraints `ψ(q, q̇)`: writes `ψ_j` into `value[j]` and
+    /// `(∇_q ψ_j, ∇_q̇ ψ_j)` into `grad[j]` (both of length [`Self::TERMINAL_CONSTRAINTS`]), and
+    /// returns `Σ_j ν_j ∇²ψ_j` in `(q, q̇)` blocks. A model without constraints writes nothing.
+    fn terminal_constraint_jet(
+        &self,
+        q: &Vector<D>,
+        v: &Vector<D>,
+        nu: &[f64],
+        value: &mut [f64],
+        grad: &mut [[Vector<D>; 2]],
+    ) -> [[Matrix<D>; 2]; 2];
+
+    /// Symmetry generator `index`: `(ξ(q), Dξ(q))`, or `None` past the last one.
+    fn symmetry_generator(&self, index: usize, q: &Vector<D>) -> Option<(Vector<D>, Matrix<D>)>;
+
+    // ------------------------------------------------------------------------------------
+    // Continuous objects of the new Lagrangian (provided).
+
+    /// `b(q) = ρ(q) g(q)⁻¹ ρ(q)ᵀ` (d × d, symmetric positive semi-definite, rank m).
+    fn coupling(&self, q: &Vector<D>) -> Result<Matrix<D>, ModelError> {
+        Ok(self.control_jet(q, &Vector::zeros())?.b)
+    }
+
+    /// The optimal control law `u = g(q)⁻¹ ρ(q)ᵀ λ`.
+    fn control(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<SVector<f64, M>, ModelError> {
+        Ok(self.control_jet(q, lam)?.u)
+    }
+
+    /// The running cost `½ uᵀ g(q) u = ½ λᵀ b(q) λ` at `u = g⁻¹ρᵀλ`.
+    fn running_cost(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<f64, ModelError> {
+        Ok(self.control_jet(q, lam)?.cost)
+    }
+
+    /// The terminal cost `φ(q, q̇)`.
+    fn terminal_cost(&self, q: &Vector<D>, v: &Vector<D>) -> f64 {
+        self.terminal_jet(q, v).value
+    }
+
+    /// The new Lagrangian `L(y, ẏ) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ`.
+    fn lagrangian(&self, y: &State<D>, ydot: &State<D>) -> Result<f64, ModelError> {
+        let f = self.drift(&y.q, &ydot.q);
+        let c = self.running_cost(&y.q, &y.lam)?;
+        Ok(-ydot.lam.dot(&ydot.q) - y.lam.dot(&f) - c)
+    }
+
+    /// `L` with its gradient and Hessian in `(q, λ, q̇, λ̇)` (see [`LagrangianJet::new`]).
+    fn lagrangian_jet(&self, y: &State<D>, ydot: &State<D>) -> Result<LagrangianJet<D>, ModelError> {
+        let drift = self.drift_jet(&y.q, &ydot.q, &y.lam);
+        let control = self.control_jet(&y.q, &y.lam)?;
+        Ok(LagrangianJet::new(y, ydot, &drift, &control))
+    }
+
+    /// The Legendre transform `p = ∂L/∂ẏ`:
+    /// `p_q = −λ̇ − (∂f/∂q̇)ᵀ λ`, `p_λ = −q̇`.
+    fn momenta(&self, y: &State<D>, ydot: &State<D>) -> State<D> {
+        let (_, jv_lam) = self.drift_costate_gradient(&y.q, &ydot.q, &y.lam);
+        State::new(-ydot.lam - jv_lam, -ydot.q)
+    }
+
+    /// The inverse Legendre transform (L is hyperregular):
+    /// `q̇ = −p_λ`, `λ̇ = −p_q − (∂f/∂q̇(q, −p_λ))ᵀ λ`.
+    fn velocities(&self, y: &State<D>, p: &State<D>) -> State<D> {
+        let v = -p.lam;
+        let (_, jv_lam) = self.drift_costate_gradient(&y.q, &v, &y.lam);
+        State::new(v, -p.q - jv_lam)
+    }
+
+    /// The Hamiltonian `H̃(q, λ, p_q, p_λ) = −p_λ·p_q + λ·f(q, −p_λ) + ½ λᵀ b(q) λ`
+    /// (`= p·ẏ − L`; conserved when f, ρ, g do not depend on time).
+    fn hamiltonian(&self, y: &State<D>, p: &State<D>) -> Result<f64, ModelError> {
+        let f = self.drift(&y.q, &(-p.lam));
+        let c = self.running_cost(&y.q, &y.lam)?;
+        Ok(-p.lam.dot(&p.q) + y.lam.dot(&f) + c)
+    }
+
+    /// The Euler–Lagrange equations of L solved for `ÿ` (the PMP necessary conditions):
+    ///
+    /// ```text
+    /// q̈ = f + b λ
+    /// λ̈ = (∂f/∂q)ᵀλ + ∇_q c − s_q̇q q̇ − s_q̇q̇ q̈ − (∂f/∂q̇)ᵀ λ̇,   s = λ·f, c = ½ λᵀbλ
+    /// ```
+    fn euler_lagrange(&self, y: &State<D>, ydot: &State<D>) -> Result<State<D>, ModelError> {
+        let (v, mu) = (&ydot.q, &ydot.lam);
+        let drift = self.drift_jet(&y.q, v, &y.lam);
+        let control = self.control_jet(&y.q, &y.lam)?;
+        let qdd = drift.f + control.b_lam;
+        let ldd = drift.jq.tr_mul(&y.lam) + control.grad
+            - drift.hqv.tr_mul(v)
+            - drift.hvv * qdd
+            - drift.jv.tr_mul(mu);
+        Ok(State::new(qdd, ldd))
+    }
+
+    /// The cotangent lift of symmetry `index` at `y`: `ξ_Y(q, λ) = (ξ(q), −Dξ(q)ᵀ λ)`.
+    fn symmetry_lift(&self, index: usize, y: &State<D>) -> Option<State<D>> {
+        let (xi, dxi) = self.symmetry_generator(index, &y.q)?;
+        Some(State::new(xi, -dxi.tr_mul(&y.lam)))
+    }
+
+    /// The Noether momentum map of symmetry `index` from a momentum:
+    /// `I = p·ξ_Y(y) = p_q·ξ(q) − p_λ·(Dξ(q))ᵀ λ`.
+    fn momentum_map(&self, index: usize, y: &State<D>, p: &State<D>) -> Option<f64> {
+        Some(p.dot(&self.symmetry_lift(index, y)?))
+    }
+
+    /// The momentum map of symmetry `index` along a curve: `I(y, ẏ) = p(y, ẏ)·ξ_Y(y)`.
+    fn momentum_map_at(&self, index: usize, y: &State<D>, ydot: &State<D>) -> Option<f64> {
+        self.momentum_map(index, y, &self.momenta(y, ydot))
+    }
+}
