@@ -43,6 +43,8 @@ extern crate self as ocp;
 pub use ocp_macros::ocp_system;
 pub use ocp_runtime::*;
 
+pub mod models;
+
 /// Everything a model file needs: `use ocp::prelude::*;`.
 pub mod prelude {
     pub use ocp_macros::ocp_system;

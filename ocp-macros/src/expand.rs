@@ -176,25 +176,37 @@ fn expand(model: Model, dims: Dims) -> TokenStream {
         },
     };
 
-    let symmetry_names: Vec<String> = model.symmetries.iter().map(|s| s.ident.to_string()).collect();
-    let symmetry_arms = model.symmetries.iter().enumerate().map(|(i, s): (usize, &ModelFn)| {
-        let ident = &s.ident;
-        quote! {
-            #i => {
-                let xi = <#self_ty>::#ident::<#p::DualSVec64<#d>>(
-                    self,
-                    #p::seed_dual::<#d, #d>(q, 0),
-                );
-                ::core::option::Option::Some(#p::generator_jet::<#d>(&xi))
+    let symmetry_names: Vec<String> = model
+        .symmetries
+        .iter()
+        .map(|s| s.ident.to_string())
+        .collect();
+    let symmetry_arms = model
+        .symmetries
+        .iter()
+        .enumerate()
+        .map(|(i, s): (usize, &ModelFn)| {
+            let ident = &s.ident;
+            quote! {
+                #i => {
+                    let xi = <#self_ty>::#ident::<#p::DualSVec64<#d>>(
+                        self,
+                        #p::seed_dual::<#d, #d>(q, 0),
+                    );
+                    ::core::option::Option::Some(#p::generator_jet::<#d>(&xi))
+                }
             }
-        }
-    });
+        });
     let doc = format!(
         "The new Lagrangian of `{name}`: d = {d} degrees of freedom, m = {m} control{}, {} \
          symmetr{}{}.",
         if m == 1 { "" } else { "s" },
         model.symmetries.len(),
-        if model.symmetries.len() == 1 { "y" } else { "ies" },
+        if model.symmetries.len() == 1 {
+            "y"
+        } else {
+            "ies"
+        },
         if k > 0 {
             format!(", {k} terminal constraint{}", if k == 1 { "" } else { "s" })
         } else {

@@ -2,9 +2,7 @@
 
 use proc_macro2::{TokenStream, TokenTree};
 use quote::ToTokens;
-use syn::{
-    Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, Pat, ReturnType, Type,
-};
+use syn::{Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, Pat, ReturnType, Type};
 
 use crate::errors::Errors;
 use crate::ir::{Model, ModelFn, Role, Shape, Spanned};
@@ -94,15 +92,24 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
         }
     }
     let name = f.sig.ident.to_string();
-    let named = Role::NAMED.iter().find(|(n, _)| *n == name).map(|(_, r)| *r);
+    let named = Role::NAMED
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, r)| *r);
 
     if let (Some(s), Some(_)) = (&symmetry, &helper) {
-        errors.error(s, "a function is either a `#[symmetry]` or a `#[helper]`, not both");
+        errors.error(
+            s,
+            "a function is either a `#[symmetry]` or a `#[helper]`, not both",
+        );
         return;
     }
     if let Some(h) = helper {
         if named.is_some() {
-            errors.error(&h, format!("`{name}` is a model function and cannot be a `#[helper]`"));
+            errors.error(
+                &h,
+                format!("`{name}` is a model function and cannot be a `#[helper]`"),
+            );
             return;
         }
         let scalar = f.sig.generics.type_params().next().map(|p| p.ident.clone());
@@ -202,7 +209,10 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
     let type_params: Vec<_> = sig.generics.type_params().collect();
     for p in &sig.generics.params {
         if let GenericParam::Const(c) = p {
-            errs.error(c, "model functions take no const parameters; write array lengths as literals");
+            errs.error(
+                c,
+                "model functions take no const parameters; write array lengths as literals",
+            );
         }
     }
     let scalar = match type_params.as_slice() {
@@ -231,7 +241,10 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
                 ),
                 None => errs.error(
                     &sig.ident,
-                    format!("`{name}` must be generic over the scalar: `{}`", role.signature()),
+                    format!(
+                        "`{name}` must be generic over the scalar: `{}`",
+                        role.signature()
+                    ),
                 ),
             }
             None
@@ -240,13 +253,19 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
             if p.bounds.is_empty() && sig.generics.where_clause.is_none() {
                 errs.error(
                     p,
-                    format!("the scalar parameter needs the `Scalar` bound: `<{}: Scalar>`", p.ident),
+                    format!(
+                        "the scalar parameter needs the `Scalar` bound: `<{}: Scalar>`",
+                        p.ident
+                    ),
                 );
             }
             Some(p.ident.clone())
         }
         [_, second, ..] => {
-            errs.error(second, "model functions take exactly one type parameter, the scalar");
+            errs.error(
+                second,
+                "model functions take exactly one type parameter, the scalar",
+            );
             None
         }
     };
@@ -300,7 +319,9 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
         Some(arg) if role == Role::Drift => {
             let names = pattern_idents(&arg.pat);
             let body = f.block.to_token_stream();
-            names.iter().any(|n| !n.starts_with('_') && mentions(body.clone(), n))
+            names
+                .iter()
+                .any(|n| !n.starts_with('_') && mentions(body.clone(), n))
         }
         _ => true,
     };
@@ -362,8 +383,14 @@ fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<
             let inner = shape(&a.elem, scalar, errors)?;
             let n = array_len(&a.len, errors)?;
             match inner.value {
-                Shape::Scalar => Some(Spanned { value: Shape::Vector(n), span }),
-                Shape::Vector(c) => Some(Spanned { value: Shape::Matrix(n, c), span }),
+                Shape::Scalar => Some(Spanned {
+                    value: Shape::Vector(n),
+                    span,
+                }),
+                Shape::Vector(c) => Some(Spanned {
+                    value: Shape::Matrix(n, c),
+                    span,
+                }),
                 Shape::Matrix(..) => {
                     errors.error(ty, "model functions take scalars, vectors `[S; n]` and matrices `[[S; m]; n]`, not deeper arrays");
                     None
@@ -373,10 +400,7 @@ fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<
         Type::Reference(r) => {
             errors.error(
                 ty,
-                format!(
-                    "take arrays by value: `{}`",
-                    r.elem.to_token_stream()
-                ),
+                format!("take arrays by value: `{}`", r.elem.to_token_stream()),
             );
             None
         }
@@ -391,7 +415,10 @@ fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<
 }
 
 fn array_len(len: &Expr, errors: &mut Errors) -> Option<usize> {
-    if let Expr::Lit(syn::ExprLit { lit: Lit::Int(i), .. }) = len {
+    if let Expr::Lit(syn::ExprLit {
+        lit: Lit::Int(i), ..
+    }) = len
+    {
         if let Ok(n) = i.base10_parse::<usize>() {
             if n == 0 {
                 errors.error(len, "dimensions must be at least 1");

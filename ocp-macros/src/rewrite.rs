@@ -22,7 +22,11 @@ struct Lift<'a> {
 }
 
 impl Lift<'_> {
-    fn lift(&self, e: &Expr) -> Expr {
+    fn lift(&self, mut e: &Expr) -> Expr {
+        // `lift((a + b))` would warn about the parentheses.
+        while let Expr::Paren(p) = e {
+            e = &p.expr;
+        }
         let s = self.scalar;
         let tokens: TokenStream = quote!(::ocp::__private::lift::<#s, _>(#e));
         Expr::Verbatim(tokens)
@@ -30,7 +34,10 @@ impl Lift<'_> {
 }
 
 fn is_arithmetic(op: &BinOp) -> bool {
-    matches!(op, BinOp::Add(_) | BinOp::Sub(_) | BinOp::Mul(_) | BinOp::Div(_))
+    matches!(
+        op,
+        BinOp::Add(_) | BinOp::Sub(_) | BinOp::Mul(_) | BinOp::Div(_)
+    )
 }
 
 fn is_compound(op: &BinOp) -> bool {
@@ -88,7 +95,9 @@ impl VisitMut for Lift<'_> {
                     **right = self.lift(right);
                 }
             }
-            Expr::Binary(ExprBinary { op, right, left, .. }) if is_compound(op) => {
+            Expr::Binary(ExprBinary {
+                op, right, left, ..
+            }) if is_compound(op) => {
                 self.visit_expr_mut(left);
                 self.visit_expr_mut(right);
                 **right = self.lift(right);

@@ -10,7 +10,11 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
     let self_ty = &model.item.self_ty;
     for (role, present) in [(Role::Drift, &model.drift), (Role::Anchor, &model.anchor)] {
         if present.is_none() {
-            let name = if role == Role::Drift { "drift" } else { "anchor" };
+            let name = if role == Role::Drift {
+                "drift"
+            } else {
+                "anchor"
+            };
             errors.error(
                 self_ty,
                 format!(
@@ -44,7 +48,13 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
     let mut controls = 1;
     if let Some(f) = &model.drift {
         vector_args(f, &d, errors);
-        expect(errors, &f.ret, Shape::Vector(dof), &d, "the drift returns `[S; d]`, one acceleration per degree of freedom");
+        expect(
+            errors,
+            &f.ret,
+            Shape::Vector(dof),
+            &d,
+            "the drift returns `[S; d]`, one acceleration per degree of freedom",
+        );
     }
     if let Some(f) = &model.anchor {
         vector_args(f, &d, errors);

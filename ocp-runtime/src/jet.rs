@@ -114,7 +114,12 @@ impl<const D: usize> LagrangianJet<D> {
         let hess = [
             [-drift.hqq - control.hess, h_ql, -drift.hqv, z],
             [h_ql.transpose(), -control.b, -drift.jv, z],
-            [-drift.hqv.transpose(), -drift.jv.transpose(), -drift.hvv, -id],
+            [
+                -drift.hqv.transpose(),
+                -drift.jv.transpose(),
+                -drift.hvv,
+                -id,
+            ],
             [z, z, -id, z],
         ];
         Self { value, grad, hess }
@@ -252,7 +257,10 @@ pub fn cholesky_solve<S: Scalar, const M: usize>(
         }
         let dv = d.re();
         if !(dv.is_finite() && dv > 1e-14 * scale) {
-            return Err(ModelError::MetricNotPositiveDefinite { pivot: j, value: dv });
+            return Err(ModelError::MetricNotPositiveDefinite {
+                pivot: j,
+                value: dv,
+            });
         }
         let djj = d.sqrt();
         l[j][j] = djj;

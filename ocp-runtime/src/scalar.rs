@@ -7,7 +7,7 @@
 //! [`IntoScalar`] conversion that the `#[ocp_system]` macro uses to let users write `2.0 * x`
 //! or `self.mu / r` (an `f64` on the left of an operator, which num-dual's types do not accept).
 
-use num_dual::{Dual2SVec64, Dual2_64, Dual64, DualNum, DualSVec64, HyperDual64};
+use num_dual::{Dual2_64, Dual2SVec64, Dual64, DualNum, DualSVec64, HyperDual64};
 
 /// The scalar of a model function: `f64` or one of the dual numbers the generated code uses.
 pub trait Scalar: DualNum<Primitive = f64> + Copy + IntoScalar<Self> {}

@@ -101,7 +101,11 @@ pub trait System<const D: usize, const M: usize> {
     }
 
     /// `L` with its gradient and Hessian in `(q, λ, q̇, λ̇)` (see [`LagrangianJet::new`]).
-    fn lagrangian_jet(&self, y: &State<D>, ydot: &State<D>) -> Result<LagrangianJet<D>, ModelError> {
+    fn lagrangian_jet(
+        &self,
+        y: &State<D>,
+        ydot: &State<D>,
+    ) -> Result<LagrangianJet<D>, ModelError> {
         let drift = self.drift_jet(&y.q, &ydot.q, &y.lam);
         let control = self.control_jet(&y.q, &y.lam)?;
         Ok(LagrangianJet::new(y, ydot, &drift, &control))

@@ -1,0 +1,497 @@
+//! The objects `#[ocp_system]` generates, checked against independent formulas: the explicit
+//! equations of MATH.md §7, hand-written analytic derivatives, finite differences, and the
+//! identities between the Lagrangian and Hamiltonian pictures.
+
+mod support;
+
+use ocp::models::{CoupledPendulums, DoubleIntegrator, Kepler3, OrbitCartesian, OrbitPolar};
+use ocp::scheme::{self, Scheme};
+use ocp::{ModelError, State, System, Vector};
+use support::{Rng, block_error, fd_jacobian, rel, state_error};
+
+const POLAR: OrbitPolar = OrbitPolar { mu: 1.0 };
+
+/// A random polar state `(y, ẏ)` away from the singularity at r = 0.
+fn polar_point(rng: &mut Rng) -> (State<2>, State<2>) {
+    let y = State::new(
+        Vector::from([rng.uniform(0.7, 2.5), rng.uniform(-3.0, 3.0)]),
+        rng.vector(-1.0, 1.0),
+    );
+    (y, rng.state(-1.0, 1.0))
+}
+
+#[test]
+fn polar_euler_lagrange_matches_the_explicit_equations() {
+    let mut rng = Rng::new(1);
+    let mu = POLAR.mu;
+    for _ in 0..200 {
+        let (y, yd) = polar_point(&mut rng);
+        let [r, _] = [y.q[0], y.q[1]];
+        let [lr, lp] = [y.lam[0], y.lam[1]];
+        let [rd, pd] = [yd.q[0], yd.q[1]];
+        let [lrd, lpd] = [yd.lam[0], yd.lam[1]];
+        let u = lp / r;
+        let rdd = r * pd * pd - mu / (r * r);
+        let pdd = -2.0 * rd * pd / r + lp / (r * r);
+        let lrdd = lr * (pd * pd + 2.0 * mu / r.powi(3))
+            + lp * (2.0 * pdd / r - u / (r * r))
+            + 2.0 * lpd * pd / r;
+        let lpdd = 2.0
+            * (-lr * (r * pdd + rd * pd) + lp * (rdd / r - rd * rd / (r * r)) - r * pd * lrd
+                + lpd * rd / r);
+        let ydd = POLAR.euler_lagrange(&y, &yd).unwrap();
+        let want = State::new(Vector::from([rdd, pdd]), Vector::from([lrdd, lpdd]));
+        assert!(state_error(&ydd, &want) < 1e-12, "{ydd:?} vs {want:?}");
+    }
+}
+
+#[test]
+fn polar_lagrangian_and_momentum_map_match_the_paper() {
+    let mut rng = Rng::new(2);
+    for _ in 0..200 {
+        let (y, yd) = polar_point(&mut rng);
+        let (r, lr, lp) = (y.q[0], y.lam[0], y.lam[1]);
+        let (rd, pd, lrd, lpd) = (yd.q[0], yd.q[1], yd.lam[0], yd.lam[1]);
+        let l = -lrd * rd - lpd * pd - lr * (r * pd * pd - 1.0 / (r * r)) + 2.0 * lp * rd * pd / r
+            - 0.5 * lp * lp / (r * r);
+        assert!(rel(POLAR.lagrangian(&y, &yd).unwrap(), l) < 1e-13);
+        let i = -lpd - 2.0 * r * lr * pd + 2.0 * lp * rd / r;
+        assert!(rel(POLAR.momentum_map_at(0, &y, &yd).unwrap(), i) < 1e-13);
+        assert!(POLAR.momentum_map_at(1, &y, &yd).is_none());
+    }
+    assert_eq!(OrbitPolar::SYMMETRIES, &["rotation"]);
+    assert_eq!(OrbitPolar::NAME, "OrbitPolar");
+}
+
+/// The polar state `(y, ẏ)` in Cartesian coordinates: `q = χ(r, φ)`, `q̇ = Dχ q̇_p`, and the
+/// velocity costate as a covector, `λ_c = Dχ⁻ᵀ λ_p` (so that `λ·q̈` is coordinate-free),
+/// with `λ̇_c = d/dt(Dχ⁻ᵀ) λ_p + Dχ⁻ᵀ λ̇_p`.
+fn polar_to_cartesian(y: &State<2>, yd: &State<2>) -> (State<2>, State<2>) {
+    let (r, p) = (y.q[0], y.q[1]);
+    let (rd, pd) = (yd.q[0], yd.q[1]);
+    let (c, s) = (p.cos(), p.sin());
+    let q = Vector::from([r * c, r * s]);
+    let v = Vector::from([rd * c - r * s * pd, rd * s + r * c * pd]);
+    let a = ocp::Matrix::<2>::new(c, -s / r, s, c / r); // Dχ⁻ᵀ
+    let a_r = ocp::Matrix::<2>::new(0.0, s / (r * r), 0.0, -c / (r * r));
+    let a_p = ocp::Matrix::<2>::new(-s, -c / r, c, -s / r);
+    let lam = a * y.lam;
+    let lamd = (a_r * rd + a_p * pd) * y.lam + a * yd.lam;
+    (State::new(q, lam), State::new(v, lamd))
+}
+
+#[test]
+fn cartesian_model_agrees_with_the_polar_one() {
+    let cart = OrbitCartesian {
+        mu: 1.0,
+        r_target: 2.0,
+    };
+    let mut rng = Rng::new(3);
+    for _ in 0..200 {
+        let (yp, ydp) = polar_point(&mut rng);
+        let (y, yd) = polar_to_cartesian(&yp, &ydp);
+        let (x, yy, lx, ly) = (y.q[0], y.q[1], y.lam[0], y.lam[1]);
+        let r2 = x * x + yy * yy;
+        // The Cartesian Lagrangian with the ½ of MATH.md §6.1.
+        let l = -yd.lam.dot(&yd.q) + (x * lx + yy * ly) / (r2 * r2.sqrt())
+            - 0.5 * (x * ly - yy * lx).powi(2) / r2;
+        assert!(rel(cart.lagrangian(&y, &yd).unwrap(), l) < 1e-12);
+        // Same control and same Lagrangian value as in polar coordinates.
+        let u_c = cart.control(&y.q, &y.lam).unwrap()[0];
+        let u_p = POLAR.control(&yp.q, &yp.lam).unwrap()[0];
+        assert!(rel(u_c, u_p) < 1e-12);
+        assert!(
+            rel(
+                cart.lagrangian(&y, &yd).unwrap(),
+                POLAR.lagrangian(&yp, &ydp).unwrap()
+            ) < 1e-11
+        );
+        // I = p·ξ_Y = ẋλ_y − ẏλ_x − xλ̇_y + yλ̇_x, equal to the polar momentum map.
+        let i = yd.q[0] * ly - yd.q[1] * lx - x * yd.lam[1] + yy * yd.lam[0];
+        let i_c = cart.momentum_map_at(0, &y, &yd).unwrap();
+        assert!(rel(i_c, i) < 1e-12);
+        assert!(rel(i_c, POLAR.momentum_map_at(0, &yp, &ydp).unwrap()) < 1e-11);
+    }
+}
+
+#[test]
+fn kepler3_lagrangian_and_rotation_momenta() {
+    let model = Kepler3 {
+        weight: 0.0,
+        q_target: [0.0; 3],
+        v_target: [0.0; 3],
+    };
+    let mut rng = Rng::new(4);
+    for _ in 0..100 {
+        let y = State::<3>::new(rng.vector(0.5, 1.5), rng.vector(-1.0, 1.0));
+        let yd = rng.state::<3>(-1.0, 1.0);
+        let q = y.q;
+        let l = -yd.lam.dot(&yd.q) + y.lam.dot(&q) / q.norm().powi(3) - 0.5 * y.lam.norm_squared();
+        assert!(rel(model.lagrangian(&y, &yd).unwrap(), l) < 1e-13);
+        // I_n = n · (q × p_q + λ × p_λ) for the rotations about e_x, e_y, e_z.
+        let p = model.momenta(&y, &yd);
+        let total = q.cross(&p.q) + y.lam.cross(&p.lam);
+        for n in 0..3 {
+            let i = model.momentum_map(n, &y, &p).unwrap();
+            assert!(rel(i, total[n]) < 1e-13, "{i} vs {}", total[n]);
+        }
+    }
+    assert_eq!(
+        Kepler3::SYMMETRIES,
+        &["rotation_x", "rotation_y", "rotation_z"]
+    );
+}
+
+#[test]
+fn generated_del_equals_the_hand_written_polar_baseline() {
+    let mut rng = Rng::new(5);
+    for _ in 0..100 {
+        let h = rng.uniform(0.01, 0.2);
+        let y0 = polar_point(&mut rng).0;
+        let y1 = y0 + h * rng.state(-1.0, 1.0);
+        let y2 = y1 + h * rng.state(-1.0, 1.0);
+        let flat = |s: &State<2>| [s.q[0], s.q[1], s.lam[0], s.lam[1]];
+        let (res, blocks) =
+            support::polar_handwritten::del(1.0, h, &flat(&y0), &flat(&y1), &flat(&y2));
+        let (gres, gblocks) =
+            scheme::del_jacobian(&POLAR, Scheme::Midpoint, h, &y0, &y1, &y2).unwrap();
+        let scale = res.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+        let g = flat(&gres);
+        for i in 0..4 {
+            assert!(
+                (g[i] - res[i]).abs() <= 1e-12 * scale,
+                "residual {i}: {} vs {}",
+                g[i],
+                res[i]
+            );
+        }
+        for (blk, gblk) in blocks.iter().zip(&gblocks) {
+            let scale = blk.iter().flatten().fold(1.0_f64, |m, x| m.max(x.abs()));
+            for i in 0..4 {
+                for j in 0..4 {
+                    assert!(
+                        (gblk.get(i, j) - blk[i][j]).abs() <= 1e-12 * scale,
+                        "block ({i},{j}): {} vs {}",
+                        gblk.get(i, j),
+                        blk[i][j]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Every Jacobian block of the DEL equations and of the discrete Legendre maps against
+/// central differences of the generated residuals, both schemes.
+fn check_jacobians<S: System<D, M>, const D: usize, const M: usize>(
+    model: &S,
+    rng: &mut Rng,
+    point: impl Fn(&mut Rng) -> State<D>,
+) {
+    for scheme in [Scheme::Midpoint, Scheme::Trapezoidal] {
+        for _ in 0..20 {
+            let h = rng.uniform(0.05, 0.2);
+            let y0 = point(rng);
+            let y1 = y0 + h * rng.state(-1.0, 1.0);
+            let y2 = y1 + h * rng.state(-1.0, 1.0);
+            let (_, blocks) = scheme::del_jacobian(model, scheme, h, &y0, &y1, &y2).unwrap();
+            let del = |a: &State<D>, b: &State<D>, c: &State<D>| {
+                scheme::del_residual(model, scheme, h, a, b, c).unwrap()
+            };
+            let eps = 1e-6;
+            let fd = [
+                fd_jacobian(&y0, eps, |y| del(y, &y1, &y2)),
+                fd_jacobian(&y1, eps, |y| del(&y0, y, &y2)),
+                fd_jacobian(&y2, eps, |y| del(&y0, &y1, y)),
+            ];
+            for (k, (a, b)) in blocks.iter().zip(&fd).enumerate() {
+                let e = block_error(a, b);
+                assert!(
+                    e < 1e-7,
+                    "{} {scheme:?} DEL block {k}: error {e:e}",
+                    S::NAME
+                );
+            }
+            // Legendre maps p⁻_0 = −D1 L_d, p⁺_1 = D2 L_d and their Jacobians.
+            let jet = scheme::step_jet(model, scheme, h, &y0, &y1).unwrap();
+            let pm = |a: &State<D>, b: &State<D>| {
+                scheme::legendre_minus(model, scheme, h, a, b).unwrap()
+            };
+            let pp =
+                |a: &State<D>, b: &State<D>| scheme::legendre_plus(model, scheme, h, a, b).unwrap();
+            assert!(state_error(&(-jet.d1), &pm(&y0, &y1)) < 1e-13);
+            assert!(state_error(&jet.d2, &pp(&y0, &y1)) < 1e-13);
+            let checks = [
+                (-jet.jac[0][0], fd_jacobian(&y0, eps, |y| pm(y, &y1))),
+                (-jet.jac[0][1], fd_jacobian(&y1, eps, |y| pm(&y0, y))),
+                (jet.jac[1][0], fd_jacobian(&y0, eps, |y| pp(y, &y1))),
+                (jet.jac[1][1], fd_jacobian(&y1, eps, |y| pp(&y0, y))),
+            ];
+            for (k, (a, b)) in checks.iter().enumerate() {
+                let e = block_error(a, b);
+                assert!(
+                    e < 1e-7,
+                    "{} {scheme:?} Legendre block {k}: error {e:e}",
+                    S::NAME
+                );
+            }
+            // D1/D2 are the gradient of L_d itself.
+            let ld = |a: &State<D>, b: &State<D>| {
+                scheme::discrete_lagrangian(model, scheme, h, a, b).unwrap()
+            };
+            assert!(rel(jet.value, ld(&y0, &y1)) < 1e-13);
+            for i in 0..2 * D {
+                let fd1 = (ld(&support::perturb(&y0, i, eps), &y1)
+                    - ld(&support::perturb(&y0, i, -eps), &y1))
+                    / (2.0 * eps);
+                let fd2 = (ld(&y0, &support::perturb(&y1, i, eps))
+                    - ld(&y0, &support::perturb(&y1, i, -eps)))
+                    / (2.0 * eps);
+                let g1 = if i < D {
+                    jet.d1.q[i]
+                } else {
+                    jet.d1.lam[i - D]
+                };
+                let g2 = if i < D {
+                    jet.d2.q[i]
+                } else {
+                    jet.d2.lam[i - D]
+                };
+                assert!(
+                    rel(g1, fd1) < 1e-7 && rel(g2, fd2) < 1e-7,
+                    "{} D1/D2 {i}",
+                    S::NAME
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn jacobians_match_finite_differences() {
+    let mut rng = Rng::new(6);
+    check_jacobians(&POLAR, &mut rng, |r| polar_point(r).0);
+    let cart = OrbitCartesian {
+        mu: 1.0,
+        r_target: 2.0,
+    };
+    check_jacobians(&cart, &mut rng, |r| {
+        let (yp, ydp) = polar_point(r);
+        polar_to_cartesian(&yp, &ydp).0
+    });
+    let kepler = Kepler3 {
+        weight: 1.0,
+        q_target: [1.0, 0.0, 0.0],
+        v_target: [0.0, 1.0, 0.0],
+    };
+    check_jacobians(&kepler, &mut rng, |r| {
+        State::new(r.vector(0.6, 1.4), r.vector(-1.0, 1.0))
+    });
+    let pend = CoupledPendulums { k: 0.7, c: 0.3 };
+    check_jacobians(&pend, &mut rng, |r| r.state(-1.0, 1.0));
+}
+
+/// The Lagrangian jet (gradient, Hessian) against finite differences of the Lagrangian value,
+/// and the Euler–Lagrange right-hand side against `L_ẏẏ ÿ + L_ẏy ẏ = L_y`.
+fn check_continuous<S: System<D, M>, const D: usize, const M: usize>(
+    model: &S,
+    rng: &mut Rng,
+    point: impl Fn(&mut Rng) -> State<D>,
+) {
+    for _ in 0..20 {
+        let y = point(rng);
+        let yd = rng.state::<D>(-1.0, 1.0);
+        let jet = model.lagrangian_jet(&y, &yd).unwrap();
+        assert!(rel(jet.value, model.lagrangian(&y, &yd).unwrap()) < 1e-13);
+        // Flat variables z = (q, λ, q̇, λ̇).
+        let get = |y: &State<D>, yd: &State<D>, i: usize| match i / D {
+            0 => y.q[i % D],
+            1 => y.lam[i % D],
+            2 => yd.q[i % D],
+            _ => yd.lam[i % D],
+        };
+        let moved = |i: usize, delta: f64| {
+            let (mut a, mut b) = (y, yd);
+            match i / D {
+                0 => a.q[i % D] += delta,
+                1 => a.lam[i % D] += delta,
+                2 => b.q[i % D] += delta,
+                _ => b.lam[i % D] += delta,
+            }
+            (a, b)
+        };
+        let eps = 1e-5;
+        for i in 0..4 * D {
+            let (ap, bp) = moved(i, eps);
+            let (am, bm) = moved(i, -eps);
+            let fd = (model.lagrangian(&ap, &bp).unwrap() - model.lagrangian(&am, &bm).unwrap())
+                / (2.0 * eps);
+            assert!(
+                rel(jet.grad[i / D][i % D], fd) < 1e-8,
+                "{} grad {i}",
+                S::NAME
+            );
+            let jp = model.lagrangian_jet(&ap, &bp).unwrap();
+            let jm = model.lagrangian_jet(&am, &bm).unwrap();
+            for j in 0..4 * D {
+                let fd = (jp.grad[j / D][j % D] - jm.grad[j / D][j % D]) / (2.0 * eps);
+                assert!(
+                    rel(jet.hess[j / D][i / D][(j % D, i % D)], fd) < 1e-7,
+                    "{} hess {j},{i}",
+                    S::NAME
+                );
+            }
+        }
+        let _ = get;
+        // Euler–Lagrange: d/dt L_ẏ = L_y, i.e. L_ẏẏ ÿ + L_ẏy ẏ + … = L_y along the flow.
+        let ydd = model.euler_lagrange(&y, &yd).unwrap();
+        let h = &jet.hess;
+        for r in 0..2 {
+            let mut lhs = Vector::<D>::zeros();
+            for c in 0..2 {
+                let (vel, acc) = (yd.part(c), ydd.part(c));
+                lhs += h[2 + r][c] * vel + h[2 + r][2 + c] * acc;
+            }
+            let err = (lhs - jet.grad[r]).amax();
+            assert!(
+                err < 1e-11 * (1.0 + jet.grad[r].amax()),
+                "{} EL row {r}: {err:e}",
+                S::NAME
+            );
+        }
+        // Hamiltonian and Legendre maps.
+        let p = model.momenta(&y, &yd);
+        let back = model.velocities(&y, &p);
+        assert!(
+            state_error(&back, &yd) < 1e-14,
+            "{} Legendre round trip",
+            S::NAME
+        );
+        let hp = model.hamiltonian(&y, &p).unwrap();
+        let want = p.dot(&yd) - jet.value;
+        assert!(
+            (hp - want).abs() < 1e-12 * (1.0 + want.abs()),
+            "{} H = p·ẏ − L",
+            S::NAME
+        );
+    }
+}
+
+#[test]
+fn continuous_objects_are_consistent() {
+    let mut rng = Rng::new(7);
+    check_continuous(&POLAR, &mut rng, |r| polar_point(r).0);
+    let cart = OrbitCartesian {
+        mu: 1.0,
+        r_target: 2.0,
+    };
+    check_continuous(&cart, &mut rng, |r| {
+        State::new(r.vector(0.6, 1.4), r.vector(-1.0, 1.0))
+    });
+    let kepler = Kepler3 {
+        weight: 1.0,
+        q_target: [1.0, 0.0, 0.0],
+        v_target: [0.0, 1.0, 0.0],
+    };
+    check_continuous(&kepler, &mut rng, |r| {
+        State::new(r.vector(0.6, 1.4), r.vector(-1.0, 1.0))
+    });
+    let pend = CoupledPendulums { k: 0.7, c: 0.3 };
+    check_continuous(&pend, &mut rng, |r| r.state(-1.0, 1.0));
+    check_continuous(
+        &DoubleIntegrator::<2> {
+            weight: 1.0,
+            q_target: [1.0, 0.0],
+            v_target: [0.0; 2],
+        },
+        &mut rng,
+        |r| r.state(-1.0, 1.0),
+    );
+}
+
+#[test]
+fn coupling_and_control_law_with_a_configuration_dependent_metric() {
+    let pend = CoupledPendulums { k: 0.7, c: 0.3 };
+    let mut rng = Rng::new(8);
+    for _ in 0..50 {
+        let y = rng.state::<3>(-1.0, 1.0);
+        let rho = pend.anchor(&y.q);
+        let g = pend.metric(&y.q);
+        let ginv = g.try_inverse().unwrap();
+        let b = rho * ginv * rho.transpose();
+        assert!((pend.coupling(&y.q).unwrap() - b).amax() < 1e-14);
+        let u = ginv * rho.transpose() * y.lam;
+        assert!((pend.control(&y.q, &y.lam).unwrap() - u).amax() < 1e-14);
+        let cost = 0.5 * (u.transpose() * g * u)[0];
+        assert!(rel(pend.running_cost(&y.q, &y.lam).unwrap(), cost) < 1e-13);
+        assert!(
+            rel(
+                pend.running_cost(&y.q, &y.lam).unwrap(),
+                0.5 * y.lam.dot(&(b * y.lam))
+            ) < 1e-13
+        );
+    }
+}
+
+#[test]
+fn terminal_cost_gradients_match_finite_differences() {
+    let pend = CoupledPendulums { k: 0.7, c: 0.3 };
+    let mut rng = Rng::new(9);
+    for _ in 0..20 {
+        let (q, v) = (rng.vector::<3>(-1.0, 1.0), rng.vector::<3>(-1.0, 1.0));
+        let jet = pend.terminal_jet(&q, &v);
+        assert!(rel(jet.value, pend.terminal_cost(&q, &v)) < 1e-15);
+        let eps = 1e-5;
+        for i in 0..6 {
+            let mv = |d: f64| {
+                let (mut a, mut b) = (q, v);
+                if i < 3 {
+                    a[i] += d
+                } else {
+                    b[i - 3] += d
+                }
+                (a, b)
+            };
+            let ((a1, b1), (a2, b2)) = (mv(eps), mv(-eps));
+            let fd = (pend.terminal_cost(&a1, &b1) - pend.terminal_cost(&a2, &b2)) / (2.0 * eps);
+            assert!(rel(jet.grad[i / 3][i % 3], fd) < 1e-8);
+            let (j1, j2) = (pend.terminal_jet(&a1, &b1), pend.terminal_jet(&a2, &b2));
+            for k in 0..6 {
+                let fd = (j1.grad[k / 3][k % 3] - j2.grad[k / 3][k % 3]) / (2.0 * eps);
+                assert!(rel(jet.hess[k / 3][i / 3][(k % 3, i % 3)], fd) < 1e-7);
+            }
+        }
+    }
+}
+
+/// A metric that stops being positive definite: an error value, never a panic or a NaN.
+struct Degenerate;
+
+#[ocp::ocp_system]
+impl Degenerate {
+    fn drift<S: ocp::Scalar>(&self, _q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [S::zero()]
+    }
+    fn anchor<S: ocp::Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn metric<S: ocp::Scalar>(&self, q: [S; 1]) -> [[S; 1]; 1] {
+        [[1.0 - q[0] * q[0]]]
+    }
+}
+
+#[test]
+fn a_metric_that_is_not_positive_definite_is_an_error() {
+    let q = Vector::from([0.5]);
+    assert!(Degenerate.control(&q, &Vector::from([1.0])).is_ok());
+    for bad in [1.0, 2.0, f64::NAN] {
+        let q = Vector::from([bad]);
+        let err = Degenerate.control(&q, &Vector::from([1.0])).unwrap_err();
+        assert!(
+            matches!(err, ModelError::MetricNotPositiveDefinite { pivot: 0, .. }),
+            "{err:?}"
+        );
+        let y = State::new(q, Vector::from([1.0]));
+        assert!(Degenerate.lagrangian_jet(&y, &State::zeros()).is_err());
+    }
+}
