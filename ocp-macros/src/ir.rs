@@ -103,6 +103,9 @@ pub struct Model {
     pub helpers: Vec<(ImplItemFn, Option<Ident>)>,
     /// Everything else of the impl block (constants, types), passed through.
     pub others: Vec<ImplItem>,
+    /// The roles declared, including those whose signature failed to parse (so that a
+    /// malformed `drift` is not also reported as missing).
+    pub declared: Vec<Role>,
 }
 
 /// The dimensions the validator established.

@@ -50,6 +50,7 @@ pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Opti
         symmetries: Vec::new(),
         helpers: Vec::new(),
         others: Vec::new(),
+        declared: Vec::new(),
     };
     for item in std::mem::take(&mut imp.items) {
         match item {
@@ -117,7 +118,8 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
         return;
     }
     let role = match (symmetry, named) {
-        (Some(s), Some(_)) => {
+        (Some(s), Some(role)) => {
+            model.declared.push(role);
             errors.error(
                 &s,
                 format!(
@@ -129,10 +131,14 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
         (Some(_), None) => Role::Symmetry,
         (None, Some(role)) => role,
         (None, None) => {
-            errors.error(&f.sig.ident, unknown_function_message(&name));
+            let (message, closest) = unknown_function(&name);
+            // A misspelt `drift` is one mistake, not also a missing `drift`.
+            model.declared.extend(closest);
+            errors.error(&f.sig.ident, message);
             return;
         }
     };
+    model.declared.push(role);
     let Some(parsed) = signature(f, role, errors) else {
         return;
     };
@@ -158,18 +164,24 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
     }
 }
 
-fn unknown_function_message(name: &str) -> String {
+fn unknown_function(name: &str) -> (String, Option<Role>) {
     let closest = Role::NAMED
         .iter()
-        .map(|(n, _)| (*n, edit_distance(name, n)))
-        .min_by_key(|(_, d)| *d)
-        .filter(|(n, d)| *d <= (n.len() / 3).max(2));
+        .map(|(n, r)| (*n, *r, edit_distance(name, n)))
+        .min_by_key(|(_, _, d)| *d)
+        .filter(|(n, _, d)| *d <= (n.len() / 3).max(2));
     let known = "`drift`, `anchor`, `metric`, `terminal`, `terminal_constraint`";
     match closest {
-        Some((n, _)) => format!("unknown model function `{name}`; did you mean `{n}`?"),
-        None => format!(
-            "unknown model function `{name}`; expected one of {known}, a `#[symmetry]` \
-             generator, or a function marked `#[helper]`"
+        Some((n, role, _)) => (
+            format!("unknown model function `{name}`; did you mean `{n}`?"),
+            Some(role),
+        ),
+        None => (
+            format!(
+                "unknown model function `{name}`; expected one of {known}, a `#[symmetry]` \
+                 generator, or a function marked `#[helper]`"
+            ),
+            None,
         ),
     }
 }

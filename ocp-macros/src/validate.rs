@@ -9,7 +9,7 @@ use crate::ir::{Dims, Model, ModelFn, Role, Shape, Spanned};
 pub fn model(model: &Model, errors: &mut Errors) -> Dims {
     let self_ty = &model.item.self_ty;
     for (role, present) in [(Role::Drift, &model.drift), (Role::Anchor, &model.anchor)] {
-        if present.is_none() {
+        if present.is_none() && !model.declared.contains(&role) {
             let name = if role == Role::Drift {
                 "drift"
             } else {

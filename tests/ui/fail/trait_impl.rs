@@ -1,0 +1,11 @@
+use ocp::prelude::*;
+
+pub struct Model;
+
+#[ocp_system]
+impl Clone for Model {
+    fn clone(&self) -> Self {
+        Model
+    }
+}
+fn main() {}
