@@ -49,5 +49,7 @@ pub mod models;
 pub mod prelude {
     pub use ocp_macros::ocp_system;
     pub use ocp_runtime::scheme::Scheme;
-    pub use ocp_runtime::{ModelError, Scalar, State, System, Vector};
+    pub use ocp_runtime::{
+        Final, Guess, ModelError, Problem, Scalar, Solution, SolveError, State, System, Vector,
+    };
 }

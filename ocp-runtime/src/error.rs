@@ -21,3 +21,51 @@ pub enum ModelError {
         col: usize,
     },
 }
+
+/// Why a solve failed. Every variant carries the data to act on; none is a panic.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    /// The problem is malformed (caught before any work).
+    #[error("invalid problem: {reason}")]
+    InvalidProblem {
+        /// What is wrong.
+        reason: String,
+    },
+    /// Newton's method did not reach the tolerance within the iteration limit.
+    #[error("Newton did not converge in {iterations} iterations (scaled residual {residual:e})")]
+    NotConverged {
+        /// Iterations performed.
+        iterations: usize,
+        /// Scaled residual norm of the last iterate.
+        residual: f64,
+        /// The last iterate, flat: `[q_0, λ_0, q_1, λ_1, …, q_N, λ_N, ν]`.
+        last_iterate: Vec<f64>,
+    },
+    /// The Jacobian of the discrete equations is singular (to working precision).
+    #[error("singular Jacobian at node {node} (iteration {iteration})")]
+    SingularJacobian {
+        /// Newton iteration (0-based).
+        iteration: usize,
+        /// Node whose equations have the failing pivot.
+        node: usize,
+    },
+    /// The residual is not finite (the iterate left the model's domain).
+    #[error("non-finite residual at node {node} (iteration {iteration})")]
+    NonFiniteResidual {
+        /// Newton iteration (0-based).
+        iteration: usize,
+        /// First node with a non-finite equation.
+        node: usize,
+    },
+    /// A model evaluation failed on the iterate, e.g. the metric `g(q)` is not positive
+    /// definite there.
+    #[error("model evaluation failed at node {node} (iteration {iteration}): {source}")]
+    Model {
+        /// Newton iteration (0-based).
+        iteration: usize,
+        /// Node at the start of the step where the model failed.
+        node: usize,
+        /// What the model reported.
+        source: ModelError,
+    },
+}

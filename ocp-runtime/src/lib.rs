@@ -6,16 +6,25 @@
 
 #![deny(missing_docs)]
 
+pub mod band;
+pub mod boundary;
 pub mod error;
 pub mod jet;
+pub mod newton;
+pub mod problem;
 pub mod scalar;
 pub mod scheme;
+pub mod solution;
 pub mod state;
 pub mod system;
 
-pub use error::ModelError;
+pub use boundary::{Condition, Final};
+pub use error::{ModelError, SolveError};
+pub use newton::Workspace;
+pub use problem::{Guess, IterationReport, NewtonOptions, Problem};
 pub use scalar::{IntoScalar, Scalar};
 pub use scheme::Scheme;
+pub use solution::Solution;
 pub use state::{Block, Matrix, State, Vector};
 pub use system::System;
 

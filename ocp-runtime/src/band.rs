@@ -1,0 +1,276 @@
+//! LU factorisation of banded matrices with partial pivoting (LAPACK's `dgbtrf` scheme).
+//!
+//! The discrete optimality system is block tridiagonal and indefinite (a Hamiltonian
+//! saddle-point system): elimination that pivots only inside diagonal blocks can break down
+//! on a nonsingular matrix. Pivoting across the whole band cannot, and costs
+//! `O(n · kl · (kl + ku))` time and `O(n · (2 kl + ku))` memory.
+//!
+//! Storage is by rows: row `i` keeps columns `i − kl ..= i + kl + ku` (the `kl` extra columns
+//! hold the fill that row interchanges bring in).
+
+/// A square banded matrix with `kl` sub- and `ku` super-diagonals, factorised in place.
+#[derive(Clone, Debug)]
+pub struct BandMatrix {
+    n: usize,
+    kl: usize,
+    ku: usize,
+    width: usize,
+    data: Vec<f64>,
+    /// Multipliers of the elimination: `kl` per column.
+    multipliers: Vec<f64>,
+    pivots: Vec<usize>,
+    factored: bool,
+}
+
+/// The factorisation met a zero pivot: the matrix is singular (to working precision).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SingularPivot {
+    /// Row (and column) of the failing pivot.
+    pub row: usize,
+}
+
+impl BandMatrix {
+    /// The zero `n × n` matrix with bandwidths `kl`, `ku` (allocates; nothing else does).
+    pub fn zeros(n: usize, kl: usize, ku: usize) -> Self {
+        let width = 2 * kl + ku + 1;
+        Self {
+            n,
+            kl,
+            ku,
+            width,
+            data: vec![0.0; n * width],
+            multipliers: vec![0.0; n * kl],
+            pivots: vec![0; n],
+            factored: false,
+        }
+    }
+
+    /// Order of the matrix.
+    pub fn size(&self) -> usize {
+        self.n
+    }
+
+    /// Sets every entry to zero (before assembling a new matrix).
+    pub fn clear(&mut self) {
+        self.data.fill(0.0);
+        self.factored = false;
+    }
+
+    #[inline]
+    fn index(&self, i: usize, j: usize) -> usize {
+        debug_assert!(j + self.kl >= i && j <= i + self.kl + self.ku);
+        i * self.width + (j + self.kl - i)
+    }
+
+    /// Whether `(i, j)` lies inside the band `i − kl ≤ j ≤ i + ku`.
+    pub fn in_band(&self, i: usize, j: usize) -> bool {
+        i < self.n && j < self.n && j + self.kl >= i && j <= i + self.ku
+    }
+
+    /// `A[i][j] += value`; `(i, j)` must lie inside the band.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, value: f64) {
+        debug_assert!(self.in_band(i, j), "({i}, {j}) outside the band");
+        let k = self.index(i, j);
+        self.data[k] += value;
+    }
+
+    /// `A[i][j]` of the (unfactored) matrix; zero outside the band.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        if self.in_band(i, j) {
+            self.data[self.index(i, j)]
+        } else {
+            0.0
+        }
+    }
+
+    /// `y = A x` (unfactored matrix).
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        for i in 0..self.n {
+            let lo = i.saturating_sub(self.kl);
+            let hi = (i + self.ku).min(self.n - 1);
+            y[i] = (lo..=hi).map(|j| self.data[self.index(i, j)] * x[j]).sum();
+        }
+    }
+
+    /// Factorises `P A = L U` in place. A pivot of magnitude at most `1e-14 · max |A|` (or
+    /// not finite) is reported as singular.
+    pub fn factor(&mut self) -> Result<(), SingularPivot> {
+        let (n, kl, ku) = (self.n, self.kl, self.ku);
+        let scale = self.data.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let tiny = 1e-14 * scale;
+        for j in 0..n {
+            let last_row = (j + kl).min(n - 1);
+            let last_col = (j + kl + ku).min(n - 1);
+            // Pivot: largest |A[i][j]| among rows j..=j+kl.
+            let mut p = j;
+            let mut best = self.data[self.index(j, j)].abs();
+            for i in j + 1..=last_row {
+                let v = self.data[self.index(i, j)].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            self.pivots[j] = p;
+            if !(best > tiny) || !best.is_finite() {
+                self.factored = false;
+                return Err(SingularPivot { row: j });
+            }
+            if p != j {
+                for c in j..=last_col {
+                    let (a, b) = (self.index(j, c), self.index(p, c));
+                    self.data.swap(a, b);
+                }
+            }
+            let pivot = self.data[self.index(j, j)];
+            for i in j + 1..=last_row {
+                let ij = self.index(i, j);
+                let l = self.data[ij] / pivot;
+                self.multipliers[j * kl + (i - j - 1)] = l;
+                self.data[ij] = 0.0;
+                if l != 0.0 {
+                    let (ri, rj) = (self.index(i, j + 1), self.index(j, j + 1));
+                    let len = last_col - j;
+                    for c in 0..len {
+                        self.data[ri + c] -= l * self.data[rj + c];
+                    }
+                }
+            }
+        }
+        self.factored = true;
+        Ok(())
+    }
+
+    /// Solves `A x = b` in place (`b` becomes `x`) with the factorisation.
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        assert!(self.factored, "solve_in_place before a successful factor");
+        let (n, kl, ku) = (self.n, self.kl, self.ku);
+        for j in 0..n {
+            let p = self.pivots[j];
+            if p != j {
+                b.swap(j, p);
+            }
+            let bj = b[j];
+            if bj != 0.0 {
+                for i in j + 1..=(j + kl).min(n - 1) {
+                    b[i] -= self.multipliers[j * kl + (i - j - 1)] * bj;
+                }
+            }
+        }
+        for i in (0..n).rev() {
+            let hi = (i + kl + ku).min(n - 1);
+            let mut s = b[i];
+            let base = self.index(i, i);
+            for c in i + 1..=hi {
+                s -= self.data[base + (c - i)] * b[c];
+            }
+            b[i] = s / self.data[base];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dense_solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
+        // Gaussian elimination with full-column partial pivoting, for reference.
+        let n = b.len();
+        let mut m: Vec<Vec<f64>> = a.to_vec();
+        let mut x = b.to_vec();
+        for j in 0..n {
+            let p = (j..n)
+                .max_by(|&r, &s| m[r][j].abs().total_cmp(&m[s][j].abs()))
+                .unwrap();
+            m.swap(j, p);
+            x.swap(j, p);
+            for i in j + 1..n {
+                let l = m[i][j] / m[j][j];
+                for c in j..n {
+                    m[i][c] -= l * m[j][c];
+                }
+                x[i] -= l * x[j];
+            }
+        }
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|c| m[i][c] * x[c]).sum();
+            x[i] = (x[i] - s) / m[i][i];
+        }
+        x
+    }
+
+    /// A block-tridiagonal saddle-point matrix whose diagonal blocks are all singular
+    /// (zero), yet nonsingular: block elimination without pivoting across blocks fails on
+    /// it, band LU with partial pivoting must not.
+    #[test]
+    fn nonsingular_matrix_with_singular_diagonal_blocks() {
+        let (blocks, bs) = (6, 2);
+        let n = blocks * bs;
+        let mut dense = vec![vec![0.0; n]; n];
+        let mut seed = 1u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for k in 0..blocks {
+            for i in 0..bs {
+                for j in 0..bs {
+                    if k + 1 < blocks {
+                        let v = rnd() + if i == j { 2.0 } else { 0.0 };
+                        dense[k * bs + i][(k + 1) * bs + j] = v;
+                        dense[(k + 1) * bs + j][k * bs + i] = v; // symmetric, indefinite
+                    }
+                }
+            }
+        }
+        let (kl, ku) = (2 * bs - 1, 2 * bs - 1);
+        let mut band = BandMatrix::zeros(n, kl, ku);
+        for i in 0..n {
+            for j in 0..n {
+                if dense[i][j] != 0.0 {
+                    assert!(band.in_band(i, j));
+                    band.add(i, j, dense[i][j]);
+                }
+            }
+        }
+        for k in 0..blocks {
+            assert!(band.get(k * bs, k * bs) == 0.0 && band.get(k * bs + 1, k * bs + 1) == 0.0);
+        }
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let want = dense_solve(&dense, &b);
+        let mut ax = vec![0.0; n];
+        band.mul_vec(&want, &mut ax);
+        let mut x = b.clone();
+        band.factor().expect("nonsingular");
+        band.solve_in_place(&mut x);
+        for i in 0..n {
+            assert!(
+                (x[i] - want[i]).abs() < 1e-12 * (1.0 + want[i].abs()),
+                "{i}"
+            );
+            assert!((ax[i] - b[i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn singular_matrix_is_reported() {
+        let mut band = BandMatrix::zeros(4, 1, 1);
+        for i in 0..4 {
+            band.add(i, i, 1.0);
+        }
+        band.add(2, 1, 0.0);
+        let mut b2 = BandMatrix::zeros(4, 1, 1);
+        // Rows 1 and 2 equal: [0 1 1 0].
+        b2.add(0, 0, 1.0);
+        b2.add(1, 1, 1.0);
+        b2.add(1, 2, 1.0);
+        b2.add(2, 1, 1.0);
+        b2.add(2, 2, 1.0);
+        b2.add(3, 3, 1.0);
+        assert!(band.factor().is_ok());
+        assert_eq!(b2.factor(), Err(SingularPivot { row: 2 }));
+    }
+}

@@ -1,0 +1,492 @@
+//! Newton's method on the full discretisation.
+//!
+//! Unknowns `x = (y_0, …, y_N, ν)`; equations, in this order (so that the Jacobian is banded
+//! with `kl = 4d − 1 + k`, `ku = 4d − 1`):
+//!
+//! ```text
+//! rows 0 .. 2d            q_0 − q0 = 0,  p⁻_{λ,0} + v0 = 0                       (y_0, y_1)
+//! rows 2dk .. 2d(k+1)     D2 L_d(y_{k−1}, y_k) + D1 L_d(y_k, y_{k+1}) = 0        (y_{k−1}, y_k, y_{k+1})
+//! rows 2dN .. 2d(N+1)+k   final conditions (boundary module)                    (y_{N−1}, y_N, ν)
+//! ```
+//!
+//! Each step's discrete Lagrangian jet is computed once per iteration and shared by the two
+//! nodes it touches. The Newton step is damped by backtracking on `‖F‖₂`.
+
+use crate::band::BandMatrix;
+use crate::boundary::{Condition, Final};
+use crate::error::SolveError;
+use crate::jet::TerminalJet;
+use crate::problem::{IterationReport, Problem};
+use crate::scheme::{self, StepJet};
+use crate::state::{Block, Matrix, State, Vector};
+use crate::system::System;
+
+/// Everything a solve needs, allocated once for a grid of `N` steps and `k` terminal
+/// multipliers; [`Problem::solve_in`] reuses it without allocating per node.
+pub struct Workspace<const D: usize> {
+    steps: usize,
+    pub(crate) x: Vec<State<D>>,
+    pub(crate) nu: Vec<f64>,
+    trial_x: Vec<State<D>>,
+    trial_nu: Vec<f64>,
+    residual: Vec<f64>,
+    trial_residual: Vec<f64>,
+    delta: Vec<f64>,
+    jets: Vec<StepJet<D>>,
+    band: BandMatrix,
+    psi: Vec<f64>,
+    psi_grad: Vec<[Vector<D>; 2]>,
+    pub(crate) history: Vec<f64>,
+}
+
+impl<const D: usize> Workspace<D> {
+    /// A workspace for `steps` intervals and `multipliers` terminal multipliers.
+    pub fn new(steps: usize, multipliers: usize) -> Self {
+        let n = 2 * D * (steps + 1) + multipliers;
+        let zero_jet = StepJet {
+            value: 0.0,
+            d1: State::zeros(),
+            d2: State::zeros(),
+            jac: [[Block::zeros(); 2]; 2],
+        };
+        Self {
+            steps,
+            x: vec![State::zeros(); steps + 1],
+            nu: vec![0.0; multipliers],
+            trial_x: vec![State::zeros(); steps + 1],
+            trial_nu: vec![0.0; multipliers],
+            residual: vec![0.0; n],
+            trial_residual: vec![0.0; n],
+            delta: vec![0.0; n],
+            jets: vec![zero_jet; steps],
+            band: BandMatrix::zeros(n, 4 * D - 1 + multipliers, 4 * D - 1 + multipliers),
+            psi: vec![0.0; multipliers],
+            psi_grad: vec![[Vector::zeros(); 2]; multipliers],
+            history: Vec::with_capacity(128),
+        }
+    }
+
+    /// Grid intervals `N` the workspace was made for.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Terminal multipliers `k` the workspace was made for.
+    pub fn multipliers(&self) -> usize {
+        self.nu.len()
+    }
+
+    /// Order of the Newton system, `2d(N + 1) + k`.
+    pub fn unknowns(&self) -> usize {
+        self.residual.len()
+    }
+
+    /// The current iterate `y_0 … y_N`.
+    pub fn states(&self) -> &[State<D>] {
+        &self.x
+    }
+
+    /// The current terminal multipliers.
+    pub fn nu(&self) -> &[f64] {
+        &self.nu
+    }
+
+    fn flat_iterate(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.unknowns());
+        for y in &self.x {
+            out.extend_from_slice(y.q.as_slice());
+            out.extend_from_slice(y.lam.as_slice());
+        }
+        out.extend_from_slice(&self.nu);
+        out
+    }
+}
+
+/// Where an evaluation failed, before the iteration number is attached.
+enum Failure {
+    Model(usize, crate::error::ModelError),
+    NonFinite(usize),
+}
+
+impl Failure {
+    fn at(self, iteration: usize) -> SolveError {
+        match self {
+            Failure::Model(node, source) => SolveError::Model {
+                iteration,
+                node,
+                source,
+            },
+            Failure::NonFinite(node) => SolveError::NonFiniteResidual { iteration, node },
+        }
+    }
+}
+
+/// `max |x|` over a slice.
+fn amax(x: &[f64]) -> f64 {
+    x.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+}
+
+fn norm2(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+fn scale_of<const D: usize>(x: &[State<D>]) -> f64 {
+    1.0 + x.iter().fold(0.0_f64, |m, y| m.max(y.amax()))
+}
+
+/// Runs Newton from the workspace's iterate; returns the number of iterations.
+pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &mut Problem<'_, S, D, M>,
+    ws: &mut Workspace<D>,
+) -> Result<usize, SolveError> {
+    let opts = problem.options;
+    ws.history.clear();
+    let mut iteration = 0;
+    loop {
+        // F and the step jets at the current iterate.
+        let Workspace {
+            x,
+            nu,
+            residual,
+            jets,
+            psi,
+            psi_grad,
+            ..
+        } = ws;
+        evaluate(problem, x, nu, residual, Some(jets), psi, psi_grad)
+            .map_err(|f| f.at(iteration))?;
+        let scale = scale_of(&ws.x);
+        let res = amax(&ws.residual) / scale;
+        ws.history.push(res);
+        if res <= opts.tolerance {
+            return Ok(iteration);
+        }
+        if iteration >= opts.max_iterations {
+            return Err(SolveError::NotConverged {
+                iterations: iteration,
+                residual: res,
+                last_iterate: ws.flat_iterate(),
+            });
+        }
+
+        // J Δ = −F.
+        assemble(problem, ws);
+        if let Err(p) = ws.band.factor() {
+            return Err(SolveError::SingularJacobian {
+                iteration,
+                node: (p.row / (2 * D)).min(problem.steps),
+            });
+        }
+        for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
+            *d = -r;
+        }
+        ws.band.solve_in_place(&mut ws.delta);
+        let step_norm = amax(&ws.delta);
+        if !step_norm.is_finite() {
+            return Err(SolveError::SingularJacobian { iteration, node: 0 });
+        }
+
+        // Backtracking on ‖F‖₂.
+        let f0 = norm2(&ws.residual);
+        let mut alpha = 1.0;
+        loop {
+            let Workspace {
+                x,
+                nu,
+                trial_x,
+                trial_nu,
+                trial_residual,
+                delta,
+                psi,
+                psi_grad,
+                ..
+            } = ws;
+            for (k, (t, y)) in trial_x.iter_mut().zip(x.iter()).enumerate() {
+                let dy = State::<D>::from_slice(&delta[2 * D * k..2 * D * (k + 1)]);
+                *t = *y + alpha * dy;
+            }
+            let off = 2 * D * (problem.steps + 1);
+            for (j, (t, v)) in trial_nu.iter_mut().zip(nu.iter()).enumerate() {
+                *t = v + alpha * delta[off + j];
+            }
+            let ok = evaluate(
+                problem,
+                trial_x,
+                trial_nu,
+                trial_residual,
+                None,
+                psi,
+                psi_grad,
+            )
+            .is_ok();
+            let f1 = if ok {
+                norm2(trial_residual)
+            } else {
+                f64::INFINITY
+            };
+            if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= opts.min_step {
+                if !f1.is_finite() {
+                    // Even the smallest step leaves the model's domain.
+                    let Workspace {
+                        trial_x,
+                        trial_nu,
+                        trial_residual,
+                        psi,
+                        psi_grad,
+                        ..
+                    } = ws;
+                    evaluate(
+                        problem,
+                        trial_x,
+                        trial_nu,
+                        trial_residual,
+                        None,
+                        psi,
+                        psi_grad,
+                    )
+                    .map_err(|f| f.at(iteration))?;
+                    return Err(SolveError::NonFiniteResidual { iteration, node: 0 });
+                }
+                break;
+            }
+            alpha *= 0.5;
+        }
+        std::mem::swap(&mut ws.x, &mut ws.trial_x);
+        std::mem::swap(&mut ws.nu, &mut ws.trial_nu);
+        if let Some(obs) = problem.observer.as_mut() {
+            obs(&IterationReport {
+                iteration,
+                residual: res,
+                step_length: alpha,
+                step_norm,
+            });
+        }
+        iteration += 1;
+    }
+}
+
+/// `p⁺_N` with the final velocity `v_N = −p⁺_{λ,N}`.
+fn final_velocity<const D: usize>(p_plus: &State<D>) -> Vector<D> {
+    -p_plus.lam
+}
+
+/// Evaluates F at `(x, ν)`; with `jets`, also stores every step's jet for the Jacobian.
+#[allow(clippy::too_many_arguments)]
+fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    x: &[State<D>],
+    nu: &[f64],
+    out: &mut [f64],
+    mut jets: Option<&mut Vec<StepJet<D>>>,
+    psi: &mut [f64],
+    psi_grad: &mut [[Vector<D>; 2]],
+) -> Result<(), Failure> {
+    let sys = problem.model;
+    let (scheme_, h, n) = (problem.scheme, problem.step(), problem.steps);
+    let d2 = 2 * D;
+    // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2.
+    let mut prev_d2 = State::zeros();
+    for k in 0..n {
+        let (d1, d2_) = match jets.as_deref_mut() {
+            Some(jets) => {
+                let jet = scheme::step_jet(sys, scheme_, h, &x[k], &x[k + 1])
+                    .map_err(|e| Failure::Model(k, e))?;
+                jets[k] = jet;
+                (jet.d1, jet.d2)
+            }
+            None => scheme::slot_derivatives(sys, scheme_, h, &x[k], &x[k + 1])
+                .map_err(|e| Failure::Model(k, e))?,
+        };
+        if k == 0 {
+            // q_0 − q0, p⁻_{λ,0} + v0 (p⁻ = −D1).
+            let r = State::new(x[0].q - problem.q0, -d1.lam + problem.v0);
+            r.write_to(&mut out[0..d2]);
+        } else {
+            (prev_d2 + d1).write_to(&mut out[d2 * k..d2 * (k + 1)]);
+        }
+        prev_d2 = d2_;
+    }
+    // Final conditions with p⁺_N = prev_d2.
+    let y = &x[n];
+    let p_plus = prev_d2;
+    let v = final_velocity(&p_plus);
+    let phi = sys.terminal_jet(&y.q, &v);
+    let rows = &mut out[d2 * n..];
+    match problem.fin {
+        Final::Components { q, v: vc } => {
+            for i in 0..D {
+                rows[i] = match q[i] {
+                    Condition::Fixed(target) => y.q[i] - target,
+                    Condition::Free => p_plus.q[i] + phi.grad[0][i],
+                };
+                rows[D + i] = match vc[i] {
+                    Condition::Fixed(target) => v[i] - target,
+                    Condition::Free => y.lam[i] + phi.grad[1][i],
+                };
+            }
+        }
+        Final::Manifold => {
+            sys.terminal_constraint_jet(&y.q, &v, nu, psi, psi_grad);
+            for i in 0..D {
+                let (mut tq, mut tv) = (0.0, 0.0);
+                for j in 0..nu.len() {
+                    tq += psi_grad[j][0][i] * nu[j];
+                    tv += psi_grad[j][1][i] * nu[j];
+                }
+                rows[i] = p_plus.q[i] + phi.grad[0][i] + tq;
+                rows[D + i] = y.lam[i] + phi.grad[1][i] + tv;
+            }
+            rows[d2..d2 + nu.len()].copy_from_slice(psi);
+        }
+    }
+    if let Some(bad) = out.iter().position(|r| !r.is_finite()) {
+        return Err(Failure::NonFinite((bad / d2).min(n)));
+    }
+    Ok(())
+}
+
+/// Adds the `2d × 2d` block `b` at (row, col).
+fn add_block<const D: usize>(band: &mut BandMatrix, row: usize, col: usize, b: &Block<D>) {
+    for r in 0..2 {
+        for c in 0..2 {
+            add_matrix(band, row + r * D, col + c * D, &b.0[r][c]);
+        }
+    }
+}
+
+fn add_matrix<const D: usize>(band: &mut BandMatrix, row: usize, col: usize, m: &Matrix<D>) {
+    for i in 0..D {
+        for j in 0..D {
+            let v = m[(i, j)];
+            if v != 0.0 {
+                band.add(row + i, col + j, v);
+            }
+        }
+    }
+}
+
+/// A `d × 2d` Jacobian row block `[∂/∂q-part, ∂/∂λ-part]` of a `y`.
+type RowBlock<const D: usize> = [Matrix<D>; 2];
+
+fn row_mul<const D: usize>(m: &Matrix<D>, r: &RowBlock<D>) -> RowBlock<D> {
+    [m * r[0], m * r[1]]
+}
+
+fn row_add<const D: usize>(a: RowBlock<D>, b: RowBlock<D>) -> RowBlock<D> {
+    [a[0] + b[0], a[1] + b[1]]
+}
+
+/// Assembles the Jacobian from the stored step jets.
+fn assemble<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    ws: &mut Workspace<D>,
+) {
+    let sys = problem.model;
+    let n = problem.steps;
+    let d2 = 2 * D;
+    let band = &mut ws.band;
+    let jets = &ws.jets;
+    band.clear();
+
+    // Initial rows.
+    for i in 0..D {
+        band.add(i, i, 1.0);
+    }
+    // p⁻_{λ,0} = −D1_λ: rows D.., λ-row blocks of −jac[0][b].
+    for (b, col) in [(0, 0), (1, d2)] {
+        let blk = &jets[0].jac[0][b].0[1];
+        add_matrix(band, D, col, &(-blk[0]));
+        add_matrix(band, D, col + D, &(-blk[1]));
+    }
+    // DEL rows.
+    for k in 1..n {
+        let (before, after) = (&jets[k - 1], &jets[k]);
+        let row = d2 * k;
+        add_block(band, row, d2 * (k - 1), &before.jac[1][0]);
+        add_block(band, row, d2 * k, &(before.jac[1][1] + after.jac[0][0]));
+        add_block(band, row, d2 * (k + 1), &after.jac[0][1]);
+    }
+
+    // Final rows: derivatives with respect to y_{N−1} (b = 0) and y_N (b = 1).
+    let last = &jets[n - 1];
+    let y = &ws.x[n];
+    let v = final_velocity(&last.d2);
+    let phi: TerminalJet<D> = sys.terminal_jet(&y.q, &v);
+    let z = Matrix::<D>::zeros();
+    let id = Matrix::<D>::identity();
+    let dq: [RowBlock<D>; 2] = [[z, z], [id, z]];
+    let dv: [RowBlock<D>; 2] = [0, 1].map(|b| {
+        let blk = &last.jac[1][b].0[1];
+        [-blk[0], -blk[1]]
+    });
+    let dpq: [RowBlock<D>; 2] = [0, 1].map(|b| last.jac[1][b].0[0]);
+    let dlam: [RowBlock<D>; 2] = [[z, z], [z, id]];
+    let mut hess = phi.hess;
+    let multipliers = ws.nu.len();
+    if let Final::Manifold = problem.fin {
+        let p = sys.terminal_constraint_jet(&y.q, &v, &ws.nu, &mut ws.psi, &mut ws.psi_grad);
+        for r in 0..2 {
+            for c in 0..2 {
+                hess[r][c] += p[r][c];
+            }
+        }
+    }
+    // ∂(∇_q φ̃)/∂y_b and ∂(∇_q̇ φ̃)/∂y_b, φ̃ = φ + νᵀψ.
+    let dgq: [RowBlock<D>; 2] =
+        [0, 1].map(|b| row_add(row_mul(&hess[0][0], &dq[b]), row_mul(&hess[0][1], &dv[b])));
+    let dgv: [RowBlock<D>; 2] =
+        [0, 1].map(|b| row_add(row_mul(&hess[1][0], &dq[b]), row_mul(&hess[1][1], &dv[b])));
+    let free_q: [RowBlock<D>; 2] = [0, 1].map(|b| row_add(dpq[b], dgq[b]));
+    let free_v: [RowBlock<D>; 2] = [0, 1].map(|b| row_add(dlam[b], dgv[b]));
+    let (q_free, v_free) = match problem.fin {
+        Final::Components { q, v } => (
+            q.map(|c| c == Condition::Free),
+            v.map(|c| c == Condition::Free),
+        ),
+        Final::Manifold => ([true; D], [true; D]),
+    };
+    let row0 = d2 * n;
+    for b in 0..2 {
+        let col = d2 * (n - 1 + b);
+        for i in 0..D {
+            let (qrow, vrow) = (
+                if q_free[i] { &free_q[b] } else { &dq[b] },
+                if v_free[i] { &free_v[b] } else { &dv[b] },
+            );
+            for part in 0..2 {
+                for j in 0..D {
+                    let (a, c) = (qrow[part][(i, j)], vrow[part][(i, j)]);
+                    if a != 0.0 {
+                        band.add(row0 + i, col + part * D + j, a);
+                    }
+                    if c != 0.0 {
+                        band.add(row0 + D + i, col + part * D + j, c);
+                    }
+                }
+            }
+        }
+    }
+    if multipliers > 0 {
+        let nu_col = d2 * (n + 1);
+        for j in 0..multipliers {
+            let g = ws.psi_grad[j];
+            for i in 0..D {
+                // ∂/∂ν_j of the transversality rows.
+                band.add(row0 + i, nu_col + j, g[0][i]);
+                band.add(row0 + D + i, nu_col + j, g[1][i]);
+            }
+            // ψ_j rows: ∇_q ψ_j · ∂q/∂y_b + ∇_q̇ ψ_j · ∂v/∂y_b.
+            for b in 0..2 {
+                let col = d2 * (n - 1 + b);
+                for part in 0..2 {
+                    let row = g[0].transpose() * dq[b][part] + g[1].transpose() * dv[b][part];
+                    for c in 0..D {
+                        if row[c] != 0.0 {
+                            band.add(row0 + d2 + j, col + part * D + c, row[c]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
