@@ -113,7 +113,7 @@ impl BandMatrix {
                 }
             }
             self.pivots[j] = p;
-            if !(best > tiny) || !best.is_finite() {
+            if !best.is_finite() || best <= tiny {
                 self.factored = false;
                 return Err(SingularPivot { row: j });
             }
