@@ -248,3 +248,79 @@ impl CoupledPendulums {
         (q[0] - 1.0).powi(2) + q[1].cos() * v[2] + 0.5 * (v[0] * v[1]).exp()
     }
 }
+
+/// The low-thrust transfer of MATH.md §7 between circular orbits (μ = 1): from `r = 1` to
+/// `r = r_target`, over a horizon of `revolutions` times the period of the Hohmann ellipse
+/// (`revolutions = 0.5` is the Hohmann transfer time), with the final angle free.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrbitTransfer {
+    /// Radius of the target orbit `r_T`.
+    pub r_target: f64,
+    /// The horizon in periods of the transfer ellipse, `d` in `T = d · 2π ((1 + r_T)/2)^{3/2}`.
+    pub revolutions: f64,
+}
+
+impl OrbitTransfer {
+    /// `T = d · 2π ((1 + r_T)/2)^{3/2}`.
+    pub fn horizon(&self) -> f64 {
+        self.revolutions * 2.0 * core::f64::consts::PI * ((1.0 + self.r_target) / 2.0).powf(1.5)
+    }
+
+    /// The polar model.
+    pub fn polar_model(&self) -> OrbitPolar {
+        OrbitPolar { mu: 1.0 }
+    }
+
+    /// The Cartesian model with the target orbit as its terminal manifold.
+    pub fn cartesian_model(&self) -> OrbitCartesian {
+        OrbitCartesian {
+            mu: 1.0,
+            r_target: self.r_target,
+        }
+    }
+
+    /// Polar problem: `r(0) = 1, φ(0) = 0, ṙ(0) = 0, φ̇(0) = 1`; `r(T) = r_T`, `ṙ(T) = 0`,
+    /// `φ̇(T) = r_T^{−3/2}`, `φ(T)` free.
+    pub fn polar_problem<'a>(
+        &self,
+        model: &'a OrbitPolar,
+        steps: usize,
+    ) -> Problem<'a, OrbitPolar, 2, 1> {
+        let rt = self.r_target;
+        Problem::new(model, self.horizon(), steps)
+            .initial([1.0, 0.0], [0.0, 1.0])
+            .final_conditions(Final::fixed([rt, 0.0], [0.0, rt.powf(-1.5)]).free_q(1))
+    }
+
+    /// Cartesian problem: `q(0) = (1, 0)`, `q̇(0) = (0, 1)`, final state on the target orbit
+    /// at any angle (the model's terminal manifold), started from a spiral guess.
+    pub fn cartesian_problem<'a>(
+        &self,
+        model: &'a OrbitCartesian,
+        steps: usize,
+    ) -> Problem<'a, OrbitCartesian, 2, 1> {
+        Problem::new(model, self.horizon(), steps)
+            .initial([1.0, 0.0], [0.0, 1.0])
+            .final_conditions(Final::manifold())
+            .initial_guess(Guess::States(self.spiral_guess(steps)))
+    }
+
+    /// A spiral from the initial to the target orbit: `r` by cubic Hermite interpolation (zero
+    /// radial velocity at both ends), the angle at the mean of the two angular rates, `λ = 0`.
+    pub fn spiral_guess(&self, steps: usize) -> Vec<State<2>> {
+        let rt = self.r_target;
+        let rate_end = rt.powf(-1.5);
+        (0..=steps)
+            .map(|k| {
+                let s = k as f64 / steps as f64;
+                let r = 1.0 + (rt - 1.0) * s * s * (3.0 - 2.0 * s);
+                // φ̇ interpolated linearly between 1 and r_T^{−3/2}.
+                let phi = self.horizon() * (s + 0.5 * (rate_end - 1.0) * s * s);
+                State::new(
+                    Vector::from([r * phi.cos(), r * phi.sin()]),
+                    Vector::zeros(),
+                )
+            })
+            .collect()
+    }
+}

@@ -54,7 +54,8 @@ pub enum SolveError {
     NonFiniteResidual {
         /// Newton iteration (0-based).
         iteration: usize,
-        /// First node with a non-finite equation.
+        /// First node `k` of the first step `(y_k, y_{k+1})` whose discrete Lagrangian is not
+        /// finite (`N` if only the final conditions are).
         node: usize,
     },
     /// A model evaluation failed on the iterate, e.g. the metric `g(q)` is not positive

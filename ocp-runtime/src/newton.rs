@@ -297,6 +297,9 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
             None => scheme::slot_derivatives(sys, scheme_, h, &x[k], &x[k + 1])
                 .map_err(|e| Failure::Model(k, e))?,
         };
+        if !(d1.is_finite() && d2_.is_finite()) {
+            return Err(Failure::NonFinite(k));
+        }
         if k == 0 {
             // q_0 − q0, p⁻_{λ,0} + v0 (p⁻ = −D1).
             let r = State::new(x[0].q - problem.q0, -d1.lam + problem.v0);
@@ -339,8 +342,8 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
             rows[d2..d2 + nu.len()].copy_from_slice(psi);
         }
     }
-    if let Some(bad) = out.iter().position(|r| !r.is_finite()) {
-        return Err(Failure::NonFinite((bad / d2).min(n)));
+    if !rows.iter().all(|r| r.is_finite()) {
+        return Err(Failure::NonFinite(n));
     }
     Ok(())
 }
