@@ -283,8 +283,8 @@ fn rk4<S: System<D, M>, const D: usize, const M: usize>(
         let (k2y, k2v) = f(&(y + (0.5 * h) * k1y), &(yd + (0.5 * h) * k1v));
         let (k3y, k3v) = f(&(y + (0.5 * h) * k2y), &(yd + (0.5 * h) * k2v));
         let (k4y, k4v) = f(&(y + h * k3y), &(yd + h * k3v));
-        y = y + (h / 6.0) * (k1y + 2.0 * k2y + 2.0 * k3y + k4y);
-        yd = yd + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        y += (h / 6.0) * (k1y + 2.0 * k2y + 2.0 * k3y + k4y);
+        yd += (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
         if s % every == 0 {
             out.push(y);
         }

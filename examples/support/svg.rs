@@ -3,12 +3,15 @@
 
 use std::fmt::Write;
 
+/// A named, coloured polyline in data coordinates.
+pub type Series = (String, &'static str, Vec<(f64, f64)>);
+
 /// One panel: a set of polylines in data coordinates.
 pub struct Panel {
     pub title: String,
     pub x_label: String,
     pub y_label: String,
-    pub series: Vec<(String, &'static str, Vec<(f64, f64)>)>,
+    pub series: Vec<Series>,
     /// Same scale on both axes (for trajectories in the plane).
     pub equal_axes: bool,
 }
@@ -31,10 +34,10 @@ fn bounds(panel: &Panel) -> (f64, f64, f64, f64) {
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    if !(x1 > x0) {
+    if x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
         (x0, x1) = (x0 - 1.0, x0 + 1.0);
     }
-    if !(y1 > y0) {
+    if y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
         (y0, y1) = (y0 - 1.0, y0 + 1.0);
     }
     if panel.equal_axes {
