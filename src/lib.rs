@@ -53,3 +53,8 @@ pub mod prelude {
         Final, Guess, ModelError, Problem, Scalar, Solution, SolveError, State, System, Vector,
     };
 }
+
+/// The README's code blocks, compiled and run as doctests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
