@@ -93,6 +93,13 @@ impl BandMatrix {
         }
     }
 
+    /// Rows `a < b` of the storage, both mutable.
+    fn two_rows(&mut self, a: usize, b: usize) -> (&mut [f64], &mut [f64]) {
+        let w = self.width;
+        let (head, tail) = self.data.split_at_mut(b * w);
+        (&mut head[a * w..(a + 1) * w], &mut tail[..w])
+    }
+
     /// Factorises `P A = L U` in place. A pivot of magnitude at most `1e-14 · max |A|` (or
     /// not finite) is reported as singular.
     pub fn factor(&mut self) -> Result<(), SingularPivot> {
@@ -102,7 +109,8 @@ impl BandMatrix {
         for j in 0..n {
             let last_row = (j + kl).min(n - 1);
             let last_col = (j + kl + ku).min(n - 1);
-            // Pivot: largest |A[i][j]| among rows j..=j+kl.
+            // Pivot: largest |A[i][j]| among rows j..=j+kl (column j sits at offset
+            // j + kl − i of row i).
             let mut p = j;
             let mut best = self.data[self.index(j, j)].abs();
             for i in j + 1..=last_row {
@@ -117,25 +125,25 @@ impl BandMatrix {
                 self.factored = false;
                 return Err(SingularPivot { row: j });
             }
+            let len = last_col - j + 1; // columns j..=last_col
             if p != j {
-                for c in j..=last_col {
-                    let (a, b) = (self.index(j, c), self.index(p, c));
-                    self.data.swap(a, b);
-                }
+                let (row_j, row_p) = self.two_rows(j, p);
+                let off_p = j + kl - p;
+                row_j[kl..kl + len].swap_with_slice(&mut row_p[off_p..off_p + len]);
             }
-            let pivot = self.data[self.index(j, j)];
             for i in j + 1..=last_row {
-                let ij = self.index(i, j);
-                let l = self.data[ij] / pivot;
-                self.multipliers[j * kl + (i - j - 1)] = l;
-                self.data[ij] = 0.0;
+                let (row_j, row_i) = self.two_rows(j, i);
+                let off_i = j + kl - i;
+                let l = row_i[off_i] / row_j[kl];
+                row_i[off_i] = 0.0;
                 if l != 0.0 {
-                    let (ri, rj) = (self.index(i, j + 1), self.index(j, j + 1));
-                    let len = last_col - j;
-                    for c in 0..len {
-                        self.data[ri + c] -= l * self.data[rj + c];
+                    let src = &row_j[kl + 1..kl + len];
+                    let dst = &mut row_i[off_i + 1..off_i + len];
+                    for (d, s) in dst.iter_mut().zip(src) {
+                        *d -= l * s;
                     }
                 }
+                self.multipliers[j * kl + (i - j - 1)] = l;
             }
         }
         self.factored = true;
@@ -160,12 +168,9 @@ impl BandMatrix {
         }
         for i in (0..n).rev() {
             let hi = (i + kl + ku).min(n - 1);
-            let mut s = b[i];
-            let base = self.index(i, i);
-            for c in i + 1..=hi {
-                s -= self.data[base + (c - i)] * b[c];
-            }
-            b[i] = s / self.data[base];
+            let row = &self.data[i * self.width + kl..i * self.width + kl + (hi - i) + 1];
+            let s: f64 = row[1..].iter().zip(&b[i + 1..=hi]).map(|(a, x)| a * x).sum();
+            b[i] = (b[i] - s) / row[0];
         }
     }
 }

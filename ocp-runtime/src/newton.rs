@@ -141,20 +141,16 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
 ) -> Result<usize, SolveError> {
     let opts = problem.options;
     ws.history.clear();
+    // F at the start; afterwards F at each accepted trial point comes from the line search,
+    // so the step jets (for J) are only computed when another step is needed.
+    {
+        let Workspace {
+            x, nu, residual, psi, psi_grad, ..
+        } = ws;
+        evaluate(problem, x, nu, residual, None, psi, psi_grad).map_err(|f| f.at(0))?;
+    }
     let mut iteration = 0;
     loop {
-        // F and the step jets at the current iterate.
-        let Workspace {
-            x,
-            nu,
-            residual,
-            jets,
-            psi,
-            psi_grad,
-            ..
-        } = ws;
-        evaluate(problem, x, nu, residual, Some(jets), psi, psi_grad)
-            .map_err(|f| f.at(iteration))?;
         let scale = scale_of(&ws.x);
         let res = amax(&ws.residual) / scale;
         ws.history.push(res);
@@ -168,6 +164,11 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
                 last_iterate: ws.flat_iterate(),
             });
         }
+        let Workspace {
+            x, nu, residual, jets, psi, psi_grad, ..
+        } = ws;
+        evaluate(problem, x, nu, residual, Some(jets), psi, psi_grad)
+            .map_err(|f| f.at(iteration))?;
 
         // J Δ = −F.
         assemble(problem, ws);
@@ -253,6 +254,7 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
         }
         std::mem::swap(&mut ws.x, &mut ws.trial_x);
         std::mem::swap(&mut ws.nu, &mut ws.trial_nu);
+        std::mem::swap(&mut ws.residual, &mut ws.trial_residual);
         if let Some(obs) = problem.observer.as_mut() {
             obs(&IterationReport {
                 iteration,

@@ -182,23 +182,17 @@ pub fn step_jet<S: System<D, M>, const D: usize, const M: usize>(
         let lw = State::new(g[2], g[3]);
         out.d1 += hw * (alpha[0] * ly + beta[0] * lw);
         out.d2 += hw * (alpha[1] * ly + beta[1] * lw);
-        for a in 0..2 {
-            for b in 0..2 {
-                let (aa, ab, ba, bb) = (
-                    hw * alpha[a] * alpha[b],
-                    hw * alpha[a] * beta[b],
-                    hw * beta[a] * alpha[b],
-                    hw * beta[a] * beta[b],
-                );
-                let blk = &mut out.jac[a][b].0;
-                for r in 0..2 {
-                    for s in 0..2 {
-                        blk[r][s] += hs[r][s] * aa
-                            + hs[r][2 + s] * ab
-                            + hs[2 + r][s] * ba
-                            + hs[2 + r][2 + s] * bb;
-                    }
-                }
+        // jac[a][b] += hw (α_a T_b + β_a U_b) with T_b = L_yy α_b + L_yẏ β_b and
+        // U_b = L_ẏy α_b + L_ẏẏ β_b: 16 block operations instead of 64.
+        let quadrant = |r0: usize, c0: usize| {
+            Block([[hs[r0][c0], hs[r0][c0 + 1]], [hs[r0 + 1][c0], hs[r0 + 1][c0 + 1]]])
+        };
+        let (lyy, lyw, lwy, lww) = (quadrant(0, 0), quadrant(0, 2), quadrant(2, 0), quadrant(2, 2));
+        for b in 0..2 {
+            let t = Block::combine(alpha[b], &lyy, beta[b], &lyw);
+            let u = Block::combine(alpha[b], &lwy, beta[b], &lww);
+            for a in 0..2 {
+                out.jac[a][b] += Block::combine(hw * alpha[a], &t, hw * beta[a], &u);
             }
         }
     }

@@ -123,6 +123,23 @@ impl<const D: usize> Block<D> {
         )
     }
 
+    /// `x A + y B`, skipping a term whose coefficient is zero.
+    #[inline]
+    pub fn combine(x: f64, a: &Self, y: f64, b: &Self) -> Self {
+        let mut out = Self::zeros();
+        for r in 0..2 {
+            for c in 0..2 {
+                out.0[r][c] = match (x == 0.0, y == 0.0) {
+                    (true, true) => Matrix::zeros(),
+                    (false, true) => a.0[r][c] * x,
+                    (true, false) => b.0[r][c] * y,
+                    (false, false) => a.0[r][c] * x + b.0[r][c] * y,
+                };
+            }
+        }
+        out
+    }
+
     /// `Aᵀ`.
     pub fn transpose(&self) -> Self {
         let b = &self.0;
