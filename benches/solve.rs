@@ -28,7 +28,10 @@ fn median(reps: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn main() {
-    let transfer = OrbitTransfer { r_target: 2.0, revolutions: 0.5 };
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
     let model = transfer.polar_model();
     let h = transfer.horizon() / 1000.0;
 
@@ -37,38 +40,81 @@ fn main() {
     let nodes: Vec<State<2>> = (0..=1000)
         .map(|k| {
             let t = k as f64 * h;
-            State::new(Vector::from([1.0 + 0.1 * t, t]), Vector::from([0.01 * t, 0.05 - 0.01 * t]))
+            State::new(
+                Vector::from([1.0 + 0.1 * t, t]),
+                Vector::from([0.01 * t, 0.05 - 0.01 * t]),
+            )
         })
         .collect();
-    let flat: Vec<[f64; 4]> = nodes.iter().map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]]).collect();
+    let flat: Vec<[f64; 4]> = nodes
+        .iter()
+        .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
+        .collect();
     let reps = 51;
     let generated = median(reps, || {
         for k in 0..1000 {
-            black_box(scheme::step_jet(&model, Scheme::Midpoint, h, black_box(&nodes[k]), &nodes[k + 1]).ok());
+            black_box(
+                scheme::step_jet(
+                    &model,
+                    Scheme::Midpoint,
+                    h,
+                    black_box(&nodes[k]),
+                    &nodes[k + 1],
+                )
+                .ok(),
+            );
         }
     }) / 1000.0;
     let hand = median(reps, || {
         for k in 0..1000 {
-            black_box(polar_handwritten::step(1.0, h, black_box(&flat[k]), &flat[k + 1]));
+            black_box(polar_handwritten::step(
+                1.0,
+                h,
+                black_box(&flat[k]),
+                &flat[k + 1],
+            ));
         }
     }) / 1000.0;
     let residual_only = median(reps, || {
         for k in 0..1000 {
-            black_box(scheme::slot_derivatives(&model, Scheme::Midpoint, h, black_box(&nodes[k]), &nodes[k + 1]).ok());
+            black_box(
+                scheme::slot_derivatives(
+                    &model,
+                    Scheme::Midpoint,
+                    h,
+                    black_box(&nodes[k]),
+                    &nodes[k + 1],
+                )
+                .ok(),
+            );
         }
     }) / 1000.0;
     println!("per step (residual + Jacobian blocks), polar midpoint:");
     println!("  hand-written analytic   {:>9.1} ns", hand * 1e9);
-    println!("  generated (num-dual)    {:>9.1} ns   ratio {:.2}×", generated * 1e9, generated / hand);
-    println!("  generated residual only {:>9.1} ns   ratio {:.2}×", residual_only * 1e9, residual_only / hand);
+    println!(
+        "  generated (num-dual)    {:>9.1} ns   ratio {:.2}×",
+        generated * 1e9,
+        generated / hand
+    );
+    println!(
+        "  generated residual only {:>9.1} ns   ratio {:.2}×",
+        residual_only * 1e9,
+        residual_only / hand
+    );
 
     println!("full solves (polar transfer, r_T = 2, d = 0.5, φ(T) free):");
-    println!("  {:>6} {:>11} {:>6} {:>14} {:>12}", "N", "solve [ms]", "iters", "per iter [ms]", "per node [µs]");
+    println!(
+        "  {:>6} {:>11} {:>6} {:>14} {:>12}",
+        "N", "solve [ms]", "iters", "per iter [ms]", "per node [µs]"
+    );
     for n in [100, 1000, 10_000] {
         let reps = if n >= 10_000 { 5 } else { 21 };
         let mut iterations = 0;
         let t = median(reps, || {
-            let sol = transfer.polar_problem(&model, n).solve().expect("converges");
+            let sol = transfer
+                .polar_problem(&model, n)
+                .solve()
+                .expect("converges");
             iterations = sol.iterations();
             black_box(sol.cost());
         });

@@ -169,7 +169,11 @@ impl BandMatrix {
         for i in (0..n).rev() {
             let hi = (i + kl + ku).min(n - 1);
             let row = &self.data[i * self.width + kl..i * self.width + kl + (hi - i) + 1];
-            let s: f64 = row[1..].iter().zip(&b[i + 1..=hi]).map(|(a, x)| a * x).sum();
+            let s: f64 = row[1..]
+                .iter()
+                .zip(&b[i + 1..=hi])
+                .map(|(a, x)| a * x)
+                .sum();
             b[i] = (b[i] - s) / row[0];
         }
     }

@@ -145,7 +145,12 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
     // so the step jets (for J) are only computed when another step is needed.
     {
         let Workspace {
-            x, nu, residual, psi, psi_grad, ..
+            x,
+            nu,
+            residual,
+            psi,
+            psi_grad,
+            ..
         } = ws;
         evaluate(problem, x, nu, residual, None, psi, psi_grad).map_err(|f| f.at(0))?;
     }
@@ -165,7 +170,13 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
             });
         }
         let Workspace {
-            x, nu, residual, jets, psi, psi_grad, ..
+            x,
+            nu,
+            residual,
+            jets,
+            psi,
+            psi_grad,
+            ..
         } = ws;
         evaluate(problem, x, nu, residual, Some(jets), psi, psi_grad)
             .map_err(|f| f.at(iteration))?;

@@ -185,9 +185,17 @@ pub fn step_jet<S: System<D, M>, const D: usize, const M: usize>(
         // jac[a][b] += hw (α_a T_b + β_a U_b) with T_b = L_yy α_b + L_yẏ β_b and
         // U_b = L_ẏy α_b + L_ẏẏ β_b: 16 block operations instead of 64.
         let quadrant = |r0: usize, c0: usize| {
-            Block([[hs[r0][c0], hs[r0][c0 + 1]], [hs[r0 + 1][c0], hs[r0 + 1][c0 + 1]]])
+            Block([
+                [hs[r0][c0], hs[r0][c0 + 1]],
+                [hs[r0 + 1][c0], hs[r0 + 1][c0 + 1]],
+            ])
         };
-        let (lyy, lyw, lwy, lww) = (quadrant(0, 0), quadrant(0, 2), quadrant(2, 0), quadrant(2, 2));
+        let (lyy, lyw, lwy, lww) = (
+            quadrant(0, 0),
+            quadrant(0, 2),
+            quadrant(2, 0),
+            quadrant(2, 2),
+        );
         for b in 0..2 {
             let t = Block::combine(alpha[b], &lyy, beta[b], &lyw);
             let u = Block::combine(alpha[b], &lwy, beta[b], &lww);
