@@ -324,3 +324,24 @@ impl OrbitTransfer {
             .collect()
     }
 }
+
+/// A spacecraft-like rigid point in the plane with two thrusters of different cost: a constant
+/// non-diagonal metric, `q̈ = −q + u`, the metric `g = [[2, ½], [½, 1]]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WeightedOscillator;
+
+#[ocp_system]
+impl WeightedOscillator {
+    /// `f = −q`.
+    fn drift<S: Scalar>(&self, q: [S; 2], _v: [S; 2]) -> [S; 2] {
+        [-q[0], -q[1]]
+    }
+    /// `ρ = I`.
+    fn anchor<S: Scalar>(&self, _q: [S; 2]) -> [[S; 2]; 2] {
+        [[S::one(), S::zero()], [S::zero(), S::one()]]
+    }
+    /// A constant metric.
+    fn metric<S: Scalar>(&self, _q: [S; 2]) -> [[S; 2]; 2] {
+        [[S::from(2.0), S::from(0.5)], [S::from(0.5), S::one()]]
+    }
+}

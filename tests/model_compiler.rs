@@ -495,3 +495,20 @@ fn a_metric_that_is_not_positive_definite_is_an_error() {
         assert!(Degenerate.lagrangian_jet(&y, &State::zeros()).is_err());
     }
 }
+
+#[test]
+fn a_constant_metric_gives_the_same_control_terms() {
+    use ocp::models::WeightedOscillator;
+    let mut rng = Rng::new(10);
+    let g = ocp::Matrix::<2>::new(2.0, 0.5, 0.5, 1.0);
+    let ginv = g.try_inverse().unwrap();
+    for _ in 0..20 {
+        let y = rng.state::<2>(-1.0, 1.0);
+        let jet = WeightedOscillator.control_jet(&y.q, &y.lam).unwrap();
+        assert!((jet.u - ginv * y.lam).amax() < 1e-15);
+        assert!((jet.b - ginv).amax() < 1e-15);
+        assert!(rel(jet.cost, 0.5 * y.lam.dot(&(ginv * y.lam))) < 1e-15);
+        assert_eq!(jet.grad, Vector::<2>::zeros());
+    }
+    check_jacobians(&WeightedOscillator, &mut rng, |r| r.state(-1.0, 1.0));
+}

@@ -113,6 +113,13 @@ fn expand(model: Model, dims: Dims) -> TokenStream {
         },
     };
     let metric_dual = match &model.metric {
+        // A constant metric carries no derivatives: evaluate it on f64.
+        Some(f) if !f.reads_configuration => {
+            let ident = &f.ident;
+            quote!(::core::option::Option::Some(&#p::constant_matrix_dual2::<#d, #m>(
+                &<#self_ty>::#ident::<f64>(self, (*q).into())
+            )))
+        }
         Some(f) => {
             let ident = &f.ident;
             quote!(::core::option::Option::Some(&<#self_ty>::#ident::<#p::Dual2SVec64<#d>>(self, qd)))

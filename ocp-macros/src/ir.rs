@@ -86,6 +86,9 @@ pub struct ModelFn {
     pub ret: Spanned<Shape>,
     /// For `drift`: whether the body reads its velocity argument.
     pub reads_velocity: bool,
+    /// Whether the body reads its configuration argument (a `metric` that does not is
+    /// constant and is evaluated on `f64` only).
+    pub reads_configuration: bool,
     pub item: ImplItemFn,
 }
 

@@ -327,16 +327,17 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
         }
     }
 
-    let reads_velocity = match typed.get(1) {
-        Some(arg) if role == Role::Drift => {
-            let names = pattern_idents(&arg.pat);
+    let reads = |arg: Option<&&syn::PatType>| match arg {
+        Some(arg) => {
             let body = f.block.to_token_stream();
-            names
+            pattern_idents(&arg.pat)
                 .iter()
                 .any(|n| !n.starts_with('_') && mentions(body.clone(), n))
         }
-        _ => true,
+        None => true,
     };
+    let reads_velocity = role != Role::Drift || reads(typed.get(1));
+    let reads_configuration = reads(typed.first());
 
     let ok = errs.is_empty();
     if let Err(e) = errs.finish() {
@@ -352,6 +353,7 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
         args,
         ret: ret?,
         reads_velocity,
+        reads_configuration,
         item: f,
     })
 }

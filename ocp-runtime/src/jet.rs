@@ -155,6 +155,13 @@ pub fn constant_dual2<const D: usize, const N: usize>(x: &Vector<D>) -> [Dual2SV
     core::array::from_fn(|i| Dual2SVec64::from_re(x[i]))
 }
 
+/// A constant `M × M` matrix as second-order duals (no derivative parts).
+pub fn constant_matrix_dual2<const N: usize, const M: usize>(
+    g: &[[f64; M]; M],
+) -> [[Dual2SVec64<N>; M]; M] {
+    g.map(|row| row.map(Dual2SVec64::from_re))
+}
+
 /// Gradient of a first-order dual (zero where nothing was seeded).
 pub fn gradient<const N: usize>(x: &DualSVec64<N>) -> SVector<f64, N> {
     x.eps.0.unwrap_or_else(SVector::zeros)
