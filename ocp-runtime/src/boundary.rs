@@ -9,7 +9,8 @@
 //! - or, on the model's terminal manifold `ψ(q, q̇) = 0` with multipliers `ν`:
 //!   `p⁺_{q,N} + ∇_q φ + (∂ψ/∂q)ᵀ ν = 0`, `λ_N + ∇_q̇ φ + (∂ψ/∂q̇)ᵀ ν = 0`, `ψ(q_N, v_N) = 0`.
 
-use crate::state::Vector;
+use crate::state::{Matrix, State, Vector};
+use crate::system::System;
 
 /// One final condition on a component of `q(T)` or `q̇(T)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,4 +128,114 @@ impl<const D: usize> Final<D> {
             Final::Manifold => (*fallback_q, *fallback_v),
         }
     }
+}
+
+/// The Jacobian of the `2d` final rows (part 0: the conditions on `q(T)`, part 1: on `q̇(T)`)
+/// with respect to `(y_N, p_N)`, in `d × d` blocks ordered `(q, λ, p_q, p_λ)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FinalJacobian<const D: usize> {
+    /// `rows[r][c]`: row part `r`, column part `c`.
+    pub rows: [[Matrix<D>; 4]; 2],
+}
+
+/// The final rows as functions of `(y_N, p_N, ν)` with `v_N = −p_{λ,N}`, written into
+/// `out[..2d + k]` (MATH.md §3 with the discrete momentum): see the module documentation.
+/// `psi` and `psi_grad` (length k) receive `ψ` and its gradients at the end point.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn final_residual<S: System<D, M>, const D: usize, const M: usize>(
+    sys: &S,
+    fin: &Final<D>,
+    y: &State<D>,
+    p: &State<D>,
+    nu: &[f64],
+    psi: &mut [f64],
+    psi_grad: &mut [[Vector<D>; 2]],
+    out: &mut [f64],
+) {
+    let v = -p.lam;
+    let phi = sys.terminal_jet(&y.q, &v);
+    match fin {
+        Final::Components { q, v: vc } => {
+            for i in 0..D {
+                out[i] = match q[i] {
+                    Condition::Fixed(target) => y.q[i] - target,
+                    Condition::Free => p.q[i] + phi.grad[0][i],
+                };
+                out[D + i] = match vc[i] {
+                    Condition::Fixed(target) => v[i] - target,
+                    Condition::Free => y.lam[i] + phi.grad[1][i],
+                };
+            }
+        }
+        Final::Manifold => {
+            sys.terminal_constraint_jet(&y.q, &v, nu, psi, psi_grad);
+            for i in 0..D {
+                let (mut tq, mut tv) = (0.0, 0.0);
+                for j in 0..nu.len() {
+                    tq += psi_grad[j][0][i] * nu[j];
+                    tv += psi_grad[j][1][i] * nu[j];
+                }
+                out[i] = p.q[i] + phi.grad[0][i] + tq;
+                out[D + i] = y.lam[i] + phi.grad[1][i] + tv;
+            }
+            out[2 * D..2 * D + nu.len()].copy_from_slice(&psi[..nu.len()]);
+        }
+    }
+}
+
+/// The Jacobian of the final rows with respect to `(y_N, p_N)` (the `ψ` rows and `ν` columns
+/// follow from `psi_grad`: `∂ψ_j/∂(y, p) = (∇_q ψ_j, 0, 0, −∇_q̇ ψ_j)` and
+/// `∂(row part r)/∂ν_j = psi_grad[j][r]`). Call after [`final_residual`] at the same point.
+pub(crate) fn final_jacobian<S: System<D, M>, const D: usize, const M: usize>(
+    sys: &S,
+    fin: &Final<D>,
+    y: &State<D>,
+    p: &State<D>,
+    nu: &[f64],
+    psi: &mut [f64],
+    psi_grad: &mut [[Vector<D>; 2]],
+) -> FinalJacobian<D> {
+    let v = -p.lam;
+    let mut hess = sys.terminal_jet(&y.q, &v).hess;
+    if let Final::Manifold = fin {
+        let extra = sys.terminal_constraint_jet(&y.q, &v, nu, psi, psi_grad);
+        for r in 0..2 {
+            for c in 0..2 {
+                hess[r][c] += extra[r][c];
+            }
+        }
+    }
+    let z = Matrix::<D>::zeros();
+    let id = Matrix::<D>::identity();
+    // ∂q/∂(y, p), ∂v/∂(y, p) with v = −p_λ.
+    let dq = [id, z, z, z];
+    let dv = [z, z, z, -id];
+    let dpq = [z, z, id, z];
+    let dlam = [z, id, z, z];
+    // Free rows: p_q + ∇_q φ̃ and λ + ∇_q̇ φ̃ with φ̃ = φ + νᵀψ.
+    let free_q: [Matrix<D>; 4] =
+        core::array::from_fn(|c| dpq[c] + hess[0][0] * dq[c] + hess[0][1] * dv[c]);
+    let free_v: [Matrix<D>; 4] =
+        core::array::from_fn(|c| dlam[c] + hess[1][0] * dq[c] + hess[1][1] * dv[c]);
+    let (q_free, v_free) = match fin {
+        Final::Components { q, v } => (
+            q.map(|c| c == Condition::Free),
+            v.map(|c| c == Condition::Free),
+        ),
+        Final::Manifold => ([true; D], [true; D]),
+    };
+    let mut rows = [[z; 4]; 2];
+    for c in 0..4 {
+        for i in 0..D {
+            let (qrow, vrow) = (
+                if q_free[i] { &free_q[c] } else { &dq[c] },
+                if v_free[i] { &free_v[c] } else { &dv[c] },
+            );
+            for j in 0..D {
+                rows[0][c][(i, j)] = qrow[(i, j)];
+                rows[1][c][(i, j)] = vrow[(i, j)];
+            }
+        }
+    }
+    FinalJacobian { rows }
 }

@@ -8,6 +8,7 @@
 
 pub mod band;
 pub mod boundary;
+pub mod dense;
 pub mod error;
 pub mod jet;
 pub mod newton;

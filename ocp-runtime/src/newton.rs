@@ -13,9 +13,8 @@
 //! nodes it touches. The Newton step is damped by backtracking on `‖F‖₂`.
 
 use crate::band::BandMatrix;
-use crate::boundary::{Condition, Final};
+use crate::boundary;
 use crate::error::SolveError;
-use crate::jet::TerminalJet;
 use crate::problem::{IterationReport, Problem};
 use crate::scheme::{self, StepJet};
 use crate::state::{Block, Matrix, State, Vector};
@@ -278,11 +277,6 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
     }
 }
 
-/// `p⁺_N` with the final velocity `v_N = −p⁺_{λ,N}`.
-fn final_velocity<const D: usize>(p_plus: &State<D>) -> Vector<D> {
-    -p_plus.lam
-}
-
 /// Evaluates F at `(x, ν)`; with `jets`, also stores every step's jet for the Jacobian.
 #[allow(clippy::too_many_arguments)]
 fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
@@ -323,38 +317,8 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         prev_d2 = d2_;
     }
     // Final conditions with p⁺_N = prev_d2.
-    let y = &x[n];
-    let p_plus = prev_d2;
-    let v = final_velocity(&p_plus);
-    let phi = sys.terminal_jet(&y.q, &v);
     let rows = &mut out[d2 * n..];
-    match problem.fin {
-        Final::Components { q, v: vc } => {
-            for i in 0..D {
-                rows[i] = match q[i] {
-                    Condition::Fixed(target) => y.q[i] - target,
-                    Condition::Free => p_plus.q[i] + phi.grad[0][i],
-                };
-                rows[D + i] = match vc[i] {
-                    Condition::Fixed(target) => v[i] - target,
-                    Condition::Free => y.lam[i] + phi.grad[1][i],
-                };
-            }
-        }
-        Final::Manifold => {
-            sys.terminal_constraint_jet(&y.q, &v, nu, psi, psi_grad);
-            for i in 0..D {
-                let (mut tq, mut tv) = (0.0, 0.0);
-                for j in 0..nu.len() {
-                    tq += psi_grad[j][0][i] * nu[j];
-                    tv += psi_grad[j][1][i] * nu[j];
-                }
-                rows[i] = p_plus.q[i] + phi.grad[0][i] + tq;
-                rows[D + i] = y.lam[i] + phi.grad[1][i] + tv;
-            }
-            rows[d2..d2 + nu.len()].copy_from_slice(psi);
-        }
-    }
+    boundary::final_residual(sys, &problem.fin, &x[n], &prev_d2, nu, psi, psi_grad, rows);
     if !rows.iter().all(|r| r.is_finite()) {
         return Err(Failure::NonFinite(n));
     }
@@ -379,17 +343,6 @@ fn add_matrix<const D: usize>(band: &mut BandMatrix, row: usize, col: usize, m: 
             }
         }
     }
-}
-
-/// A `d × 2d` Jacobian row block `[∂/∂q-part, ∂/∂λ-part]` of a `y`.
-type RowBlock<const D: usize> = [Matrix<D>; 2];
-
-fn row_mul<const D: usize>(m: &Matrix<D>, r: &RowBlock<D>) -> RowBlock<D> {
-    [m * r[0], m * r[1]]
-}
-
-fn row_add<const D: usize>(a: RowBlock<D>, b: RowBlock<D>) -> RowBlock<D> {
-    [a[0] + b[0], a[1] + b[1]]
 }
 
 /// Assembles the Jacobian from the stored step jets.
@@ -423,83 +376,53 @@ fn assemble<S: System<D, M>, const D: usize, const M: usize>(
         add_block(band, row, d2 * (k + 1), &after.jac[0][1]);
     }
 
-    // Final rows: derivatives with respect to y_{N−1} (b = 0) and y_N (b = 1).
+    // Final rows: through p⁺_N = D2 L_d(y_{N−1}, y_N) they depend on y_{N−1} (b = 0) and
+    // y_N (b = 1): ∂/∂y_b = F_y δ_{b1} + F_p ∂p⁺_N/∂y_b.
     let last = &jets[n - 1];
-    let y = &ws.x[n];
-    let v = final_velocity(&last.d2);
-    let phi: TerminalJet<D> = sys.terminal_jet(&y.q, &v);
-    let z = Matrix::<D>::zeros();
-    let id = Matrix::<D>::identity();
-    let dq: [RowBlock<D>; 2] = [[z, z], [id, z]];
-    let dv: [RowBlock<D>; 2] = [0, 1].map(|b| {
-        let blk = &last.jac[1][b].0[1];
-        [-blk[0], -blk[1]]
-    });
-    let dpq: [RowBlock<D>; 2] = [0, 1].map(|b| last.jac[1][b].0[0]);
-    let dlam: [RowBlock<D>; 2] = [[z, z], [z, id]];
-    let mut hess = phi.hess;
     let multipliers = ws.nu.len();
-    if let Final::Manifold = problem.fin {
-        let p = sys.terminal_constraint_jet(&y.q, &v, &ws.nu, &mut ws.psi, &mut ws.psi_grad);
-        for r in 0..2 {
-            for c in 0..2 {
-                hess[r][c] += p[r][c];
-            }
-        }
-    }
-    // ∂(∇_q φ̃)/∂y_b and ∂(∇_q̇ φ̃)/∂y_b, φ̃ = φ + νᵀψ.
-    let dgq: [RowBlock<D>; 2] =
-        [0, 1].map(|b| row_add(row_mul(&hess[0][0], &dq[b]), row_mul(&hess[0][1], &dv[b])));
-    let dgv: [RowBlock<D>; 2] =
-        [0, 1].map(|b| row_add(row_mul(&hess[1][0], &dq[b]), row_mul(&hess[1][1], &dv[b])));
-    let free_q: [RowBlock<D>; 2] = [0, 1].map(|b| row_add(dpq[b], dgq[b]));
-    let free_v: [RowBlock<D>; 2] = [0, 1].map(|b| row_add(dlam[b], dgv[b]));
-    let (q_free, v_free) = match problem.fin {
-        Final::Components { q, v } => (
-            q.map(|c| c == Condition::Free),
-            v.map(|c| c == Condition::Free),
-        ),
-        Final::Manifold => ([true; D], [true; D]),
-    };
+    let fj = boundary::final_jacobian(
+        sys,
+        &problem.fin,
+        &ws.x[n],
+        &last.d2,
+        &ws.nu,
+        &mut ws.psi,
+        &mut ws.psi_grad,
+    );
     let row0 = d2 * n;
     for b in 0..2 {
+        let dp = &last.jac[1][b].0;
         let col = d2 * (n - 1 + b);
-        for i in 0..D {
-            let (qrow, vrow) = (
-                if q_free[i] { &free_q[b] } else { &dq[b] },
-                if v_free[i] { &free_v[b] } else { &dv[b] },
-            );
-            for part in 0..2 {
-                for j in 0..D {
-                    let (a, c) = (qrow[part][(i, j)], vrow[part][(i, j)]);
-                    if a != 0.0 {
-                        band.add(row0 + i, col + part * D + j, a);
-                    }
-                    if c != 0.0 {
-                        band.add(row0 + D + i, col + part * D + j, c);
-                    }
+        for r in 0..2 {
+            for c in 0..2 {
+                let mut m = fj.rows[r][2] * dp[0][c] + fj.rows[r][3] * dp[1][c];
+                if b == 1 {
+                    m += fj.rows[r][c];
                 }
+                add_matrix(band, row0 + r * D, col + c * D, &m);
             }
         }
     }
-    if multipliers > 0 {
-        let nu_col = d2 * (n + 1);
-        for j in 0..multipliers {
-            let g = ws.psi_grad[j];
-            for i in 0..D {
-                // ∂/∂ν_j of the transversality rows.
-                band.add(row0 + i, nu_col + j, g[0][i]);
-                band.add(row0 + D + i, nu_col + j, g[1][i]);
-            }
-            // ψ_j rows: ∇_q ψ_j · ∂q/∂y_b + ∇_q̇ ψ_j · ∂v/∂y_b.
-            for b in 0..2 {
-                let col = d2 * (n - 1 + b);
-                for part in 0..2 {
-                    let row = g[0].transpose() * dq[b][part] + g[1].transpose() * dv[b][part];
-                    for c in 0..D {
-                        if row[c] != 0.0 {
-                            band.add(row0 + d2 + j, col + part * D + c, row[c]);
-                        }
+    let nu_col = d2 * (n + 1);
+    for j in 0..multipliers {
+        let g = ws.psi_grad[j];
+        for i in 0..D {
+            // ∂/∂ν_j of the transversality rows.
+            band.add(row0 + i, nu_col + j, g[0][i]);
+            band.add(row0 + D + i, nu_col + j, g[1][i]);
+        }
+        // ψ_j rows: ∇_q ψ_j · ∂q_N/∂y_b − ∇_q̇ ψ_j · ∂p⁺_{λ,N}/∂y_b.
+        for b in 0..2 {
+            let dp = &last.jac[1][b].0;
+            let col = d2 * (n - 1 + b);
+            for c in 0..2 {
+                let mut row = -(g[1].transpose() * dp[1][c]);
+                if b == 1 && c == 0 {
+                    row += g[0].transpose();
+                }
+                for e in 0..D {
+                    if row[e] != 0.0 {
+                        band.add(row0 + d2 + j, col + c * D + e, row[e]);
                     }
                 }
             }

@@ -1,0 +1,301 @@
+//! Small dense matrices of size `P·d × P·d` on the stack, and LU with partial pivoting on
+//! row-major slices. The shooting drivers and the flow's implicit step need nothing larger:
+//! `2d × 2d` (P = 2) for one step, `4d × 4d` (P = 4) for step sensitivities and the bordered
+//! shooting systems (`2d + k ≤ 4d` unknowns).
+
+use crate::state::{Block, State};
+
+/// A `(P·D) × (P·D)` matrix stored row-major in nested arrays (no heap; const-generic sizes
+/// without `generic_const_exprs`): entry `(r·D + i, c·D + j)` is `a[r][i][c][j]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Square<const D: usize, const P: usize>(pub [[[[f64; D]; P]; D]; P]);
+
+/// Row-major flattening helpers.
+impl<const D: usize, const P: usize> Square<D, P> {
+    /// Order `P·D`.
+    pub const N: usize = P * D;
+
+    /// The zero matrix.
+    pub fn zeros() -> Self {
+        Self([[[[0.0; D]; P]; D]; P])
+    }
+
+    /// The identity.
+    pub fn identity() -> Self {
+        let mut m = Self::zeros();
+        for i in 0..Self::N {
+            m.set(i, i, 1.0);
+        }
+        m
+    }
+
+    /// Entry `(i, j)`.
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.0[i / D][i % D][j / D][j % D]
+    }
+
+    /// Sets entry `(i, j)`.
+    #[inline]
+    pub fn set(&mut self, i: usize, j: usize, v: f64) {
+        self.0[i / D][i % D][j / D][j % D] = v;
+    }
+
+    /// The entries, row-major with row stride `P·D`.
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        self.0
+            .as_flattened_mut()
+            .as_flattened_mut()
+            .as_flattened_mut()
+    }
+
+    /// `A B`.
+    pub fn mul(&self, b: &Self) -> Self {
+        let mut out = Self::zeros();
+        for i in 0..Self::N {
+            for k in 0..Self::N {
+                let a = self.get(i, k);
+                if a != 0.0 {
+                    for j in 0..Self::N {
+                        let v = out.get(i, j) + a * b.get(k, j);
+                        out.set(i, j, v);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// `Aᵀ`.
+    pub fn transpose(&self) -> Self {
+        let mut out = Self::zeros();
+        for i in 0..Self::N {
+            for j in 0..Self::N {
+                out.set(j, i, self.get(i, j));
+            }
+        }
+        out
+    }
+
+    /// Copies the `2d × 2d` block `b` to block position `(r, c)` (in units of `2d`).
+    pub fn set_block(&mut self, r: usize, c: usize, b: &Block<D>) {
+        for i in 0..2 * D {
+            for j in 0..2 * D {
+                self.set(r * 2 * D + i, c * 2 * D + j, b.get(i, j));
+            }
+        }
+    }
+
+    /// The `2d × 2d` block at block position `(r, c)`.
+    pub fn block(&self, r: usize, c: usize) -> Block<D> {
+        let mut b = Block::zeros();
+        for i in 0..2 * D {
+            for j in 0..2 * D {
+                b.0[i / D][j / D][(i % D, j % D)] = self.get(r * 2 * D + i, c * 2 * D + j);
+            }
+        }
+        b
+    }
+}
+
+/// A pivot that is zero (or not finite): the matrix is singular to working precision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Singular {
+    /// Row of the failing pivot.
+    pub row: usize,
+}
+
+/// Solves `A x = b` for the leading `n × n` block of the row-major `a` (row stride
+/// `stride`) by Gaussian elimination with partial pivoting, in place: `a` is destroyed and
+/// `b[..n]` becomes `x`. A pivot at most `1e-14 · max |A|` counts as singular.
+pub fn solve_in_place(
+    a: &mut [f64],
+    stride: usize,
+    n: usize,
+    b: &mut [f64],
+) -> Result<(), Singular> {
+    let mut scale = 0.0_f64;
+    for i in 0..n {
+        for j in 0..n {
+            scale = scale.max(a[i * stride + j].abs());
+        }
+    }
+    let tiny = 1e-14 * scale;
+    for j in 0..n {
+        let mut p = j;
+        for i in j + 1..n {
+            if a[i * stride + j].abs() > a[p * stride + j].abs() {
+                p = i;
+            }
+        }
+        let pivot = a[p * stride + j];
+        if !pivot.is_finite() || pivot.abs() <= tiny {
+            return Err(Singular { row: j });
+        }
+        if p != j {
+            for c in 0..n {
+                a.swap(j * stride + c, p * stride + c);
+            }
+            b.swap(j, p);
+        }
+        for i in j + 1..n {
+            let l = a[i * stride + j] / pivot;
+            if l != 0.0 {
+                for c in j..n {
+                    a[i * stride + c] -= l * a[j * stride + c];
+                }
+                b[i] -= l * b[j];
+            }
+        }
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for c in i + 1..n {
+            s -= a[i * stride + c] * b[c];
+        }
+        b[i] = s / a[i * stride + i];
+    }
+    Ok(())
+}
+
+/// `J⁻¹` applied to the columns of `rhs`: solves `J X = R` for a `2d × 2d` `J` (several right
+/// sides, one factorisation per call of [`solve_in_place`] per column is avoided by solving
+/// the augmented system column by column on a copy).
+pub fn solve_block<const D: usize>(j: &Block<D>, rhs: &State<D>) -> Result<State<D>, Singular> {
+    let mut a = Square::<D, 2>::zeros();
+    a.set_block(0, 0, j);
+    let mut b = [[0.0; D]; 2];
+    b[0].copy_from_slice(rhs.q.as_slice());
+    b[1].copy_from_slice(rhs.lam.as_slice());
+    solve_in_place(a.as_mut_slice(), 2 * D, 2 * D, b.as_flattened_mut())?;
+    Ok(State::from_slice(b.as_flattened()))
+}
+
+/// LU factors of a `2d × 2d` matrix for repeated solves.
+#[derive(Clone, Copy, Debug)]
+pub struct BlockLu<const D: usize> {
+    lu: Square<D, 2>,
+    pivots: [[usize; D]; 2],
+}
+
+impl<const D: usize> BlockLu<D> {
+    /// Factorises `J` (partial pivoting).
+    pub fn new(j: &Block<D>) -> Result<Self, Singular> {
+        let n = 2 * D;
+        let mut lu = Square::<D, 2>::zeros();
+        lu.set_block(0, 0, j);
+        let mut pivots = [[0usize; D]; 2];
+        let a = lu.as_mut_slice();
+        let mut scale = 0.0_f64;
+        for v in a.iter() {
+            scale = scale.max(v.abs());
+        }
+        let tiny = 1e-14 * scale;
+        for c in 0..n {
+            let mut p = c;
+            for i in c + 1..n {
+                if a[i * n + c].abs() > a[p * n + c].abs() {
+                    p = i;
+                }
+            }
+            pivots[c / D][c % D] = p;
+            let pivot = a[p * n + c];
+            if !pivot.is_finite() || pivot.abs() <= tiny {
+                return Err(Singular { row: c });
+            }
+            if p != c {
+                for k in 0..n {
+                    a.swap(c * n + k, p * n + k);
+                }
+            }
+            for i in c + 1..n {
+                let l = a[i * n + c] / pivot;
+                a[i * n + c] = l;
+                for k in c + 1..n {
+                    a[i * n + k] -= l * a[c * n + k];
+                }
+            }
+        }
+        Ok(Self { lu, pivots })
+    }
+
+    /// `J⁻¹ b`.
+    pub fn solve(&self, rhs: &State<D>) -> State<D> {
+        let n = 2 * D;
+        let mut b = [[0.0; D]; 2];
+        b[0].copy_from_slice(rhs.q.as_slice());
+        b[1].copy_from_slice(rhs.lam.as_slice());
+        let x = b.as_flattened_mut();
+        let a = &self.lu;
+        // Rows were swapped whole during the factorisation: P first, then L.
+        for c in 0..n {
+            x.swap(c, self.pivots[c / D][c % D]);
+        }
+        for c in 0..n {
+            for i in c + 1..n {
+                x[i] -= a.get(i, c) * x[c];
+            }
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for k in i + 1..n {
+                s -= a.get(i, k) * x[k];
+            }
+            x[i] = s / a.get(i, i);
+        }
+        State::from_slice(x)
+    }
+
+    /// `J⁻¹ B` for a `2d × 2d` `B`.
+    pub fn solve_block(&self, b: &Block<D>) -> Block<D> {
+        let mut out = Block::zeros();
+        for j in 0..2 * D {
+            let col = State::new(
+                crate::state::Vector::from_fn(|i, _| b.get(i, j)),
+                crate::state::Vector::from_fn(|i, _| b.get(D + i, j)),
+            );
+            let x = self.solve(&col);
+            for i in 0..D {
+                out.0[0][j / D][(i, j % D)] = x.q[i];
+                out.0[1][j / D][(i, j % D)] = x.lam[i];
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lu_solves_match() {
+        let mut j = Block::<2>::zeros();
+        let vals = [
+            [0.0, 2.0, 1.0, -1.0],
+            [1.0, 0.0, 3.0, 0.5],
+            [0.0, 1.0, 0.0, 2.0],
+            [4.0, 0.0, 1.0, 0.0],
+        ];
+        for i in 0..4 {
+            for k in 0..4 {
+                j.0[i / 2][k / 2][(i % 2, k % 2)] = vals[i][k];
+            }
+        }
+        let b = State::from_slice(&[1.0, 2.0, 3.0, 4.0]);
+        let x1 = solve_block(&j, &b).unwrap();
+        let x2 = BlockLu::new(&j).unwrap().solve(&b);
+        let back = j.mul_state(&x1);
+        for i in 0..2 {
+            assert!((back.q[i] - b.q[i]).abs() < 1e-14 && (back.lam[i] - b.lam[i]).abs() < 1e-14);
+            assert!((x1.q[i] - x2.q[i]).abs() < 1e-14 && (x1.lam[i] - x2.lam[i]).abs() < 1e-14);
+        }
+        let inv = BlockLu::new(&j).unwrap().solve_block(&j);
+        for i in 0..4 {
+            for k in 0..4 {
+                assert!((inv.get(i, k) - if i == k { 1.0 } else { 0.0 }).abs() < 1e-14);
+            }
+        }
+        assert!(BlockLu::new(&Block::<2>::zeros()).is_err());
+    }
+}
