@@ -10,6 +10,7 @@ pub mod band;
 pub mod boundary;
 pub mod dense;
 pub mod error;
+pub mod flow;
 pub mod jet;
 pub mod newton;
 pub mod problem;
@@ -21,6 +22,7 @@ pub mod system;
 
 pub use boundary::{Condition, Final};
 pub use error::{ModelError, SolveError};
+pub use flow::{Flow, FlowOptions, FlowStep, Sensitivity};
 pub use newton::Workspace;
 pub use problem::{Guess, IterationReport, NewtonOptions, Problem};
 pub use scalar::{IntoScalar, Scalar};

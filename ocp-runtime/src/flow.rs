@@ -1,0 +1,207 @@
+//! The variational integrator as a forward map: the discrete flow
+//! `(y_k, p_k) ↦ (y_{k+1}, p_{k+1})` of a discrete Lagrangian (MATH.md §4, "Shooting").
+//!
+//! One step solves `p_k = −D1 L_d(y_k, y_{k+1})` for `y_{k+1}` by Newton's method from the
+//! explicit predictor `y_k + h ẏ(y_k, p_k)` (the inverse Legendre map), then sets
+//! `p_{k+1} = D2 L_d(y_k, y_{k+1})`. The Jacobian `D12 L_d ≈ −(Hessian of L in ẏ)/h` is
+//! invertible for small `h` because the new Lagrangian is hyperregular. The map is symplectic:
+//! its Jacobian `Φ` satisfies `Φᵀ 𝕁 Φ = 𝕁`.
+//!
+//! With `J = ∂D1/∂y1`, `A = ∂D1/∂y0`, `B = ∂D2/∂y0`, `C = ∂D2/∂y1` (implicit-function theorem):
+//!
+//! ```text
+//! ∂y1/∂y0 = −J⁻¹A    ∂y1/∂p0 = −J⁻¹    ∂p1/∂y0 = B − C J⁻¹ A    ∂p1/∂p0 = −C J⁻¹
+//! ```
+
+use crate::dense::{BlockLu, Square};
+use crate::error::SolveError;
+use crate::scheme::{self, Scheme};
+use crate::state::{Block, State};
+use crate::system::System;
+
+/// The Jacobian `∂(y_{k+1}, p_{k+1})/∂(y_k, p_k)` of one step, `4d × 4d`, ordered
+/// `(q, λ, p_q, p_λ)`.
+pub type Sensitivity<const D: usize> = Square<D, 4>;
+
+/// Settings of the implicit step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowOptions {
+    /// Newton iterations allowed per step (default 25).
+    pub max_iterations: usize,
+}
+
+impl Default for FlowOptions {
+    fn default() -> Self {
+        Self { max_iterations: 25 }
+    }
+}
+
+/// The discrete flow of a model's new Lagrangian for one scheme and step `h`.
+#[derive(Clone, Copy)]
+pub struct Flow<'a, S, const D: usize, const M: usize> {
+    sys: &'a S,
+    scheme: Scheme,
+    h: f64,
+    options: FlowOptions,
+}
+
+/// A step of the flow with everything a shooting driver needs.
+#[derive(Clone, Copy, Debug)]
+pub struct FlowStep<const D: usize> {
+    /// `y_{k+1}`.
+    pub y: State<D>,
+    /// `p_{k+1}`.
+    pub p: State<D>,
+    /// Newton iterations of the implicit equation.
+    pub iterations: usize,
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
+    /// The flow of `sys` with `scheme` and step `h`.
+    pub fn new(sys: &'a S, scheme: Scheme, h: f64) -> Self {
+        Self {
+            sys,
+            scheme,
+            h,
+            options: FlowOptions::default(),
+        }
+    }
+
+    /// With other step settings.
+    pub fn with_options(mut self, options: FlowOptions) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// The step `h`.
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Solves `p = −D1 L_d(y, y1)` for `y1`; returns `y1`, the Newton iterations and the
+    /// step jet at `(y, y1)`.
+    fn implicit(
+        &self,
+        k: usize,
+        y: &State<D>,
+        p: &State<D>,
+    ) -> Result<(State<D>, usize, scheme::StepJet<D>), SolveError> {
+        let (sys, sch, h) = (self.sys, self.scheme, self.h);
+        let model = |e| SolveError::Model {
+            iteration: 0,
+            node: k,
+            source: e,
+        };
+        // Explicit predictor.
+        let mut y1 = *y + h * sys.velocities(y, p);
+        let scale = 1.0 + p.amax();
+        let mut iterations = 0;
+        loop {
+            let jet = scheme::step_jet(sys, sch, h, y, &y1).map_err(model)?;
+            let g = *p + jet.d1;
+            if !g.is_finite() {
+                return Err(SolveError::NonFiniteResidual {
+                    iteration: iterations,
+                    node: k,
+                });
+            }
+            if g.amax() <= 8.0 * f64::EPSILON * scale {
+                return Ok((y1, iterations, jet));
+            }
+            if iterations >= self.options.max_iterations {
+                return Err(SolveError::NotConverged {
+                    iterations,
+                    residual: g.amax() / scale,
+                    last_iterate: Vec::new(),
+                });
+            }
+            let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
+                iteration: iterations,
+                node: k,
+            })?;
+            let delta = lu.solve(&g);
+            y1 = y1 - delta;
+            iterations += 1;
+            // At round-off the residual can stall above the threshold: accept a step that no
+            // longer moves y1.
+            if delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax()) {
+                let jet = scheme::step_jet(sys, sch, h, y, &y1).map_err(model)?;
+                return Ok((y1, iterations, jet));
+            }
+        }
+    }
+
+    /// One step `(y_k, p_k) ↦ (y_{k+1}, p_{k+1})`; `k` only labels errors.
+    pub fn step(&self, k: usize, y: &State<D>, p: &State<D>) -> Result<FlowStep<D>, SolveError> {
+        let (y1, iterations, jet) = self.implicit(k, y, p)?;
+        Ok(FlowStep {
+            y: y1,
+            p: jet.d2,
+            iterations,
+        })
+    }
+
+    /// One step with its sensitivity `Φ = ∂(y_{k+1}, p_{k+1})/∂(y_k, p_k)`.
+    pub fn step_with_sensitivity(
+        &self,
+        k: usize,
+        y: &State<D>,
+        p: &State<D>,
+    ) -> Result<(FlowStep<D>, Sensitivity<D>), SolveError> {
+        let (y1, iterations, jet) = self.implicit(k, y, p)?;
+        let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
+            iteration: iterations,
+            node: k,
+        })?;
+        let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
+        let jinv_a = lu.solve_block(a);
+        let mut id = Block::<D>::zeros();
+        for r in 0..2 {
+            id.0[r][r] = crate::state::Matrix::identity();
+        }
+        let jinv = lu.solve_block(&id);
+        let mut phi = Sensitivity::<D>::zeros();
+        phi.set_block(0, 0, &(-jinv_a));
+        phi.set_block(0, 1, &(-jinv));
+        phi.set_block(1, 0, &(*b + -block_mul(c, &jinv_a)));
+        phi.set_block(1, 1, &(-block_mul(c, &jinv)));
+        Ok((
+            FlowStep {
+                y: y1,
+                p: jet.d2,
+                iterations,
+            },
+            phi,
+        ))
+    }
+
+    /// Integrates `steps` steps from `(y, p)`, calling `visit(k, y_k, p_k)` at every node
+    /// `k = 0 … steps`; returns the end point. Allocates nothing.
+    pub fn integrate(
+        &self,
+        y: State<D>,
+        p: State<D>,
+        steps: usize,
+        mut visit: impl FnMut(usize, &State<D>, &State<D>),
+    ) -> Result<(State<D>, State<D>), SolveError> {
+        let (mut y, mut p) = (y, p);
+        visit(0, &y, &p);
+        for k in 0..steps {
+            let s = self.step(k, &y, &p)?;
+            (y, p) = (s.y, s.p);
+            visit(k + 1, &y, &p);
+        }
+        Ok((y, p))
+    }
+}
+
+/// `A B` for `2d × 2d` blocks.
+pub(crate) fn block_mul<const D: usize>(a: &Block<D>, b: &Block<D>) -> Block<D> {
+    let mut out = Block::zeros();
+    for r in 0..2 {
+        for c in 0..2 {
+            out.0[r][c] = a.0[r][0] * b.0[0][c] + a.0[r][1] * b.0[1][c];
+        }
+    }
+    out
+}
