@@ -24,7 +24,7 @@ pub use boundary::{Condition, Final};
 pub use error::{ModelError, SolveError};
 pub use flow::{Flow, FlowOptions, FlowStep, Sensitivity};
 pub use newton::Workspace;
-pub use problem::{Guess, IterationReport, NewtonOptions, Problem};
+pub use problem::{Guess, IterationReport, NewtonOptions, Problem, SolveReport};
 pub use scalar::{IntoScalar, Scalar};
 pub use scheme::Scheme;
 pub use solution::Solution;

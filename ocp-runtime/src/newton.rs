@@ -20,6 +20,9 @@ use crate::scheme::{self, StepJet};
 use crate::state::{Block, Matrix, State, Vector};
 use crate::system::System;
 
+/// Residual-history entries a workspace keeps (later iterations are not recorded).
+const HISTORY: usize = 256;
+
 /// Everything a solve needs, allocated once for a grid of `N` steps and `k` terminal
 /// multipliers; [`Problem::solve_in`] reuses it without allocating per node.
 pub struct Workspace<const D: usize> {
@@ -61,7 +64,7 @@ impl<const D: usize> Workspace<D> {
             band: BandMatrix::zeros(n, 4 * D - 1 + multipliers, 4 * D - 1 + multipliers),
             psi: vec![0.0; multipliers],
             psi_grad: vec![[Vector::zeros(); 2]; multipliers],
-            history: Vec::with_capacity(128),
+            history: Vec::with_capacity(HISTORY),
         }
     }
 
@@ -88,6 +91,22 @@ impl<const D: usize> Workspace<D> {
     /// The current terminal multipliers.
     pub fn nu(&self) -> &[f64] {
         &self.nu
+    }
+
+    /// Scaled residual before every iteration of the last solve, and at its end.
+    pub fn history(&self) -> &[f64] {
+        &self.history
+    }
+
+    /// Moves the iterate `shift` nodes to the left (the warm start of a receding-horizon
+    /// solve one or more periods later), extrapolating the freed tail linearly.
+    pub fn shift_left(&mut self, shift: usize) {
+        let n = self.steps;
+        let shift = shift.min(n);
+        self.x.copy_within(shift.., 0);
+        for k in n + 1 - shift..=n {
+            self.x[k] = 2.0 * self.x[k - 1] - self.x[k - 2];
+        }
     }
 
     fn flat_iterate(&self) -> Vec<f64> {
@@ -157,7 +176,10 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
     loop {
         let scale = scale_of(&ws.x);
         let res = amax(&ws.residual) / scale;
-        ws.history.push(res);
+        // A bounded history: the workspace never grows during a solve.
+        if ws.history.len() < HISTORY {
+            ws.history.push(res);
+        }
         if res <= opts.tolerance {
             return Ok(iteration);
         }

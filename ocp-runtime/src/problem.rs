@@ -18,8 +18,12 @@ pub enum Guess<'a, const D: usize, const M: usize> {
     Interpolate,
     /// A user trajectory `y_0 … y_N` (`N + 1` states `(q, λ)`).
     States(Vec<State<D>>),
-    /// A previous solution (of any grid; resampled linearly in time), with its multipliers.
+    /// A previous solution (of any grid and horizon; resampled linearly in normalised time
+    /// `t/T`), with its multipliers.
     Solution(&'a Solution<D, M>),
+    /// Whatever the workspace holds (the previous solve in it): the warm start of repeated
+    /// solves, allocation-free.
+    Current,
 }
 
 /// One Newton iteration, as reported to an observer.
@@ -201,14 +205,23 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     }
 
     /// Solves the discrete optimality system by Newton's method on the full discretisation.
-    pub fn solve(self) -> Result<Solution<D, M>, SolveError> {
+    pub fn solve(mut self) -> Result<Solution<D, M>, SolveError> {
         self.validate()?;
         let mut workspace = self.workspace();
-        self.solve_in(&mut workspace)
+        let report = self.solve_in(&mut workspace)?;
+        Ok(Solution::new(
+            &self,
+            workspace.states(),
+            workspace.nu(),
+            report.iterations,
+            workspace.history(),
+        ))
     }
 
-    /// [`Problem::solve`] in a caller's workspace (of the same `N` and multipliers).
-    pub fn solve_in(mut self, workspace: &mut Workspace<D>) -> Result<Solution<D, M>, SolveError> {
+    /// [`Problem::solve`] in a caller's workspace (made for the same `N` and multipliers),
+    /// without allocating: the trajectory stays in the workspace (`workspace.states()`).
+    /// With [`Guess::Current`] Newton starts from what the workspace holds.
+    pub fn solve_in(&mut self, workspace: &mut Workspace<D>) -> Result<SolveReport, SolveError> {
         self.validate()?;
         if workspace.steps() != self.steps || workspace.multipliers() != self.multipliers() {
             return Err(SolveError::InvalidProblem {
@@ -216,41 +229,63 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             });
         }
         self.fill_guess(workspace);
-        let iterations = newton::solve(&mut self, workspace)?;
-        Ok(Solution::from_iterate(&self, workspace, iterations))
+        let iterations = newton::solve(self, workspace)?;
+        Ok(SolveReport {
+            iterations,
+            residual: workspace.history().last().copied().unwrap_or(f64::NAN),
+        })
+    }
+
+    /// The initial-guess node `k` of [`Guess::Interpolate`]: `q` the cubic Hermite
+    /// interpolant of `(q0, v0)` and the final values (fixed components; `q0 + v0 T`, `v0`
+    /// for free ones), `λ = 0`.
+    pub fn interpolated_state(&self, k: usize) -> State<D> {
+        let t_end = self.horizon;
+        let ballistic = self.q0 + self.v0 * t_end;
+        let (q1, v1) = self.fin.guess(&ballistic, &self.v0);
+        let s = k as f64 / self.steps as f64;
+        let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
+        let h10 = s * (1.0 - s) * (1.0 - s);
+        let h01 = s * s * (3.0 - 2.0 * s);
+        let h11 = s * s * (s - 1.0);
+        let q = self.q0 * h00 + self.v0 * (h10 * t_end) + q1 * h01 + v1 * (h11 * t_end);
+        State::new(q, Vector::zeros())
+    }
+
+    /// Node `k` of the initial guess (for [`Guess::Current`]: of the interpolant).
+    pub(crate) fn guess_state(&self, k: usize) -> State<D> {
+        match &self.guess {
+            Guess::States(states) => states[k],
+            Guess::Solution(sol) => sol.state_at_fraction(k as f64 / self.steps as f64),
+            Guess::Interpolate | Guess::Current => self.interpolated_state(k),
+        }
+    }
+
+    /// Terminal multipliers of the guess (zero unless it is a solution).
+    pub(crate) fn guess_multipliers(&self, nu: &mut [f64]) {
+        nu.fill(0.0);
+        if let Guess::Solution(sol) = &self.guess {
+            let m = nu.len().min(sol.multipliers.len());
+            nu[..m].copy_from_slice(&sol.multipliers[..m]);
+        }
     }
 
     fn fill_guess(&self, ws: &mut Workspace<D>) {
-        let n = self.steps;
-        let t_end = self.horizon;
-        match &self.guess {
-            Guess::Interpolate => {
-                let ballistic = self.q0 + self.v0 * t_end;
-                let (q1, v1) = self.fin.guess(&ballistic, &self.v0);
-                for k in 0..=n {
-                    let s = k as f64 / n as f64;
-                    // Cubic Hermite basis on [0, 1].
-                    let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
-                    let h10 = s * (1.0 - s) * (1.0 - s);
-                    let h01 = s * s * (3.0 - 2.0 * s);
-                    let h11 = s * s * (s - 1.0);
-                    let q = self.q0 * h00 + self.v0 * (h10 * t_end) + q1 * h01 + v1 * (h11 * t_end);
-                    ws.x[k] = State::new(q, Vector::zeros());
-                }
-                ws.nu.fill(0.0);
-            }
-            Guess::States(states) => {
-                ws.x.copy_from_slice(states);
-                ws.nu.fill(0.0);
-            }
-            Guess::Solution(sol) => {
-                for k in 0..=n {
-                    ws.x[k] = sol.state_at(t_end * k as f64 / n as f64);
-                }
-                let m = ws.nu.len().min(sol.multipliers.len());
-                ws.nu.fill(0.0);
-                ws.nu[..m].copy_from_slice(&sol.multipliers[..m]);
-            }
+        if let Guess::Current = self.guess {
+            return;
         }
+        for k in 0..=self.steps {
+            ws.x[k] = self.guess_state(k);
+        }
+        self.guess_multipliers(&mut ws.nu);
     }
+}
+
+/// What a solve in a workspace reports (the trajectory stays in the workspace).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveReport {
+    /// Newton iterations.
+    pub iterations: usize,
+    /// Final scaled residual.
+    pub residual: f64,
 }

@@ -4,7 +4,6 @@ use std::io::{self, Write};
 
 use nalgebra::SVector;
 
-use crate::newton::Workspace;
 use crate::problem::Problem;
 use crate::scheme::{self, Scheme};
 use crate::state::{State, Vector};
@@ -51,14 +50,18 @@ pub struct Solution<const D: usize, const M: usize> {
 }
 
 impl<const D: usize, const M: usize> Solution<D, M> {
-    pub(crate) fn from_iterate<S: System<D, M>>(
+    /// The solution of `problem` with nodes `states` and multipliers `nu`, with everything
+    /// derived from them.
+    pub fn new<S: System<D, M>>(
         problem: &Problem<'_, S, D, M>,
-        ws: &Workspace<D>,
+        states: &[State<D>],
+        nu: &[f64],
         iterations: usize,
+        residual_history: &[f64],
     ) -> Self {
         let sys = problem.model;
         let (sch, h, n) = (problem.scheme, problem.step(), problem.steps);
-        let states = ws.states().to_vec();
+        let states = states.to_vec();
         let mut momenta = Vec::with_capacity(n + 1);
         let mut controls = Vec::with_capacity(n);
         let mut running_cost = 0.0;
@@ -105,14 +108,14 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             states,
             momenta,
             controls,
-            multipliers: ws.nu().to_vec(),
+            multipliers: nu.to_vec(),
             running_cost,
             terminal_cost,
             hamiltonian,
             momentum_maps,
             symmetry_names: S::SYMMETRIES,
             iterations,
-            residual_history: ws.history.clone(),
+            residual_history: residual_history.to_vec(),
         }
     }
 
@@ -159,8 +162,13 @@ impl<const D: usize, const M: usize> Solution<D, M> {
 
     /// The state at time `t`, linear between nodes (clamped to `[0, T]`).
     pub fn state_at(&self, t: f64) -> State<D> {
+        self.state_at_fraction(t / self.horizon)
+    }
+
+    /// The state at normalised time `s = t/T ∈ [0, 1]`, linear between nodes.
+    pub fn state_at_fraction(&self, fraction: f64) -> State<D> {
         let n = self.steps();
-        let s = (t / self.horizon * n as f64).clamp(0.0, n as f64);
+        let s = (fraction * n as f64).clamp(0.0, n as f64);
         let k = (s.floor() as usize).min(n - 1);
         let w = s - k as f64;
         (1.0 - w) * self.states[k] + w * self.states[k + 1]
