@@ -58,6 +58,18 @@ pub enum SolveError {
         /// finite (`N` if only the final conditions are).
         node: usize,
     },
+    /// An implicit step of the discrete flow (shooting) did not converge.
+    #[error(
+        "implicit flow step from node {node} did not converge (iteration {iteration}, residual {residual:e})"
+    )]
+    FlowStepFailed {
+        /// Newton iteration of the shooting driver (0-based).
+        iteration: usize,
+        /// Node the failing step starts from.
+        node: usize,
+        /// Scaled residual of the implicit equation when it gave up.
+        residual: f64,
+    },
     /// A model evaluation failed on the iterate, e.g. the metric `g(q)` is not positive
     /// definite there.
     #[error("model evaluation failed at node {node} (iteration {iteration}): {source}")]
@@ -69,4 +81,18 @@ pub enum SolveError {
         /// What the model reported.
         source: ModelError,
     },
+}
+
+impl SolveError {
+    /// The same error attributed to Newton iteration `iteration` of an outer driver.
+    pub(crate) fn at_iteration(mut self, iteration: usize) -> Self {
+        match &mut self {
+            SolveError::SingularJacobian { iteration: i, .. }
+            | SolveError::NonFiniteResidual { iteration: i, .. }
+            | SolveError::FlowStepFailed { iteration: i, .. }
+            | SolveError::Model { iteration: i, .. } => *i = iteration,
+            SolveError::InvalidProblem { .. } | SolveError::NotConverged { .. } => {}
+        }
+        self
+    }
 }

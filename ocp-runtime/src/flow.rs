@@ -109,14 +109,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                 return Ok((y1, iterations, jet));
             }
             if iterations >= self.options.max_iterations {
-                return Err(SolveError::NotConverged {
-                    iterations,
+                return Err(SolveError::FlowStepFailed {
+                    iteration: 0,
+                    node: k,
                     residual: g.amax() / scale,
-                    last_iterate: Vec::new(),
                 });
             }
             let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
-                iteration: iterations,
+                iteration: 0,
                 node: k,
             })?;
             let delta = lu.solve(&g);
@@ -150,7 +150,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
     ) -> Result<(FlowStep<D>, Sensitivity<D>), SolveError> {
         let (y1, iterations, jet) = self.implicit(k, y, p)?;
         let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
-            iteration: iterations,
+            iteration: 0,
             node: k,
         })?;
         let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
