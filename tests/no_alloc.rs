@@ -1,0 +1,70 @@
+//! Repeated warm-started solves in preallocated workspaces perform no heap allocation, for
+//! the full-discretisation solver and both shooting drivers. (One test in this binary, so
+//! that no other thread allocates while it counts.)
+
+use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ocp::models::OrbitTransfer;
+use ocp::prelude::*;
+use ocp::SingleShooting;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { SystemAlloc.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { SystemAlloc.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { SystemAlloc.realloc(ptr, layout, size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.load(Ordering::Relaxed)
+}
+
+#[test]
+fn warm_started_solves_do_not_allocate() {
+    let transfer = OrbitTransfer { r_target: 2.0, revolutions: 0.5 };
+    let model = transfer.polar_model();
+    let n = 100;
+    let rt: f64 = 2.0;
+    let fin = Final::fixed([rt, 0.0], [0.0, rt.powf(-1.5)]).free_q(1);
+    let problem = |v0: f64| {
+        Problem::new(&model, transfer.horizon(), n)
+            .initial([1.0, 0.0], [0.0, v0])
+            .final_conditions(fin)
+    };
+
+    // Workspaces and first (cold) solves: these may allocate.
+    let mut full = problem(1.0).workspace();
+    problem(1.0).solve_in(&mut full).unwrap();
+    let mut single = SingleShooting::<2>::new(0);
+    problem(1.0).single_shooting_in(&mut single).unwrap();
+    let mut multi = problem(1.0).multiple_shooting_workspace(5);
+    problem(1.0).multiple_shooting_in(&mut multi).unwrap();
+
+    let before = allocations();
+    let mut iterations = 0;
+    for i in 0..20 {
+        // A slightly different initial state each time, warm-started from the last solve.
+        let v0 = 1.0 + 1e-3 * (i as f64).sin();
+        iterations += problem(v0).initial_guess(Guess::Current).solve_in(&mut full).unwrap().iterations;
+        iterations += problem(v0).initial_guess(Guess::Current).single_shooting_in(&mut single).unwrap().iterations;
+        iterations += problem(v0).initial_guess(Guess::Current).multiple_shooting_in(&mut multi).unwrap().iterations;
+    }
+    let during = allocations() - before;
+    assert!(iterations >= 60, "the solves did work: {iterations} iterations");
+    assert_eq!(during, 0, "{during} heap allocations in 60 warm-started solves");
+}
