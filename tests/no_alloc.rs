@@ -5,9 +5,9 @@
 use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use ocp::SingleShooting;
 use ocp::models::OrbitTransfer;
 use ocp::prelude::*;
-use ocp::SingleShooting;
 
 struct Counting;
 
@@ -36,7 +36,10 @@ fn allocations() -> usize {
 
 #[test]
 fn warm_started_solves_do_not_allocate() {
-    let transfer = OrbitTransfer { r_target: 2.0, revolutions: 0.5 };
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
     let model = transfer.polar_model();
     let n = 100;
     let rt: f64 = 2.0;
@@ -60,11 +63,29 @@ fn warm_started_solves_do_not_allocate() {
     for i in 0..20 {
         // A slightly different initial state each time, warm-started from the last solve.
         let v0 = 1.0 + 1e-3 * (i as f64).sin();
-        iterations += problem(v0).initial_guess(Guess::Current).solve_in(&mut full).unwrap().iterations;
-        iterations += problem(v0).initial_guess(Guess::Current).single_shooting_in(&mut single).unwrap().iterations;
-        iterations += problem(v0).initial_guess(Guess::Current).multiple_shooting_in(&mut multi).unwrap().iterations;
+        iterations += problem(v0)
+            .initial_guess(Guess::Current)
+            .solve_in(&mut full)
+            .unwrap()
+            .iterations;
+        iterations += problem(v0)
+            .initial_guess(Guess::Current)
+            .single_shooting_in(&mut single)
+            .unwrap()
+            .iterations;
+        iterations += problem(v0)
+            .initial_guess(Guess::Current)
+            .multiple_shooting_in(&mut multi)
+            .unwrap()
+            .iterations;
     }
     let during = allocations() - before;
-    assert!(iterations >= 60, "the solves did work: {iterations} iterations");
-    assert_eq!(during, 0, "{during} heap allocations in 60 warm-started solves");
+    assert!(
+        iterations >= 60,
+        "the solves did work: {iterations} iterations"
+    );
+    assert_eq!(
+        during, 0,
+        "{during} heap allocations in 60 warm-started solves"
+    );
 }

@@ -8,6 +8,7 @@
 
 pub mod band;
 pub mod boundary;
+pub mod continuation;
 pub mod dense;
 pub mod error;
 pub mod flow;
@@ -22,6 +23,7 @@ pub mod state;
 pub mod system;
 
 pub use boundary::{Condition, Final};
+pub use continuation::{ContinuationError, ContinuationOptions, Stage, continuation};
 pub use error::{ModelError, SolveError};
 pub use flow::{Flow, FlowOptions, FlowStep, Sensitivity};
 pub use newton::Workspace;

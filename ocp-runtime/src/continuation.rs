@@ -1,0 +1,140 @@
+//! Continuation (homotopy) in a problem parameter: re-solve along a path `s: from → to`,
+//! each solve warm-started from the previous solution, with step-size control when a solve
+//! fails.
+
+use crate::error::SolveError;
+use crate::solution::Solution;
+
+/// Step-size control of [`continuation`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContinuationOptions {
+    /// First step in the parameter (its sign is taken from `to − from`).
+    pub initial_step: f64,
+    /// Smallest step before giving up.
+    pub min_step: f64,
+    /// Largest step.
+    pub max_step: f64,
+    /// Factor on the step after a success.
+    pub growth: f64,
+    /// Factor on the step after a failure.
+    pub shrink: f64,
+}
+
+impl Default for ContinuationOptions {
+    fn default() -> Self {
+        Self {
+            initial_step: 0.25,
+            min_step: 1e-4,
+            max_step: f64::INFINITY,
+            growth: 1.5,
+            shrink: 0.5,
+        }
+    }
+}
+
+/// One attempted stage, as reported to the observer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stage {
+    /// Parameter value tried.
+    pub parameter: f64,
+    /// Step taken from the last accepted value.
+    pub step: f64,
+    /// Newton iterations and cost on success, the error on failure.
+    pub outcome: Result<(usize, f64), SolveError>,
+}
+
+/// Why a continuation stopped short.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ContinuationError {
+    /// The solve at the start of the path failed.
+    #[error("the start of the path (parameter {parameter}) did not solve: {source}")]
+    Start {
+        /// Start value.
+        parameter: f64,
+        /// Why.
+        source: SolveError,
+    },
+    /// The step shrank below the minimum.
+    #[error("continuation stalled at parameter {reached} (step below {min_step}): {source}")]
+    Stalled {
+        /// Last parameter value that solved.
+        reached: f64,
+        /// The minimum step.
+        min_step: f64,
+        /// The last failure.
+        source: SolveError,
+    },
+}
+
+/// Follows the path `from → to`: `solve(s, previous)` solves the problem at parameter `s`,
+/// warm-started from `previous` (None at the start). After a success the step grows by
+/// `growth` (up to `max_step`), after a failure it shrinks by `shrink` and the stage is
+/// retried from the last solution. Every attempt is reported to `observe`.
+pub fn continuation<const D: usize, const M: usize>(
+    from: f64,
+    to: f64,
+    options: ContinuationOptions,
+    mut solve: impl FnMut(f64, Option<&Solution<D, M>>) -> Result<Solution<D, M>, SolveError>,
+    mut observe: impl FnMut(&Stage),
+) -> Result<Solution<D, M>, ContinuationError> {
+    let mut current = match solve(from, None) {
+        Ok(sol) => {
+            observe(&Stage {
+                parameter: from,
+                step: 0.0,
+                outcome: Ok((sol.iterations(), sol.cost())),
+            });
+            sol
+        }
+        Err(source) => {
+            observe(&Stage {
+                parameter: from,
+                step: 0.0,
+                outcome: Err(source.clone()),
+            });
+            return Err(ContinuationError::Start {
+                parameter: from,
+                source,
+            });
+        }
+    };
+    let direction = if to >= from { 1.0 } else { -1.0 };
+    let mut s = from;
+    let mut step = options.initial_step.abs().min(options.max_step);
+    while (to - s) * direction > 0.0 {
+        let next = if (to - s) * direction <= step {
+            to
+        } else {
+            s + direction * step
+        };
+        let taken = (next - s).abs();
+        match solve(next, Some(&current)) {
+            Ok(sol) => {
+                observe(&Stage {
+                    parameter: next,
+                    step: taken,
+                    outcome: Ok((sol.iterations(), sol.cost())),
+                });
+                current = sol;
+                s = next;
+                step = (step * options.growth).min(options.max_step);
+            }
+            Err(source) => {
+                observe(&Stage {
+                    parameter: next,
+                    step: taken,
+                    outcome: Err(source.clone()),
+                });
+                step = taken * options.shrink;
+                if step < options.min_step {
+                    return Err(ContinuationError::Stalled {
+                        reached: s,
+                        min_step: options.min_step,
+                        source,
+                    });
+                }
+            }
+        }
+    }
+    Ok(current)
+}
