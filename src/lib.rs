@@ -38,6 +38,8 @@
 //! assert!((ydd.q[1] - 0.2).abs() < 1e-15); // φ̈ = −2ṙφ̇/r + λ_φ/r²
 //! ```
 
+#![cfg_attr(not(feature = "std"), no_std)]
+
 extern crate self as ocp;
 
 pub use ocp_macros::ocp_system;
@@ -48,9 +50,11 @@ pub mod models;
 /// Everything a model file needs: `use ocp::prelude::*;`.
 pub mod prelude {
     pub use ocp_macros::ocp_system;
+    #[cfg(feature = "alloc")]
+    pub use ocp_runtime::Solution;
     pub use ocp_runtime::scheme::Scheme;
     pub use ocp_runtime::{
-        Final, Guess, ModelError, Problem, Scalar, Solution, SolveError, State, System, Vector,
+        Final, Guess, ModelError, Problem, Scalar, SolveError, State, System, Vector,
     };
 }
 

@@ -249,6 +249,7 @@ impl CoupledPendulums {
     }
 }
 
+#[cfg(feature = "std")]
 /// The low-thrust transfer of MATH.md §7 between circular orbits (μ = 1): from `r = 1` to
 /// `r = r_target`, over a horizon of `revolutions` times the period of the Hohmann ellipse
 /// (`revolutions = 0.5` is the Hohmann transfer time), with the final angle free.
@@ -260,6 +261,7 @@ pub struct OrbitTransfer {
     pub revolutions: f64,
 }
 
+#[cfg(feature = "std")]
 impl OrbitTransfer {
     /// `T = d · 2π ((1 + r_T)/2)^{3/2}`.
     pub fn horizon(&self) -> f64 {

@@ -397,7 +397,7 @@ fn solution_outputs() {
 // ----------------------------------------------------------------------------------------
 // Every SolveError variant, with its data.
 
-fn invalid(err: SolveError) -> String {
+fn invalid(err: SolveError) -> &'static str {
     match err {
         SolveError::InvalidProblem { reason } => reason,
         other => panic!("expected InvalidProblem, got {other:?}"),

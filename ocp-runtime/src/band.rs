@@ -8,6 +8,8 @@
 //! Storage is by rows: row `i` keeps columns `i − kl ..= i + kl + ku` (the `kl` extra columns
 //! hold the fill that row interchanges bring in).
 
+use alloc::{vec, vec::Vec};
+
 /// A square banded matrix with `kl` sub- and `ku` super-diagonals, factorised in place.
 #[derive(Clone, Debug)]
 pub struct BandMatrix {

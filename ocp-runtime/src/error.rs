@@ -29,7 +29,7 @@ pub enum SolveError {
     #[error("invalid problem: {reason}")]
     InvalidProblem {
         /// What is wrong.
-        reason: String,
+        reason: &'static str,
     },
     /// Newton's method did not reach the tolerance within the iteration limit.
     #[error("Newton did not converge in {iterations} iterations (scaled residual {residual:e})")]
@@ -38,8 +38,11 @@ pub enum SolveError {
         iterations: usize,
         /// Scaled residual norm of the last iterate.
         residual: f64,
-        /// The last iterate, flat: `[q_0, λ_0, q_1, λ_1, …, q_N, λ_N, ν]`.
-        last_iterate: Vec<f64>,
+        /// The last iterate, flat: `[q_0, λ_0, q_1, λ_1, …, q_N, λ_N, ν]` for the full
+        /// discretisation, `[λ_0, p_{q,0}, ν]` for single shooting, the segment starts
+        /// `(q, λ, p_q, p_λ)` and `ν` for multiple shooting.
+        #[cfg(feature = "alloc")]
+        last_iterate: alloc::vec::Vec<f64>,
     },
     /// The Jacobian of the discrete equations is singular (to working precision).
     #[error("singular Jacobian at node {node} (iteration {iteration})")]

@@ -9,9 +9,9 @@
 
 use crate::error::ModelError;
 use crate::scalar::Scalar;
+use crate::scalar::{Dual2SVec64, DualSVec64};
 use crate::state::{Matrix, State, Vector};
 use nalgebra::{SMatrix, SVector};
-use num_dual::{Dual2SVec64, DualSVec64};
 
 /// The drift `f(q, q̇)` with its first derivatives and the second derivatives of the
 /// costate-weighted drift `s = λ·f` (λ fixed).
@@ -164,17 +164,26 @@ pub fn constant_matrix_dual2<const N: usize, const M: usize>(
 
 /// Gradient of a first-order dual (zero where nothing was seeded).
 pub fn gradient<const N: usize>(x: &DualSVec64<N>) -> SVector<f64, N> {
-    x.eps.0.unwrap_or_else(SVector::zeros)
+    #[cfg(feature = "std")]
+    return x.eps.0.unwrap_or_else(SVector::zeros);
+    #[cfg(not(feature = "std"))]
+    return SVector::from(x.eps);
 }
 
 /// Gradient of a second-order dual.
 pub fn gradient2<const N: usize>(x: &Dual2SVec64<N>) -> SVector<f64, N> {
-    x.v1.0.map(|m| m.transpose()).unwrap_or_else(SVector::zeros)
+    #[cfg(feature = "std")]
+    return x.v1.0.map(|m| m.transpose()).unwrap_or_else(SVector::zeros);
+    #[cfg(not(feature = "std"))]
+    return SVector::from(x.v1);
 }
 
 /// Hessian of a second-order dual.
 pub fn hessian2<const N: usize>(x: &Dual2SVec64<N>) -> SMatrix<f64, N, N> {
-    x.v2.0.unwrap_or_else(SMatrix::zeros)
+    #[cfg(feature = "std")]
+    return x.v2.0.unwrap_or_else(SMatrix::zeros);
+    #[cfg(not(feature = "std"))]
+    return SMatrix::from_fn(|i, j| x.v2[i][j]);
 }
 
 /// Copies the `(r, c)` `D × D` block of an `N × N` matrix.
@@ -215,9 +224,7 @@ pub fn drift_jet<const D: usize, const N: usize>(
                 jet.jv[(i, j)] = g[D + j];
             }
         }
-        if let Some(hi) = fi.v2.0 {
-            h += hi * lam[i];
-        }
+        h += hessian2(fi) * lam[i];
     }
     jet.hqq = sub_block(&h, 0, 0);
     if N == 2 * D {

@@ -12,6 +12,8 @@
 //! Each step's discrete Lagrangian jet is computed once per iteration and shared by the two
 //! nodes it touches. The Newton step is damped by backtracking on `‖F‖₂`.
 
+use alloc::{vec, vec::Vec};
+
 use crate::band::BandMatrix;
 use crate::boundary;
 use crate::error::SolveError;
@@ -145,7 +147,7 @@ fn amax(x: &[f64]) -> f64 {
 }
 
 fn norm2(x: &[f64]) -> f64 {
-    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+    libm::sqrt(x.iter().map(|v| v * v).sum::<f64>())
 }
 
 fn scale_of<const D: usize>(x: &[State<D>]) -> f64 {
@@ -284,9 +286,9 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
             }
             alpha *= 0.5;
         }
-        std::mem::swap(&mut ws.x, &mut ws.trial_x);
-        std::mem::swap(&mut ws.nu, &mut ws.trial_nu);
-        std::mem::swap(&mut ws.residual, &mut ws.trial_residual);
+        core::mem::swap(&mut ws.x, &mut ws.trial_x);
+        core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
+        core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
         if let Some(obs) = problem.observer.as_mut() {
             obs(&IterationReport {
                 iteration,

@@ -3,8 +3,10 @@
 
 use crate::boundary::Final;
 use crate::error::SolveError;
+#[cfg(feature = "alloc")]
 use crate::newton::{self, Workspace};
 use crate::scheme::Scheme;
+#[cfg(feature = "alloc")]
 use crate::solution::Solution;
 use crate::state::{State, Vector};
 use crate::system::System;
@@ -17,13 +19,22 @@ pub enum Guess<'a, const D: usize, const M: usize> {
     #[default]
     Interpolate,
     /// A user trajectory `y_0 … y_N` (`N + 1` states `(q, λ)`).
-    States(Vec<State<D>>),
+    #[cfg(feature = "alloc")]
+    States(alloc::vec::Vec<State<D>>),
     /// A previous solution (of any grid and horizon; resampled linearly in normalised time
     /// `t/T`), with its multipliers.
+    #[cfg(feature = "alloc")]
     Solution(&'a Solution<D, M>),
     /// Whatever the workspace holds (the previous solve in it): the warm start of repeated
     /// solves, allocation-free.
     Current,
+    /// (Keeps the parameters used in builds without `alloc`; cannot be constructed.)
+    #[cfg(not(feature = "alloc"))]
+    #[doc(hidden)]
+    Unreachable(
+        core::convert::Infallible,
+        core::marker::PhantomData<&'a [State<D>; M]>,
+    ),
 }
 
 /// One Newton iteration, as reported to an observer.
@@ -162,11 +173,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
 
     /// Checks everything that can be checked before any work.
     pub fn validate(&self) -> Result<(), SolveError> {
-        let invalid = |reason: &str| {
-            Err(SolveError::InvalidProblem {
-                reason: reason.to_string(),
-            })
-        };
+        let invalid = |reason: &'static str| Err(SolveError::InvalidProblem { reason });
         if !(self.horizon.is_finite() && self.horizon > 0.0) {
             return invalid("the horizon T must be finite and positive");
         }
@@ -188,22 +195,27 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             return invalid("tolerance and min_step must be positive");
         }
         match &self.guess {
+            #[cfg(feature = "alloc")]
             Guess::States(states) if states.len() != self.steps + 1 => {
                 invalid("a guess of states needs N + 1 states")
             }
+            #[cfg(feature = "alloc")]
             Guess::States(states) if !states.iter().all(State::is_finite) => {
                 invalid("the guess is not finite")
             }
+            #[cfg(feature = "alloc")]
             Guess::Solution(sol) if sol.states.len() < 2 => invalid("the guess solution is empty"),
             _ => Ok(()),
         }
     }
 
+    #[cfg(feature = "alloc")]
     /// The workspace this problem needs (allocate once, reuse for repeated solves).
     pub fn workspace(&self) -> Workspace<D> {
         Workspace::new(self.steps, self.multipliers())
     }
 
+    #[cfg(feature = "alloc")]
     /// Solves the discrete optimality system by Newton's method on the full discretisation.
     pub fn solve(mut self) -> Result<Solution<D, M>, SolveError> {
         self.validate()?;
@@ -218,6 +230,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         ))
     }
 
+    #[cfg(feature = "alloc")]
     /// [`Problem::solve`] in a caller's workspace (made for the same `N` and multipliers),
     /// without allocating: the trajectory stays in the workspace (`workspace.states()`).
     /// With [`Guess::Current`] Newton starts from what the workspace holds.
@@ -225,7 +238,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         self.validate()?;
         if workspace.steps() != self.steps || workspace.multipliers() != self.multipliers() {
             return Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for another grid".to_string(),
+                reason: "the workspace was made for another grid",
             });
         }
         self.fill_guess(workspace);
@@ -255,21 +268,27 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     /// Node `k` of the initial guess (for [`Guess::Current`]: of the interpolant).
     pub(crate) fn guess_state(&self, k: usize) -> State<D> {
         match &self.guess {
+            #[cfg(feature = "alloc")]
             Guess::States(states) => states[k],
+            #[cfg(feature = "alloc")]
             Guess::Solution(sol) => sol.state_at_fraction(k as f64 / self.steps as f64),
             Guess::Interpolate | Guess::Current => self.interpolated_state(k),
+            #[cfg(not(feature = "alloc"))]
+            Guess::Unreachable(never, _) => match *never {},
         }
     }
 
     /// Terminal multipliers of the guess (zero unless it is a solution).
     pub(crate) fn guess_multipliers(&self, nu: &mut [f64]) {
         nu.fill(0.0);
+        #[cfg(feature = "alloc")]
         if let Guess::Solution(sol) = &self.guess {
             let m = nu.len().min(sol.multipliers.len());
             nu[..m].copy_from_slice(&sol.multipliers[..m]);
         }
     }
 
+    #[cfg(feature = "alloc")]
     fn fill_guess(&self, ws: &mut Workspace<D>) {
         if let Guess::Current = self.guess {
             return;

@@ -10,6 +10,7 @@
 //!   `(λ_0, p_{q,0})` for the first), matching conditions `end_j − start_{j+1} = 0`, and the
 //!   final conditions; the Jacobian is block bidiagonal, solved as a band matrix.
 
+#[cfg(feature = "alloc")]
 use crate::band::BandMatrix;
 use crate::boundary::{self, FinalJacobian};
 use crate::dense::{self, Square};
@@ -17,6 +18,7 @@ use crate::error::SolveError;
 use crate::flow::{Flow, Sensitivity};
 use crate::problem::{Guess, IterationReport, Problem, SolveReport};
 use crate::scheme;
+#[cfg(feature = "alloc")]
 use crate::solution::Solution;
 use crate::state::{State, Vector};
 use crate::system::System;
@@ -100,7 +102,7 @@ fn amax(x: &[f64]) -> f64 {
 }
 
 fn norm2(x: &[f64]) -> f64 {
-    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+    libm::sqrt(x.iter().map(|v| v * v).sum::<f64>())
 }
 
 /// Entry `(r, c)` of `∂(final rows)/∂(y_N, p_N)` for a row `r < 2d + k` and a flat column
@@ -130,6 +132,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
 
     /// `p⁻_0` of the guess's first step with `q_0 = q0`.
     fn guess_start(&self) -> (State<D>, State<D>) {
+        #[cfg(feature = "alloc")]
         if let Guess::Solution(sol) = &self.guess {
             return (State::new(self.q0, sol.states[0].lam), sol.momenta[0]);
         }
@@ -170,11 +173,12 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     }
 
     /// Solves the problem by single shooting.
+    #[cfg(feature = "alloc")]
     pub fn solve_single_shooting(mut self) -> Result<Solution<D, M>, SolveError> {
         let mut ws = SingleShooting::new(self.multipliers());
         let report = self.single_shooting_in(&mut ws)?;
         let (y0, p0) = ws.start(&self);
-        let mut states = Vec::with_capacity(self.steps + 1);
+        let mut states = alloc::vec::Vec::with_capacity(self.steps + 1);
         self.flow()
             .integrate(y0, p0, self.steps, |_, y, _| states.push(*y))?;
         Ok(Solution::new(
@@ -196,7 +200,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         let k = self.multipliers();
         if ws.multipliers != k {
             return Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for another number of multipliers".to_string(),
+                reason: "the workspace was made for another number of multipliers",
             });
         }
         if !matches!(self.guess, Guess::Current) {
@@ -281,14 +285,19 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
                 });
             }
             if iteration >= opts.max_iterations {
-                let mut last = Vec::with_capacity(n);
-                last.extend_from_slice(ws.lam0.as_slice());
-                last.extend_from_slice(ws.pq0.as_slice());
-                last.extend_from_slice(ws.nu());
+                #[cfg(feature = "alloc")]
+                let last_iterate = {
+                    let mut last = alloc::vec::Vec::with_capacity(n);
+                    last.extend_from_slice(ws.lam0.as_slice());
+                    last.extend_from_slice(ws.pq0.as_slice());
+                    last.extend_from_slice(ws.nu());
+                    last
+                };
                 return Err(SolveError::NotConverged {
                     iterations: iteration,
                     residual: res,
-                    last_iterate: last,
+                    #[cfg(feature = "alloc")]
+                    last_iterate,
                 });
             }
 
@@ -384,7 +393,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             iteration += 1;
         }
     }
+}
 
+#[cfg(feature = "alloc")]
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     /// A multiple-shooting workspace for `segments` segments (1 ≤ K ≤ N).
     pub fn multiple_shooting_workspace(&self, segments: usize) -> MultipleShooting<D> {
         MultipleShooting::new(self.steps, segments, self.multipliers())
@@ -416,7 +428,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         self.validate()?;
         if ws.steps != self.steps || ws.nu.len() != self.multipliers() {
             return Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for another grid".to_string(),
+                reason: "the workspace was made for another grid",
             });
         }
         let kseg = ws.segments();
@@ -466,7 +478,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
                 break;
             }
             if iteration >= opts.max_iterations {
-                let mut last = Vec::new();
+                let mut last = alloc::vec::Vec::new();
                 for (y, p) in &ws.x {
                     for part in [y.q, y.lam, p.q, p.lam] {
                         last.extend_from_slice(part.as_slice());
@@ -684,8 +696,12 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     }
 }
 
+#[cfg(feature = "alloc")]
+use alloc::{vec, vec::Vec};
+
 /// The workspace of multiple shooting: allocated once for `N` steps, `K` segments and `k`
 /// multipliers; [`Problem::multiple_shooting_in`] then allocates nothing.
+#[cfg(feature = "alloc")]
 pub struct MultipleShooting<const D: usize> {
     steps: usize,
     /// Segment boundaries `0 = n_0 < n_1 < … < n_K = N`.
@@ -706,6 +722,7 @@ pub struct MultipleShooting<const D: usize> {
     states: Vec<State<D>>,
 }
 
+#[cfg(feature = "alloc")]
 impl<const D: usize> MultipleShooting<D> {
     /// A workspace for `steps` steps in `segments` segments (clamped to `1 ..= steps`) and
     /// `multipliers` terminal multipliers.

@@ -1,5 +1,7 @@
 //! The solution of a discrete optimal control problem and its outputs (CSV, JSON).
 
+use alloc::vec::Vec;
+#[cfg(feature = "std")]
 use std::io::{self, Write};
 
 use nalgebra::SVector;
@@ -169,11 +171,12 @@ impl<const D: usize, const M: usize> Solution<D, M> {
     pub fn state_at_fraction(&self, fraction: f64) -> State<D> {
         let n = self.steps();
         let s = (fraction * n as f64).clamp(0.0, n as f64);
-        let k = (s.floor() as usize).min(n - 1);
+        let k = (libm::floor(s) as usize).min(n - 1);
         let w = s - k as f64;
         (1.0 - w) * self.states[k] + w * self.states[k + 1]
     }
 
+    #[cfg(feature = "std")]
     /// Writes one CSV row per node: `k, t, q_i…, lambda_i…, v_i…, u_a…` (the control of the
     /// step that starts at the node; empty on the last row), `H`, one column per symmetry.
     pub fn write_csv<W: Write>(&self, mut out: W) -> io::Result<()> {
@@ -201,6 +204,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         Ok(())
     }
 
+    #[cfg(feature = "std")]
     /// The CSV as a string.
     pub fn to_csv(&self) -> String {
         let mut buf = Vec::new();

@@ -1,0 +1,389 @@
+//! Dual numbers for builds without `std` (where num-dual, which needs `std`, is not
+//! available): first order in `N` variables ([`Dual`]) and second order ([`Dual2`]), with the
+//! elementary functions through `libm`. Same semantics as num-dual's `DualSVec64<N>` and
+//! `Dual2SVec64<N>`; only what model functions and the generated code use.
+
+use core::cmp::Ordering;
+use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// `re + Σ eps_i ε_i`: value and gradient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual<const N: usize> {
+    /// Value.
+    pub re: f64,
+    /// Gradient.
+    pub eps: [f64; N],
+}
+
+/// Value, gradient and Hessian.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual2<const N: usize> {
+    /// Value.
+    pub re: f64,
+    /// Gradient.
+    pub v1: [f64; N],
+    /// Hessian.
+    pub v2: [[f64; N]; N],
+}
+
+impl<const N: usize> Dual<N> {
+    /// A constant.
+    pub fn from_re(re: f64) -> Self {
+        Self { re, eps: [0.0; N] }
+    }
+    /// Variable `i`: `re + ε_i`.
+    pub fn derivative(mut self, i: usize) -> Self {
+        self.eps = [0.0; N];
+        self.eps[i] = 1.0;
+        self
+    }
+    /// `f(x)` from `f(re)`, `f'(re)`, `f''(re)` (the last unused at first order).
+    #[inline]
+    fn chain(self, f0: f64, f1: f64, _f2: f64) -> Self {
+        Self {
+            re: f0,
+            eps: self.eps.map(|e| e * f1),
+        }
+    }
+    #[inline]
+    fn product(self, o: Self) -> Self {
+        let mut eps = [0.0; N];
+        for i in 0..N {
+            eps[i] = self.eps[i] * o.re + o.eps[i] * self.re;
+        }
+        Self {
+            re: self.re * o.re,
+            eps,
+        }
+    }
+    #[inline]
+    fn sum(self, o: Self, sign: f64) -> Self {
+        let mut eps = self.eps;
+        for i in 0..N {
+            eps[i] += sign * o.eps[i];
+        }
+        Self {
+            re: self.re + sign * o.re,
+            eps,
+        }
+    }
+    #[inline]
+    fn scaled(self, k: f64) -> Self {
+        Self {
+            re: self.re * k,
+            eps: self.eps.map(|e| e * k),
+        }
+    }
+}
+
+impl<const N: usize> Dual2<N> {
+    /// A constant.
+    pub fn from_re(re: f64) -> Self {
+        Self {
+            re,
+            v1: [0.0; N],
+            v2: [[0.0; N]; N],
+        }
+    }
+    /// Variable `i`.
+    pub fn derivative(mut self, i: usize) -> Self {
+        self.v1 = [0.0; N];
+        self.v1[i] = 1.0;
+        self
+    }
+    /// `f(x)`: `f1 g` and `f1 H + f2 g gᵀ`.
+    #[inline]
+    fn chain(self, f0: f64, f1: f64, f2: f64) -> Self {
+        let mut v2 = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                v2[i][j] = f1 * self.v2[i][j] + f2 * self.v1[i] * self.v1[j];
+            }
+        }
+        Self {
+            re: f0,
+            v1: self.v1.map(|g| g * f1),
+            v2,
+        }
+    }
+    #[inline]
+    fn product(self, o: Self) -> Self {
+        let mut v1 = [0.0; N];
+        let mut v2 = [[0.0; N]; N];
+        for i in 0..N {
+            v1[i] = self.v1[i] * o.re + o.v1[i] * self.re;
+            for j in 0..N {
+                v2[i][j] = self.v2[i][j] * o.re
+                    + o.v2[i][j] * self.re
+                    + self.v1[i] * o.v1[j]
+                    + o.v1[i] * self.v1[j];
+            }
+        }
+        Self {
+            re: self.re * o.re,
+            v1,
+            v2,
+        }
+    }
+    #[inline]
+    fn sum(self, o: Self, sign: f64) -> Self {
+        let mut out = self;
+        out.re += sign * o.re;
+        for i in 0..N {
+            out.v1[i] += sign * o.v1[i];
+            for j in 0..N {
+                out.v2[i][j] += sign * o.v2[i][j];
+            }
+        }
+        out
+    }
+    #[inline]
+    fn scaled(self, k: f64) -> Self {
+        Self {
+            re: self.re * k,
+            v1: self.v1.map(|g| g * k),
+            v2: self.v2.map(|r| r.map(|h| h * k)),
+        }
+    }
+}
+
+macro_rules! dual_impls {
+    ($t:ident) => {
+        impl<const N: usize> From<f64> for $t<N> {
+            fn from(re: f64) -> Self {
+                Self::from_re(re)
+            }
+        }
+        impl<const N: usize> Add for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn add(self, o: Self) -> Self {
+                self.sum(o, 1.0)
+            }
+        }
+        impl<const N: usize> Sub for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn sub(self, o: Self) -> Self {
+                self.sum(o, -1.0)
+            }
+        }
+        impl<const N: usize> Mul for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn mul(self, o: Self) -> Self {
+                self.product(o)
+            }
+        }
+        impl<const N: usize> Div for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn div(self, o: Self) -> Self {
+                self.product(o.recip_dual())
+            }
+        }
+        impl<const N: usize> Neg for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn neg(self) -> Self {
+                self.scaled(-1.0)
+            }
+        }
+        impl<const N: usize> Add<f64> for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn add(mut self, o: f64) -> Self {
+                self.re += o;
+                self
+            }
+        }
+        impl<const N: usize> Sub<f64> for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn sub(mut self, o: f64) -> Self {
+                self.re -= o;
+                self
+            }
+        }
+        impl<const N: usize> Mul<f64> for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn mul(self, o: f64) -> Self {
+                self.scaled(o)
+            }
+        }
+        impl<const N: usize> Div<f64> for $t<N> {
+            type Output = Self;
+            #[inline]
+            fn div(self, o: f64) -> Self {
+                self.scaled(1.0 / o)
+            }
+        }
+        impl<const N: usize> AddAssign for $t<N> {
+            fn add_assign(&mut self, o: Self) {
+                *self = *self + o;
+            }
+        }
+        impl<const N: usize> SubAssign for $t<N> {
+            fn sub_assign(&mut self, o: Self) {
+                *self = *self - o;
+            }
+        }
+        impl<const N: usize> MulAssign for $t<N> {
+            fn mul_assign(&mut self, o: Self) {
+                *self = *self * o;
+            }
+        }
+        impl<const N: usize> DivAssign for $t<N> {
+            fn div_assign(&mut self, o: Self) {
+                *self = *self / o;
+            }
+        }
+        impl<const N: usize> AddAssign<f64> for $t<N> {
+            fn add_assign(&mut self, o: f64) {
+                self.re += o;
+            }
+        }
+        impl<const N: usize> SubAssign<f64> for $t<N> {
+            fn sub_assign(&mut self, o: f64) {
+                self.re -= o;
+            }
+        }
+        impl<const N: usize> MulAssign<f64> for $t<N> {
+            fn mul_assign(&mut self, o: f64) {
+                *self = *self * o;
+            }
+        }
+        impl<const N: usize> DivAssign<f64> for $t<N> {
+            fn div_assign(&mut self, o: f64) {
+                *self = *self / o;
+            }
+        }
+        impl<const N: usize> PartialOrd for $t<N> {
+            fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+                self.re.partial_cmp(&o.re)
+            }
+        }
+        impl<const N: usize> PartialEq<f64> for $t<N> {
+            fn eq(&self, o: &f64) -> bool {
+                self.re == *o
+            }
+        }
+        impl<const N: usize> PartialOrd<f64> for $t<N> {
+            fn partial_cmp(&self, o: &f64) -> Option<Ordering> {
+                self.re.partial_cmp(o)
+            }
+        }
+        impl<const N: usize> $t<N> {
+            #[inline]
+            fn recip_dual(self) -> Self {
+                let r = 1.0 / self.re;
+                self.chain(r, -r * r, 2.0 * r * r * r)
+            }
+        }
+        impl<const N: usize> crate::scalar::Elementary for $t<N> {
+            fn zero() -> Self {
+                Self::from_re(0.0)
+            }
+            fn one() -> Self {
+                Self::from_re(1.0)
+            }
+            fn re(&self) -> f64 {
+                self.re
+            }
+            fn recip(&self) -> Self {
+                self.recip_dual()
+            }
+            fn powi(&self, n: i32) -> Self {
+                let x = self.re;
+                match n {
+                    0 => Self::from_re(1.0),
+                    1 => *self,
+                    _ => {
+                        let p2 = libm::pow(x, (n - 2) as f64);
+                        let nf = n as f64;
+                        self.chain(p2 * x * x, nf * p2 * x, nf * (nf - 1.0) * p2)
+                    }
+                }
+            }
+            fn powf(&self, n: f64) -> Self {
+                let x = self.re;
+                let p = libm::pow(x, n - 2.0);
+                self.chain(p * x * x, n * p * x, n * (n - 1.0) * p)
+            }
+            fn powd(&self, n: Self) -> Self {
+                (self.ln() * n).exp()
+            }
+            fn sqrt(&self) -> Self {
+                let s = libm::sqrt(self.re);
+                self.chain(s, 0.5 / s, -0.25 / (s * self.re))
+            }
+            fn cbrt(&self) -> Self {
+                let c = libm::cbrt(self.re);
+                let d = c / (3.0 * self.re);
+                self.chain(c, d, -2.0 * d / (3.0 * self.re))
+            }
+            fn exp(&self) -> Self {
+                let e = libm::exp(self.re);
+                self.chain(e, e, e)
+            }
+            fn ln(&self) -> Self {
+                let r = 1.0 / self.re;
+                self.chain(libm::log(self.re), r, -r * r)
+            }
+            fn sin(&self) -> Self {
+                let (s, c) = (libm::sin(self.re), libm::cos(self.re));
+                self.chain(s, c, -s)
+            }
+            fn cos(&self) -> Self {
+                let (s, c) = (libm::sin(self.re), libm::cos(self.re));
+                self.chain(c, -s, -c)
+            }
+            fn tan(&self) -> Self {
+                let t = libm::tan(self.re);
+                let sec2 = 1.0 + t * t;
+                self.chain(t, sec2, 2.0 * t * sec2)
+            }
+            fn asin(&self) -> Self {
+                let x = self.re;
+                let d = 1.0 / libm::sqrt(1.0 - x * x);
+                self.chain(libm::asin(x), d, x * d * d * d)
+            }
+            fn acos(&self) -> Self {
+                let x = self.re;
+                let d = 1.0 / libm::sqrt(1.0 - x * x);
+                self.chain(libm::acos(x), -d, -x * d * d * d)
+            }
+            fn atan(&self) -> Self {
+                let x = self.re;
+                let d = 1.0 / (1.0 + x * x);
+                self.chain(libm::atan(x), d, -2.0 * x * d * d)
+            }
+            fn atan2(&self, x: Self) -> Self {
+                // atan(y/x) carries the derivatives; the value is the quadrant-correct one.
+                let mut z = (*self / x).atan();
+                z.re = libm::atan2(self.re, x.re);
+                z
+            }
+            fn sinh(&self) -> Self {
+                let (s, c) = (libm::sinh(self.re), libm::cosh(self.re));
+                self.chain(s, c, s)
+            }
+            fn cosh(&self) -> Self {
+                let (s, c) = (libm::sinh(self.re), libm::cosh(self.re));
+                self.chain(c, s, c)
+            }
+            fn tanh(&self) -> Self {
+                let t = libm::tanh(self.re);
+                let d = 1.0 - t * t;
+                self.chain(t, d, -2.0 * t * d)
+            }
+            fn abs(&self) -> Self {
+                if self.re < 0.0 { -*self } else { *self }
+            }
+        }
+    };
+}
+
+dual_impls!(Dual);
+dual_impls!(Dual2);
