@@ -102,6 +102,36 @@ fn main() {
         residual_only / hand
     );
 
+    println!("band LU of the Newton matrix alone (N = 1000, n = 4004, kl = ku = 7):");
+    {
+        let n = 4 * 1001;
+        let mut band = ocp::band::BandMatrix::zeros(n, 7, 7);
+        let fill = |band: &mut ocp::band::BandMatrix| {
+            band.clear();
+            for i in 0..n {
+                for j in i.saturating_sub(7)..(i + 8).min(n) {
+                    band.add(
+                        i,
+                        j,
+                        if i == j {
+                            4.0
+                        } else {
+                            ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.5
+                        },
+                    );
+                }
+            }
+        };
+        let mut rhs = vec![1.0; n];
+        let t = median(21, || {
+            fill(&mut band);
+            band.factor().expect("nonsingular");
+            band.solve_in_place(&mut rhs);
+            black_box(&rhs);
+        });
+        println!("  assemble + factor + solve {:>9.3} ms", t * 1e3);
+    }
+
     println!("full solves (polar transfer, r_T = 2, d = 0.5, φ(T) free):");
     println!(
         "  {:>6} {:>11} {:>6} {:>14} {:>12}",
@@ -127,4 +157,29 @@ fn main() {
             t * 1e6 / (iterations as f64 * n as f64)
         );
     }
+
+    println!("shooting drivers, N = 1000 (same discrete equations):");
+    let mut iterations = 0;
+    let t = median(11, || {
+        let sol = transfer
+            .polar_problem(&model, 1000)
+            .solve_single_shooting()
+            .expect("converges");
+        iterations = sol.iterations();
+    });
+    println!(
+        "  single shooting            {:>9.3} ms ({iterations} iterations)",
+        t * 1e3
+    );
+    let t = median(11, || {
+        let sol = transfer
+            .polar_problem(&model, 1000)
+            .solve_multiple_shooting(10)
+            .expect("converges");
+        iterations = sol.iterations();
+    });
+    println!(
+        "  multiple shooting, K = 10  {:>9.3} ms ({iterations} iterations)",
+        t * 1e3
+    );
 }
