@@ -17,7 +17,7 @@ use alloc::{vec, vec::Vec};
 use crate::band::BandMatrix;
 use crate::boundary;
 use crate::error::SolveError;
-use crate::problem::{IterationReport, Problem};
+use crate::problem::{IterationReport, Problem, backtracking};
 use crate::scheme::{self, StepJet};
 use crate::state::{Block, Matrix, State, Vector};
 use crate::system::System;
@@ -122,25 +122,6 @@ impl<const D: usize> Workspace<D> {
     }
 }
 
-/// Where an evaluation failed, before the iteration number is attached.
-enum Failure {
-    Model(usize, crate::error::ModelError),
-    NonFinite(usize),
-}
-
-impl Failure {
-    fn at(self, iteration: usize) -> SolveError {
-        match self {
-            Failure::Model(node, source) => SolveError::Model {
-                iteration,
-                node,
-                source,
-            },
-            Failure::NonFinite(node) => SolveError::NonFiniteResidual { iteration, node },
-        }
-    }
-}
-
 /// `max |x|` over a slice.
 fn amax(x: &[f64]) -> f64 {
     x.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
@@ -172,7 +153,7 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
             psi_grad,
             ..
         } = ws;
-        evaluate(problem, x, nu, residual, None, psi, psi_grad).map_err(|f| f.at(0))?;
+        evaluate(problem, x, nu, residual, None, psi, psi_grad).map_err(|e| e.at_iteration(0))?;
     }
     let mut iteration = 0;
     loop {
@@ -202,7 +183,7 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
             ..
         } = ws;
         evaluate(problem, x, nu, residual, Some(jets), psi, psi_grad)
-            .map_err(|f| f.at(iteration))?;
+            .map_err(|e| e.at_iteration(iteration))?;
 
         // J Δ = −F.
         assemble(problem, ws);
@@ -221,21 +202,20 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
             return Err(SolveError::SingularJacobian { iteration, node: 0 });
         }
 
-        // Backtracking on ‖F‖₂.
+        // Backtracking on ‖F‖₂; the trial point and its residual land in the trial buffers.
         let f0 = norm2(&ws.residual);
-        let mut alpha = 1.0;
-        loop {
-            let Workspace {
-                x,
-                nu,
-                trial_x,
-                trial_nu,
-                trial_residual,
-                delta,
-                psi,
-                psi_grad,
-                ..
-            } = ws;
+        let Workspace {
+            x,
+            nu,
+            trial_x,
+            trial_nu,
+            trial_residual,
+            delta,
+            psi,
+            psi_grad,
+            ..
+        } = ws;
+        let alpha = backtracking(f0, opts.min_step, |alpha| {
             for (k, (t, y)) in trial_x.iter_mut().zip(x.iter()).enumerate() {
                 let dy = State::<D>::from_slice(&delta[2 * D * k..2 * D * (k + 1)]);
                 *t = *y + alpha * dy;
@@ -244,7 +224,7 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
             for (j, (t, v)) in trial_nu.iter_mut().zip(nu.iter()).enumerate() {
                 *t = v + alpha * delta[off + j];
             }
-            let ok = evaluate(
+            evaluate(
                 problem,
                 trial_x,
                 trial_nu,
@@ -252,40 +232,10 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
                 None,
                 psi,
                 psi_grad,
-            )
-            .is_ok();
-            let f1 = if ok {
-                norm2(trial_residual)
-            } else {
-                f64::INFINITY
-            };
-            if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= opts.min_step {
-                if !f1.is_finite() {
-                    // Even the smallest step leaves the model's domain.
-                    let Workspace {
-                        trial_x,
-                        trial_nu,
-                        trial_residual,
-                        psi,
-                        psi_grad,
-                        ..
-                    } = ws;
-                    evaluate(
-                        problem,
-                        trial_x,
-                        trial_nu,
-                        trial_residual,
-                        None,
-                        psi,
-                        psi_grad,
-                    )
-                    .map_err(|f| f.at(iteration))?;
-                    return Err(SolveError::NonFiniteResidual { iteration, node: 0 });
-                }
-                break;
-            }
-            alpha *= 0.5;
-        }
+            )?;
+            Ok(norm2(trial_residual))
+        })
+        .map_err(|e: SolveError| e.at_iteration(iteration))?;
         core::mem::swap(&mut ws.x, &mut ws.trial_x);
         core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
         core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
@@ -311,25 +261,40 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     mut jets: Option<&mut Vec<StepJet<D>>>,
     psi: &mut [f64],
     psi_grad: &mut [[Vector<D>; 2]],
-) -> Result<(), Failure> {
+) -> Result<(), SolveError> {
     let sys = problem.model;
     let (scheme_, h, n) = (problem.scheme, problem.step(), problem.steps);
     let d2 = 2 * D;
     // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2.
     let mut prev_d2 = State::zeros();
     for k in 0..n {
-        let (d1, d2_) = match jets.as_deref_mut() {
-            Some(jets) => {
-                let jet = scheme::step_jet(sys, scheme_, h, &x[k], &x[k + 1])
-                    .map_err(|e| Failure::Model(k, e))?;
-                jets[k] = jet;
-                (jet.d1, jet.d2)
-            }
-            None => scheme::slot_derivatives(sys, scheme_, h, &x[k], &x[k + 1])
-                .map_err(|e| Failure::Model(k, e))?,
-        };
+        let (d1, d2_) =
+            match jets.as_deref_mut() {
+                Some(jets) => {
+                    let jet =
+                        scheme::step_jet(sys, scheme_, h, &x[k], &x[k + 1]).map_err(|source| {
+                            SolveError::Model {
+                                iteration: 0,
+                                node: k,
+                                source,
+                            }
+                        })?;
+                    jets[k] = jet;
+                    (jet.d1, jet.d2)
+                }
+                None => scheme::slot_derivatives(sys, scheme_, h, &x[k], &x[k + 1]).map_err(
+                    |source| SolveError::Model {
+                        iteration: 0,
+                        node: k,
+                        source,
+                    },
+                )?,
+            };
         if !(d1.is_finite() && d2_.is_finite()) {
-            return Err(Failure::NonFinite(k));
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: k,
+            });
         }
         if k == 0 {
             // q_0 − q0, p⁻_{λ,0} + v0 (p⁻ = −D1).
@@ -344,7 +309,10 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     let rows = &mut out[d2 * n..];
     boundary::final_residual(sys, &problem.fin, &x[n], &prev_d2, nu, psi, psi_grad, rows);
     if !rows.iter().all(|r| r.is_finite()) {
-        return Err(Failure::NonFinite(n));
+        return Err(SolveError::NonFiniteResidual {
+            iteration: 0,
+            node: n,
+        });
     }
     Ok(())
 }

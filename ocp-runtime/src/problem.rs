@@ -71,6 +71,30 @@ impl Default for NewtonOptions {
     }
 }
 
+/// Backtracking line search on `‖F‖₂` shared by the Newton drivers: tries `α = 1, ½, ¼, …`
+/// and accepts the first `α` with `‖F(x + αΔ)‖ ≤ (1 − 10⁻⁴ α) ‖F(x)‖` (Armijo), or the first
+/// `α ≤ min_step` at all. `trial(α)` puts `x + αΔ` in place and returns its `‖F‖₂`, or the
+/// error of an evaluation outside the model's domain (a trial that is then retried shorter;
+/// at `α ≤ min_step` the error is returned). Returns the accepted `α`.
+pub(crate) fn backtracking<E>(
+    f0: f64,
+    min_step: f64,
+    mut trial: impl FnMut(f64) -> Result<f64, E>,
+) -> Result<f64, E> {
+    let mut alpha = 1.0;
+    loop {
+        let outcome = trial(alpha);
+        let f1 = match &outcome {
+            Ok(f1) => *f1,
+            Err(_) => f64::INFINITY,
+        };
+        if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= min_step {
+            return outcome.map(|_| alpha);
+        }
+        alpha *= 0.5;
+    }
+}
+
 /// An optimal control problem for the model `S`, ready to solve.
 ///
 /// ```text

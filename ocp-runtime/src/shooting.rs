@@ -16,7 +16,7 @@ use crate::boundary::{self, FinalJacobian};
 use crate::dense::{self, Square};
 use crate::error::SolveError;
 use crate::flow::{Flow, Sensitivity};
-use crate::problem::{Guess, IterationReport, Problem, SolveReport};
+use crate::problem::{Guess, IterationReport, Problem, SolveReport, backtracking};
 use crate::scheme;
 #[cfg(feature = "alloc")]
 use crate::solution::Solution;
@@ -353,35 +353,26 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
 
             // Backtracking on ‖F‖₂.
             let f0 = norm2(&scratch.rows.as_flattened()[..n]);
-            let mut alpha = 1.0;
-            loop {
-                let lam0 = ws.lam0 + Vector::from_fn(|i, _| alpha * delta[i]);
-                let pq0 = ws.pq0 + Vector::from_fn(|i, _| alpha * delta[D + i]);
-                let mut nu_t = ws.nu;
+            let (lam_base, pq_base, nu_base) = (ws.lam0, ws.pq0, ws.nu);
+            let alpha = backtracking(f0, opts.min_step, |alpha| {
+                ws.lam0 = lam_base + Vector::from_fn(|i, _| alpha * delta[i]);
+                ws.pq0 = pq_base + Vector::from_fn(|i, _| alpha * delta[D + i]);
+                ws.nu = nu_base;
                 for j in 0..k {
-                    nu_t.as_flattened_mut()[j] += alpha * delta[2 * D + j];
+                    ws.nu.as_flattened_mut()[j] += alpha * delta[2 * D + j];
                 }
-                let trial = residual(
+                let nu = ws.nu;
+                residual(
                     self,
-                    &lam0,
-                    &pq0,
-                    &nu_t.as_flattened()[..k],
+                    &ws.lam0,
+                    &ws.pq0,
+                    &nu.as_flattened()[..k],
                     None,
                     &mut scratch,
-                );
-                let f1 = match trial {
-                    Ok(_) => norm2(&scratch.rows.as_flattened()[..n]),
-                    Err(_) => f64::INFINITY,
-                };
-                if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= opts.min_step {
-                    if let Err(e) = trial {
-                        return Err(e.at_iteration(iteration));
-                    }
-                    (ws.lam0, ws.pq0, ws.nu) = (lam0, pq0, nu_t);
-                    break;
-                }
-                alpha *= 0.5;
-            }
+                )?;
+                Ok(norm2(&scratch.rows.as_flattened()[..n]))
+            })
+            .map_err(|e: SolveError| e.at_iteration(iteration))?;
             if let Some(obs) = self.observer.as_mut() {
                 obs(&IterationReport {
                     iteration,
@@ -506,32 +497,20 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             ws.band.solve_in_place(&mut ws.delta);
             let step_norm = amax(&ws.delta);
             let f0 = norm2(&ws.residual);
-            let mut alpha = 1.0;
-            let saved_x = core::mem::take(&mut ws.trial_x);
-            let mut saved_x = saved_x;
-            saved_x.copy_from_slice(&ws.x);
-            let mut saved_nu = core::mem::take(&mut ws.trial_nu);
-            saved_nu.copy_from_slice(&ws.nu);
-            loop {
-                ws.apply_step(&saved_x, &saved_nu, alpha);
-                let ok = self.ms_residual(&flow, ws, false);
-                let f1 = if ok.is_ok() {
-                    norm2(&ws.residual)
-                } else {
-                    f64::INFINITY
-                };
-                if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= opts.min_step {
-                    if let Err(e) = ok {
-                        ws.trial_x = saved_x;
-                        ws.trial_nu = saved_nu;
-                        return Err(e.at_iteration(iteration));
-                    }
-                    break;
-                }
-                alpha *= 0.5;
-            }
-            ws.trial_x = saved_x;
-            ws.trial_nu = saved_nu;
+            // The line search moves ws.x from a copy of the current starts (kept in the trial
+            // buffers, which are moved out and back so that nothing allocates).
+            let mut base_x = core::mem::take(&mut ws.trial_x);
+            base_x.copy_from_slice(&ws.x);
+            let mut base_nu = core::mem::take(&mut ws.trial_nu);
+            base_nu.copy_from_slice(&ws.nu);
+            let outcome = backtracking(f0, opts.min_step, |alpha| {
+                ws.apply_step(&base_x, &base_nu, alpha);
+                self.ms_residual(&flow, ws, false)?;
+                Ok(norm2(&ws.residual))
+            });
+            ws.trial_x = base_x;
+            ws.trial_nu = base_nu;
+            let alpha = outcome.map_err(|e: SolveError| e.at_iteration(iteration))?;
             // The accepted point's sensitivities are needed for the next matrix.
             self.ms_residual(&flow, ws, true)
                 .map_err(|e| e.at_iteration(iteration))?;
