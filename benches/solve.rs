@@ -126,7 +126,7 @@ fn main() {
         let t = median(21, || {
             fill(&mut band);
             band.factor().expect("nonsingular");
-            band.solve_in_place(&mut rhs);
+            band.solve_in_place(&mut rhs).expect("factored");
             black_box(&rhs);
         });
         println!("  assemble + factor + solve {:>9.3} ms", t * 1e3);

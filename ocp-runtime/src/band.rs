@@ -24,6 +24,11 @@ pub struct BandMatrix {
     factored: bool,
 }
 
+/// [`BandMatrix::solve_in_place`] was called without a successful factorisation (or with a
+/// right-hand side shorter than the matrix).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NotFactored;
+
 /// The factorisation met a zero pivot: the matrix is singular (to working precision).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SingularPivot {
@@ -133,15 +138,20 @@ impl BandMatrix {
                 let off_p = j + kl - p;
                 row_j[kl..kl + len].swap_with_slice(&mut row_p[off_p..off_p + len]);
             }
+            // Eliminate below the pivot: one split of the storage per column (row j above,
+            // rows j+1..=last_row below), the multiplier by the reciprocal pivot.
+            let w = self.width;
+            let (head, tail) = self.data.split_at_mut((j + 1) * w);
+            let row_j = &head[j * w..];
+            let inv = 1.0 / row_j[kl];
+            let src = &row_j[kl + 1..kl + len];
             for i in j + 1..=last_row {
-                let (row_j, row_i) = self.two_rows(j, i);
+                let row_i = &mut tail[(i - j - 1) * w..(i - j) * w];
                 let off_i = j + kl - i;
-                let l = row_i[off_i] / row_j[kl];
+                let l = row_i[off_i] * inv;
                 row_i[off_i] = 0.0;
                 if l != 0.0 {
-                    let src = &row_j[kl + 1..kl + len];
-                    let dst = &mut row_i[off_i + 1..off_i + len];
-                    for (d, s) in dst.iter_mut().zip(src) {
+                    for (d, s) in row_i[off_i + 1..off_i + len].iter_mut().zip(src) {
                         *d -= l * s;
                     }
                 }
@@ -152,9 +162,12 @@ impl BandMatrix {
         Ok(())
     }
 
-    /// Solves `A x = b` in place (`b` becomes `x`) with the factorisation.
-    pub fn solve_in_place(&self, b: &mut [f64]) {
-        assert!(self.factored, "solve_in_place before a successful factor");
+    /// Solves `A x = b` in place (`b` becomes `x`, of length at least `n`) with the
+    /// factorisation; an error (and `b` untouched) without a successful [`Self::factor`].
+    pub fn solve_in_place(&self, b: &mut [f64]) -> Result<(), NotFactored> {
+        if !self.factored || b.len() < self.n {
+            return Err(NotFactored);
+        }
         let (n, kl, ku) = (self.n, self.kl, self.ku);
         for j in 0..n {
             let p = self.pivots[j];
@@ -178,6 +191,7 @@ impl BandMatrix {
                 .sum();
             b[i] = (b[i] - s) / row[0];
         }
+        Ok(())
     }
 }
 
@@ -256,7 +270,7 @@ mod tests {
         band.mul_vec(&want, &mut ax);
         let mut x = b.clone();
         band.factor().expect("nonsingular");
-        band.solve_in_place(&mut x);
+        band.solve_in_place(&mut x).unwrap();
         for i in 0..n {
             assert!(
                 (x[i] - want[i]).abs() < 1e-12 * (1.0 + want[i].abs()),

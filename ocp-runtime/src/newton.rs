@@ -196,7 +196,8 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
         for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
             *d = -r;
         }
-        ws.band.solve_in_place(&mut ws.delta);
+        // Factored just above, so this cannot fail.
+        let _ = ws.band.solve_in_place(&mut ws.delta);
         let step_norm = amax(&ws.delta);
         if !step_norm.is_finite() {
             return Err(SolveError::SingularJacobian { iteration, node: 0 });

@@ -494,7 +494,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
                 *d = -r;
             }
-            ws.band.solve_in_place(&mut ws.delta);
+            // Factored just above, so this cannot fail.
+            let _ = ws.band.solve_in_place(&mut ws.delta);
             let step_norm = amax(&ws.delta);
             let f0 = norm2(&ws.residual);
             // The line search moves ws.x from a copy of the current starts (kept in the trial
