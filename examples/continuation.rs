@@ -73,7 +73,7 @@ fn main() {
                 sol.cost(),
                 sol.q(sol.steps())[1],
                 sol.q(sol.steps())[1] / std::f64::consts::TAU,
-                sol.noether_drift(0)
+                sol.noether_drift(0).unwrap_or(f64::NAN)
             );
             Some(sol)
         }

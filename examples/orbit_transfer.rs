@@ -128,7 +128,7 @@ fn main() {
         .abs()
         .max(last[2].abs())
         .max((last[3] - rt.powf(-1.5)).abs());
-    let drift = sol.noether_drift(0);
+    let drift = sol.noether_drift(0).unwrap_or(f64::NAN);
     let problem = if args.cartesian {
         "orbit_cartesian"
     } else {

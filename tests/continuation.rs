@@ -95,7 +95,7 @@ fn continuation_in_the_number_of_revolutions() {
     let check = solve(1.5, Some(&sol)).unwrap();
     assert!(check.iterations() <= 1);
     assert!((check.cost() - sol.cost()).abs() < 1e-12);
-    assert!(sol.noether_drift(0) < 1e-10 && sol.momentum_maps[0][0].abs() < 1e-10);
+    assert!(sol.noether_drift(0).unwrap() < 1e-10 && sol.momentum_maps[0][0].abs() < 1e-10);
     // More time for the transfer: a cheaper one.
     let hohmann = solve(0.5, None).unwrap();
     assert!(sol.cost() < hohmann.cost());

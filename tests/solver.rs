@@ -225,7 +225,7 @@ fn discrete_noether_for_the_polar_transfer() {
             .scheme(scheme)
             .solve()
             .unwrap();
-        let drift = sol.noether_drift(0);
+        let drift = sol.noether_drift(0).unwrap();
         eprintln!(
             "polar {scheme:?}: Noether drift {drift:.2e}, I_0 = {:.2e}",
             sol.momentum_maps[0][0]
@@ -254,7 +254,7 @@ fn discrete_noether_for_the_three_rotations_of_so3() {
         .solve()
         .unwrap();
     for i in 0..3 {
-        let drift = sol.noether_drift(i);
+        let drift = sol.noether_drift(i).unwrap();
         eprintln!(
             "SO(3) rotation {i}: I_0 = {:.4}, drift {drift:.2e}",
             sol.momentum_maps[i][0]

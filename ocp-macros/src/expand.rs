@@ -17,10 +17,10 @@ pub fn ocp_system(args: TokenStream, input: TokenStream) -> TokenStream {
         return quote!(#e #input);
     };
     let dims = validate::model(&model, &mut errors);
-    if !errors.is_empty() {
-        return fallback::model(&model, dims, &errors);
+    match (&model.drift, &model.anchor) {
+        (Some(drift), Some(anchor)) if errors.is_empty() => expand(&model, drift, anchor, dims),
+        _ => fallback::model(&model, dims, &errors),
     }
-    expand(model, dims)
 }
 
 /// The model functions, with the marker attributes removed and the arithmetic rewritten.
@@ -58,8 +58,8 @@ pub fn helper_items(model: &Model) -> Vec<ImplItem> {
         .collect()
 }
 
-fn expand(model: Model, dims: Dims) -> TokenStream {
-    let user = user_items(&model);
+fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> TokenStream {
+    let user = user_items(model);
     let Dims {
         dof: d,
         controls: m,
@@ -74,10 +74,6 @@ fn expand(model: Model, dims: Dims) -> TokenStream {
     let vec_d = quote!(#p::SVector<f64, #d>);
     let mat_d = quote!(#p::SMatrix<f64, #d, #d>);
 
-    // Unwraps a Some: validation guarantees both required functions.
-    let (Some(drift), Some(anchor)) = (&model.drift, &model.anchor) else {
-        unreachable!("validated: drift and anchor are present")
-    };
     let drift_ident = &drift.ident;
     let anchor_ident = &anchor.ident;
 

@@ -104,6 +104,9 @@ impl<const D: usize> Workspace<D> {
     /// solve one or more periods later), extrapolating the freed tail linearly.
     pub fn shift_left(&mut self, shift: usize) {
         let n = self.steps;
+        if n < 2 {
+            return;
+        }
         let shift = shift.min(n);
         self.x.copy_within(shift.., 0);
         for k in n + 1 - shift..=n {

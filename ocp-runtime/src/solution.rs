@@ -156,10 +156,12 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         scheme::discrete_velocity(&self.momenta[k])
     }
 
-    /// Largest `|I_k − I_0|` of symmetry `index` (the discrete Noether drift).
-    pub fn noether_drift(&self, index: usize) -> f64 {
-        let i = &self.momentum_maps[index];
-        i.iter().fold(0.0, |m, x| m.max((x - i[0]).abs()))
+    /// Largest `|I_k − I_0|` of symmetry `index` (the discrete Noether drift); `None` past
+    /// the model's last symmetry.
+    pub fn noether_drift(&self, index: usize) -> Option<f64> {
+        let i = self.momentum_maps.get(index)?;
+        let first = *i.first()?;
+        Some(i.iter().fold(0.0, |m, x| m.max((x - first).abs())))
     }
 
     /// The state at time `t`, linear between nodes (clamped to `[0, T]`).
