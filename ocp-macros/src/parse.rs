@@ -478,3 +478,20 @@ fn mentions(tokens: TokenStream, name: &str) -> bool {
             _ => false,
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggestions_come_from_the_closest_name() {
+        assert_eq!(edit_distance("drfit", "drift"), 2);
+        assert_eq!(edit_distance("metrc", "metric"), 1);
+        assert_eq!(unknown_function("metrc").1, Some(Role::Metric));
+        assert_eq!(
+            unknown_function("terminal_constraints").1,
+            Some(Role::TerminalConstraint)
+        );
+        assert_eq!(unknown_function("energy").1, None);
+    }
+}

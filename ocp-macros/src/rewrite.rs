@@ -120,3 +120,53 @@ impl VisitMut for Lift<'_> {
     // Types (array lengths) are not arithmetic on scalars.
     fn visit_type_mut(&mut self, _: &mut Type) {}
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quote::ToTokens;
+
+    fn rewritten(body: &str) -> String {
+        let mut block: Block = syn::parse_str(body).unwrap();
+        let s: Ident = syn::parse_str("S").unwrap();
+        super::body(&mut block, &s);
+        block
+            .to_token_stream()
+            .to_string()
+            .replace(":: ocp :: __private :: lift :: < S , _ >", "L")
+    }
+
+    #[test]
+    fn operands_of_arithmetic_are_lifted() {
+        assert_eq!(rewritten("{ 2.0 * x }"), "{ L (2.0) * L (x) }");
+        assert_eq!(
+            rewritten("{ -self.mu / (r * r) }"),
+            "{ L (- self . mu) / L (L (r) * L (r)) }"
+        );
+    }
+
+    #[test]
+    fn integer_contexts_and_constants_are_left_alone() {
+        // Index expressions, `powi` exponents, casts and constant folds stay as written.
+        assert_eq!(rewritten("{ q[i + 1] }"), "{ q [i + 1] }");
+        assert_eq!(rewritten("{ x.powi(n - 1) }"), "{ x . powi (n - 1) }");
+        assert_eq!(rewritten("{ (n + 1) as f64 }"), "{ (n + 1) as f64 }");
+        assert_eq!(
+            rewritten("{ x.powf(1.0 / 3.0) }"),
+            "{ x . powf (1.0 / 3.0) }"
+        );
+    }
+
+    #[test]
+    fn float_accumulators_become_scalars() {
+        assert_eq!(
+            rewritten("{ let mut acc = 0.0; acc += x * y; }"),
+            "{ let mut acc = L (0.0) ; acc += L (L (x) * L (y)) ; }"
+        );
+        // An explicitly typed local keeps its type.
+        assert_eq!(
+            rewritten("{ let k: f64 = 0.5; }"),
+            "{ let k : f64 = 0.5 ; }"
+        );
+    }
+}
