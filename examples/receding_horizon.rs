@@ -11,29 +11,14 @@
 //! Prints the median and maximum solve time and the number of heap allocations inside the
 //! control loop (counted by a global allocator; the solver runs in a preallocated workspace).
 
-use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
 use std::time::Instant;
 
+use counting_alloc::{Counting, allocations};
 use ocp::models::OrbitPolar;
 use ocp::prelude::*;
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { SystemAlloc.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { SystemAlloc.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { SystemAlloc.realloc(ptr, layout, size) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -103,7 +88,7 @@ fn main() {
         "receding-horizon orbit raising r = 1 → {rt}: horizon {horizon:.3}, N = {steps}, period {dt:.4}, {periods} periods"
     );
 
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     let mut failed = None;
     for period in 0..periods {
         if period > 0 {
@@ -142,7 +127,7 @@ fn main() {
         cost += 0.5 * u * u * dt;
         advance(&model, &mut q, &mut v, thrust_error * u, dt, 8);
     }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let allocations = allocations() - before;
 
     if let Some((period, e)) = failed {
         println!("  solve failed at period {period}: {e}");
