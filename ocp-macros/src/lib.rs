@@ -2,15 +2,15 @@
 //!
 //! A small compiler in three stages, one module each:
 //!
-//! 1. [`parse`]: the annotated `impl` block into the typed model of [`ir`] (which function
+//! 1. `parse.rs`: the annotated `impl` block into the typed model of `ir.rs` (which function
 //!    plays which role, and the shape of every argument and result);
-//! 2. [`validate`]: the checks that need the whole model (required functions, dimensions
+//! 2. `validate.rs`: the checks that need the whole model (required functions, dimensions
 //!    that agree, `m ≤ d`, …), every problem a `syn::Error` at the user's span, all reported
 //!    at once;
-//! 3. [`expand`]: the implementation of `ocp::System` for the model, plus the user's functions
-//!    with mixed `f64`/scalar arithmetic made to type-check ([`rewrite`]).
+//! 3. `expand.rs`: the implementation of `ocp::System` for the model, plus the user's functions
+//!    with mixed `f64`/scalar arithmetic made to type-check (`rewrite.rs`).
 //!
-//! After an error, [`fallback`] emits the errors with a stub implementation so that the user
+//! After an error, `fallback.rs` emits the errors with a stub implementation so that the user
 //! sees one message per mistake, not a cascade.
 
 mod errors;
