@@ -16,6 +16,7 @@ use std::time::Instant;
 
 use ocp::models::OrbitTransfer;
 use ocp::prelude::*;
+use ocp::{ContinuationOptions, continuation};
 
 struct Args {
     steps: usize,
@@ -99,18 +100,68 @@ fn main() {
         r_target: args.r_target,
         revolutions: args.revolutions,
     };
-    let (polar, cart) = (transfer.polar_model(), transfer.cartesian_model());
+    // `solve(r_T, d, guess)`: the transfer in the chosen coordinates.
+    let solve = |rt: f64, d: f64, guess: Option<&Solution<2, 1>>| {
+        let transfer = OrbitTransfer {
+            r_target: rt,
+            revolutions: d,
+        };
+        let (polar, cart) = (transfer.polar_model(), transfer.cartesian_model());
+        if args.cartesian {
+            let mut p = transfer
+                .cartesian_problem(&cart, args.steps)
+                .scheme(args.scheme);
+            if let Some(g) = guess {
+                p = p.initial_guess(Guess::Solution(g));
+            }
+            p.solve()
+        } else {
+            let guess = guess.map_or(Guess::Interpolate, Guess::Solution);
+            transfer
+                .polar_problem(&polar, args.steps)
+                .scheme(args.scheme)
+                .initial_guess(guess)
+                .solve()
+        }
+    };
     let start = Instant::now();
-    let result = if args.cartesian {
-        transfer
-            .cartesian_problem(&cart, args.steps)
-            .scheme(args.scheme)
-            .solve()
-    } else {
-        transfer
-            .polar_problem(&polar, args.steps)
-            .scheme(args.scheme)
-            .solve()
+    let mut stages = 0;
+    let result = match solve(args.r_target, args.revolutions, None) {
+        Ok(sol) => Ok(sol),
+        Err(e) => {
+            // From a cold start Newton may not find this extremal: reach it by continuation
+            // from the Hohmann-time transfer to r_T = 2, along (r_T, d)(s), s: 0 → 1.
+            println!("cold start failed ({e}); continuing from r_T = 2, d = 0.5");
+            let path = |s: f64| {
+                (
+                    2.0 + s * (args.r_target - 2.0),
+                    0.5 + s * (args.revolutions - 0.5),
+                )
+            };
+            continuation(
+                0.0,
+                1.0,
+                ContinuationOptions {
+                    initial_step: 0.2,
+                    ..Default::default()
+                },
+                |s, prev| {
+                    let (rt, d) = path(s);
+                    solve(rt, d, prev)
+                },
+                |stage| {
+                    stages += 1;
+                    let (rt, d) = path(stage.parameter);
+                    match &stage.outcome {
+                        Ok((it, cost)) => {
+                            println!("  r_T = {rt:.4}, d = {d:.4}: {it} iterations, J = {cost:.10}")
+                        }
+                        Err(_) => println!("  r_T = {rt:.4}, d = {d:.4}: failed, shorter step"),
+                    }
+                },
+            )
+            .map_err(|e| e.to_string())
+        }
     };
     let seconds = start.elapsed().as_secs_f64();
     let sol = match result {
@@ -223,7 +274,7 @@ fn main() {
     }
     if args.json {
         println!(
-            "{{\"problem\":\"{problem}\",\"scheme\":\"{}\",\"steps\":{},\"r_target\":{rt},\"revolutions\":{},\"horizon\":{},\"cost\":{},\"iterations\":{},\"residual\":{:e},\"solve_seconds\":{seconds},\"final_error\":{final_error:e},\"noether_drift\":{drift:e},\"final_angle\":{}}}",
+            "{{\"problem\":\"{problem}\",\"scheme\":\"{}\",\"steps\":{},\"r_target\":{rt},\"revolutions\":{},\"horizon\":{},\"cost\":{},\"iterations\":{},\"residual\":{:e},\"solve_seconds\":{seconds},\"continuation_stages\":{stages},\"final_error\":{final_error:e},\"noether_drift\":{drift:e},\"final_angle\":{}}}",
             sol.scheme.name(),
             sol.steps(),
             args.revolutions,
