@@ -105,14 +105,15 @@ pub struct Singular {
     pub row: usize,
 }
 
-/// Solves `A x = b` for the leading `n × n` block of the row-major `a` (row stride
-/// `stride`) by Gaussian elimination with partial pivoting, in place: `a` is destroyed and
-/// `b[..n]` becomes `x`. A pivot at most `1e-14 · max |A|` counts as singular.
-pub fn solve_in_place(
+/// LU factorisation with partial pivoting (whole-row interchanges, as LAPACK's `getrf`) of
+/// the leading `n × n` block of the row-major `a` (row stride `stride`), in place: `U` on and
+/// above the diagonal, the multipliers of `L` below, the interchange of step `c` in
+/// `pivots[c]`. A pivot at most `1e-14 · max |A|` (or not finite) counts as singular.
+pub fn factor_in_place(
     a: &mut [f64],
     stride: usize,
     n: usize,
-    b: &mut [f64],
+    pivots: &mut [usize],
 ) -> Result<(), Singular> {
     let mut scale = 0.0_f64;
     for i in 0..n {
@@ -121,54 +122,55 @@ pub fn solve_in_place(
         }
     }
     let tiny = 1e-14 * scale;
-    for j in 0..n {
-        let mut p = j;
-        for i in j + 1..n {
-            if a[i * stride + j].abs() > a[p * stride + j].abs() {
+    for c in 0..n {
+        let mut p = c;
+        for i in c + 1..n {
+            if a[i * stride + c].abs() > a[p * stride + c].abs() {
                 p = i;
             }
         }
-        let pivot = a[p * stride + j];
+        pivots[c] = p;
+        let pivot = a[p * stride + c];
         if !pivot.is_finite() || pivot.abs() <= tiny {
-            return Err(Singular { row: j });
+            return Err(Singular { row: c });
         }
-        if p != j {
-            for c in 0..n {
-                a.swap(j * stride + c, p * stride + c);
+        if p != c {
+            for k in 0..n {
+                a.swap(c * stride + k, p * stride + k);
             }
-            b.swap(j, p);
         }
-        for i in j + 1..n {
-            let l = a[i * stride + j] / pivot;
+        let inv = 1.0 / pivot;
+        for i in c + 1..n {
+            let l = a[i * stride + c] * inv;
+            a[i * stride + c] = l;
             if l != 0.0 {
-                for c in j..n {
-                    a[i * stride + c] -= l * a[j * stride + c];
+                for k in c + 1..n {
+                    a[i * stride + k] -= l * a[c * stride + k];
                 }
-                b[i] -= l * b[j];
             }
         }
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for c in i + 1..n {
-            s -= a[i * stride + c] * b[c];
-        }
-        b[i] = s / a[i * stride + i];
     }
     Ok(())
 }
 
-/// `J⁻¹` applied to the columns of `rhs`: solves `J X = R` for a `2d × 2d` `J` (several right
-/// sides, one factorisation per call of [`solve_in_place`] per column is avoided by solving
-/// the augmented system column by column on a copy).
-pub fn solve_block<const D: usize>(j: &Block<D>, rhs: &State<D>) -> Result<State<D>, Singular> {
-    let mut a = Square::<D, 2>::zeros();
-    a.set_block(0, 0, j);
-    let mut b = [[0.0; D]; 2];
-    b[0].copy_from_slice(rhs.q.as_slice());
-    b[1].copy_from_slice(rhs.lam.as_slice());
-    solve_in_place(a.as_mut_slice(), 2 * D, 2 * D, b.as_flattened_mut())?;
-    Ok(State::from_slice(b.as_flattened()))
+/// Solves `A x = b` with the factors of [`factor_in_place`]; `b[..n]` becomes `x`.
+pub fn substitute_in_place(a: &[f64], stride: usize, n: usize, pivots: &[usize], b: &mut [f64]) {
+    // Rows were interchanged whole during the factorisation: P first, then L, then U.
+    for c in 0..n {
+        b.swap(c, pivots[c]);
+    }
+    for c in 0..n {
+        for i in c + 1..n {
+            b[i] -= a[i * stride + c] * b[c];
+        }
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= a[i * stride + k] * b[k];
+        }
+        b[i] = s / a[i * stride + i];
+    }
 }
 
 /// LU factors of a `2d × 2d` matrix for repeated solves.
@@ -181,69 +183,27 @@ pub struct BlockLu<const D: usize> {
 impl<const D: usize> BlockLu<D> {
     /// Factorises `J` (partial pivoting).
     pub fn new(j: &Block<D>) -> Result<Self, Singular> {
-        let n = 2 * D;
         let mut lu = Square::<D, 2>::zeros();
         lu.set_block(0, 0, j);
         let mut pivots = [[0usize; D]; 2];
-        let a = lu.as_mut_slice();
-        let mut scale = 0.0_f64;
-        for v in a.iter() {
-            scale = scale.max(v.abs());
-        }
-        let tiny = 1e-14 * scale;
-        for c in 0..n {
-            let mut p = c;
-            for i in c + 1..n {
-                if a[i * n + c].abs() > a[p * n + c].abs() {
-                    p = i;
-                }
-            }
-            pivots[c / D][c % D] = p;
-            let pivot = a[p * n + c];
-            if !pivot.is_finite() || pivot.abs() <= tiny {
-                return Err(Singular { row: c });
-            }
-            if p != c {
-                for k in 0..n {
-                    a.swap(c * n + k, p * n + k);
-                }
-            }
-            for i in c + 1..n {
-                let l = a[i * n + c] / pivot;
-                a[i * n + c] = l;
-                for k in c + 1..n {
-                    a[i * n + k] -= l * a[c * n + k];
-                }
-            }
-        }
+        factor_in_place(lu.as_mut_slice(), 2 * D, 2 * D, pivots.as_flattened_mut())?;
         Ok(Self { lu, pivots })
     }
 
     /// `J⁻¹ b`.
     pub fn solve(&self, rhs: &State<D>) -> State<D> {
-        let n = 2 * D;
         let mut b = [[0.0; D]; 2];
         b[0].copy_from_slice(rhs.q.as_slice());
         b[1].copy_from_slice(rhs.lam.as_slice());
-        let x = b.as_flattened_mut();
-        let a = &self.lu;
-        // Rows were swapped whole during the factorisation: P first, then L.
-        for c in 0..n {
-            x.swap(c, self.pivots[c / D][c % D]);
-        }
-        for c in 0..n {
-            for i in c + 1..n {
-                x[i] -= a.get(i, c) * x[c];
-            }
-        }
-        for i in (0..n).rev() {
-            let mut s = x[i];
-            for k in i + 1..n {
-                s -= a.get(i, k) * x[k];
-            }
-            x[i] = s / a.get(i, i);
-        }
-        State::from_slice(x)
+        let lu = self.lu.0.as_flattened().as_flattened().as_flattened();
+        substitute_in_place(
+            lu,
+            2 * D,
+            2 * D,
+            self.pivots.as_flattened(),
+            b.as_flattened_mut(),
+        );
+        State::from_slice(b.as_flattened())
     }
 
     /// `J⁻¹ B` for a `2d × 2d` `B`.
@@ -283,8 +243,15 @@ mod tests {
             }
         }
         let b = State::from_slice(&[1.0, 2.0, 3.0, 4.0]);
-        let x1 = solve_block(&j, &b).unwrap();
-        let x2 = BlockLu::new(&j).unwrap().solve(&b);
+        let x1 = BlockLu::new(&j).unwrap().solve(&b);
+        // The same system as a 4d-strided slice (as the shooting drivers use it).
+        let mut big = Square::<2, 4>::zeros();
+        big.set_block(0, 0, &j);
+        let mut rhs = [1.0, 2.0, 3.0, 4.0];
+        let mut pivots = [0usize; 4];
+        factor_in_place(big.as_mut_slice(), 8, 4, &mut pivots).unwrap();
+        substitute_in_place(big.as_mut_slice(), 8, 4, &pivots, &mut rhs);
+        let x2 = State::<2>::from_slice(&rhs);
         let back = j.mul_state(&x1);
         for i in 0..2 {
             assert!((back.q[i] - b.q[i]).abs() < 1e-14 && (back.lam[i] - b.lam[i]).abs() < 1e-14);

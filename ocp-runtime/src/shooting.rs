@@ -341,13 +341,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             {
                 *d = -r;
             }
-            dense::solve_in_place(
-                jac.as_mut_slice(),
-                4 * D,
-                n,
-                &mut delta.as_flattened_mut()[..n],
-            )
-            .map_err(|_| SolveError::SingularJacobian { iteration, node: 0 })?;
+            let mut pivots = [[0usize; D]; 4];
+            let (lu, pivots) = (jac.as_mut_slice(), &mut pivots.as_flattened_mut()[..n]);
+            dense::factor_in_place(lu, 4 * D, n, pivots)
+                .map_err(|_| SolveError::SingularJacobian { iteration, node: 0 })?;
+            dense::substitute_in_place(lu, 4 * D, n, pivots, &mut delta.as_flattened_mut()[..n]);
             let delta = delta.as_flattened();
             let step_norm = amax(&delta[..n]);
 
