@@ -10,7 +10,6 @@ use crate::state::{Block, State};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Square<const D: usize, const P: usize>(pub [[[[f64; D]; P]; D]; P]);
 
-/// Row-major flattening helpers.
 impl<const D: usize, const P: usize> Square<D, P> {
     /// Order `P·D`.
     pub const N: usize = P * D;
