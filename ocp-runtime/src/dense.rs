@@ -48,16 +48,30 @@ impl<const D: usize, const P: usize> Square<D, P> {
             .as_flattened_mut()
     }
 
+    /// The entries, row-major with row stride `P·D`.
+    pub fn as_slice(&self) -> &[f64] {
+        self.0.as_flattened().as_flattened().as_flattened()
+    }
+
     /// `A B`.
     pub fn mul(&self, b: &Self) -> Self {
+        self.mul_columns(b, Self::N)
+    }
+
+    /// The first `cols` columns of `A B` (the others zero): a chained sensitivity with respect
+    /// to fewer parameters than its order needs no more.
+    pub fn mul_columns(&self, b: &Self, cols: usize) -> Self {
+        let n = Self::N;
         let mut out = Self::zeros();
-        for i in 0..Self::N {
-            for k in 0..Self::N {
-                let a = self.get(i, k);
-                if a != 0.0 {
-                    for j in 0..Self::N {
-                        let v = out.get(i, j) + a * b.get(k, j);
-                        out.set(i, j, v);
+        let (a, bs) = (self.as_slice(), b.as_slice());
+        let o = out.as_mut_slice();
+        for i in 0..n {
+            let row = &mut o[i * n..i * n + cols];
+            for k in 0..n {
+                let aik = a[i * n + k];
+                if aik != 0.0 {
+                    for (r, bkj) in row.iter_mut().zip(&bs[k * n..k * n + cols]) {
+                        *r += aik * bkj;
                     }
                 }
             }

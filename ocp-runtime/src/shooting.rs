@@ -145,7 +145,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     }
 
     /// Integrates from `(y, p)` over nodes `from..to`; with `sens`, chains the sensitivity
-    /// `sens ← Φ sens` along.
+    /// `sens ← Φ sens` along (its first `cols` columns: `2d` for single shooting's
+    /// `(λ_0, p_{q,0})`, `4d` for a multiple-shooting segment).
     fn shoot(
         &self,
         flow: &Flow<'a, S, D, M>,
@@ -154,13 +155,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         y: State<D>,
         p: State<D>,
         mut sens: Option<&mut Sensitivity<D>>,
+        cols: usize,
     ) -> Result<(State<D>, State<D>), SolveError> {
         let (mut y, mut p) = (y, p);
         for k in from..to {
             match sens.as_deref_mut() {
                 Some(s) => {
                     let (step, phi) = flow.step_with_sensitivity(k, &y, &p)?;
-                    *s = phi.mul(s);
+                    *s = phi.mul_columns(s, cols);
                     (y, p) = (step.y, step.p);
                 }
                 None => {
@@ -226,7 +228,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
                         scratch: &mut FinalScratch<D>| {
             let y0 = State::new(this.q0, *lam0);
             let p0 = State::new(*pq0, -this.v0);
-            let (y, p) = this.shoot(&flow, 0, this.steps, y0, p0, sens)?;
+            let (y, p) = this.shoot(&flow, 0, this.steps, y0, p0, sens, 2 * D)?;
             let FinalScratch {
                 rows,
                 psi,
@@ -554,7 +556,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             let (from, to) = (ws.starts[j], ws.starts[j + 1]);
             let (y, p) = ws.x[j];
             let mut sens = Sensitivity::<D>::identity();
-            let end = self.shoot(flow, from, to, y, p, with_sens.then_some(&mut sens))?;
+            let end = self.shoot(flow, from, to, y, p, with_sens.then_some(&mut sens), 4 * D)?;
             ws.ends[j] = end;
             if with_sens {
                 ws.phis[j] = sens;
