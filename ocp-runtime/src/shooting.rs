@@ -154,15 +154,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         to: usize,
         y: State<D>,
         p: State<D>,
-        mut sens: Option<&mut Sensitivity<D>>,
-        cols: usize,
+        mut sens: Option<(&mut Sensitivity<D>, usize)>,
     ) -> Result<(State<D>, State<D>), SolveError> {
         let (mut y, mut p) = (y, p);
         for k in from..to {
-            match sens.as_deref_mut() {
-                Some(s) => {
+            match sens.as_mut() {
+                Some((s, cols)) => {
                     let (step, phi) = flow.step_with_sensitivity(k, &y, &p)?;
-                    *s = phi.mul_columns(s, cols);
+                    **s = phi.mul_columns(s, *cols);
                     (y, p) = (step.y, step.p);
                 }
                 None => {
@@ -228,7 +227,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
                         scratch: &mut FinalScratch<D>| {
             let y0 = State::new(this.q0, *lam0);
             let p0 = State::new(*pq0, -this.v0);
-            let (y, p) = this.shoot(&flow, 0, this.steps, y0, p0, sens, 2 * D)?;
+            let (y, p) = this.shoot(&flow, 0, this.steps, y0, p0, sens.map(|s| (s, 2 * D)))?;
             let FinalScratch {
                 rows,
                 psi,
@@ -556,7 +555,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             let (from, to) = (ws.starts[j], ws.starts[j + 1]);
             let (y, p) = ws.x[j];
             let mut sens = Sensitivity::<D>::identity();
-            let end = self.shoot(flow, from, to, y, p, with_sens.then_some(&mut sens), 4 * D)?;
+            let end = self.shoot(
+                flow,
+                from,
+                to,
+                y,
+                p,
+                with_sens.then_some((&mut sens, 4 * D)),
+            )?;
             ws.ends[j] = end;
             if with_sens {
                 ws.phis[j] = sens;
