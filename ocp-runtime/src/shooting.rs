@@ -253,24 +253,34 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             Ok((y, p))
         };
 
+        // S_0 = ∂(y_0, p_0)/∂(λ_0, p_{q,0}).
+        let mut sens0 = Sensitivity::<D>::zeros();
+        for i in 0..D {
+            sens0.set(D + i, i, 1.0);
+            sens0.set(2 * D + i, D + i, 1.0);
+        }
+        // The end point and sensitivity of the current unknowns when the line search already
+        // computed them (a full step, tried with sensitivities): not integrated twice.
+        let mut carried: Option<(State<D>, State<D>, Sensitivity<D>)> = None;
         let mut iteration = 0;
         loop {
-            // S_0 = ∂(y_0, p_0)/∂(λ_0, p_{q,0}).
-            let mut sens = Sensitivity::<D>::zeros();
-            for i in 0..D {
-                sens.set(D + i, i, 1.0);
-                sens.set(2 * D + i, D + i, 1.0);
-            }
             let nu = ws.nu;
-            let (y, p) = residual(
-                self,
-                &ws.lam0,
-                &ws.pq0,
-                &nu.as_flattened()[..k],
-                Some(&mut sens),
-                &mut scratch,
-            )
-            .map_err(|e| e.at_iteration(iteration))?;
+            let (y, p, sens) = match carried.take() {
+                Some(c) => c,
+                None => {
+                    let mut sens = sens0;
+                    let (y, p) = residual(
+                        self,
+                        &ws.lam0,
+                        &ws.pq0,
+                        &nu.as_flattened()[..k],
+                        Some(&mut sens),
+                        &mut scratch,
+                    )
+                    .map_err(|e| e.at_iteration(iteration))?;
+                    (y, p, sens)
+                }
+            };
             let scale = 1.0
                 + ws.lam0
                     .amax()
@@ -353,6 +363,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             // Backtracking on ‖F‖₂.
             let f0 = norm2(&scratch.rows.as_flattened()[..n]);
             let (lam_base, pq_base, nu_base) = (ws.lam0, ws.pq0, ws.nu);
+            let mut full_step = None;
             let alpha = backtracking(f0, opts.min_step, |alpha| {
                 ws.lam0 = lam_base + Vector::from_fn(|i, _| alpha * delta[i]);
                 ws.pq0 = pq_base + Vector::from_fn(|i, _| alpha * delta[D + i]);
@@ -361,17 +372,25 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
                     ws.nu.as_flattened_mut()[j] += alpha * delta[2 * D + j];
                 }
                 let nu = ws.nu;
-                residual(
+                // The full step, usually accepted, carries its sensitivity to the next
+                // iteration; shorter ones do not need it.
+                let mut sens = sens0;
+                let with_sens = (alpha == 1.0).then_some(&mut sens);
+                let (y, p) = residual(
                     self,
                     &ws.lam0,
                     &ws.pq0,
                     &nu.as_flattened()[..k],
-                    None,
+                    with_sens,
                     &mut scratch,
                 )?;
+                full_step = (alpha == 1.0).then_some((y, p, sens));
                 Ok(norm2(&scratch.rows.as_flattened()[..n]))
             })
             .map_err(|e: SolveError| e.at_iteration(iteration))?;
+            if alpha == 1.0 {
+                carried = full_step;
+            }
             if let Some(obs) = self.observer.as_mut() {
                 obs(&IterationReport {
                     iteration,
@@ -503,17 +522,20 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             base_x.copy_from_slice(&ws.x);
             let mut base_nu = core::mem::take(&mut ws.trial_nu);
             base_nu.copy_from_slice(&ws.nu);
+            // The full step, usually accepted, is integrated with sensitivities right away.
             let outcome = backtracking(f0, opts.min_step, |alpha| {
                 ws.apply_step(&base_x, &base_nu, alpha);
-                self.ms_residual(&flow, ws, false)?;
+                self.ms_residual(&flow, ws, alpha == 1.0)?;
                 Ok(norm2(&ws.residual))
             });
             ws.trial_x = base_x;
             ws.trial_nu = base_nu;
             let alpha = outcome.map_err(|e: SolveError| e.at_iteration(iteration))?;
-            // The accepted point's sensitivities are needed for the next matrix.
-            self.ms_residual(&flow, ws, true)
-                .map_err(|e| e.at_iteration(iteration))?;
+            if alpha != 1.0 {
+                // A shortened step: its sensitivities are needed for the next matrix.
+                self.ms_residual(&flow, ws, true)
+                    .map_err(|e| e.at_iteration(iteration))?;
+            }
             if let Some(obs) = self.observer.as_mut() {
                 obs(&IterationReport {
                     iteration,
