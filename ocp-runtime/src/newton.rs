@@ -159,14 +159,30 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
         evaluate(problem, x, nu, residual, None, psi, psi_grad).map_err(|e| e.at_iteration(0))?;
     }
     let mut iteration = 0;
+    let mut previous = f64::INFINITY;
     loop {
-        let scale = scale_of(&ws.x);
-        let res = amax(&ws.residual) / scale;
+        let res = scaled_residual(ws);
         // A bounded history: the workspace never grows during a solve.
         if ws.history.len() < HISTORY {
             ws.history.push(res);
         }
         if res <= opts.tolerance {
+            // In the quadratic phase (the last step gained more than 100×) one more full step
+            // brings the iterate to round-off, and with it the discrete Noether momenta, whose
+            // drift is the accumulated residual. Kept only if it helps; never an error.
+            if previous > 100.0 * res {
+                if let Some(step_norm) = polish(problem, ws, res, iteration) {
+                    if let Some(obs) = problem.observer.as_mut() {
+                        obs(&IterationReport {
+                            iteration,
+                            residual: res,
+                            step_length: 1.0,
+                            step_norm,
+                        });
+                    }
+                    iteration += 1;
+                }
+            }
             return Ok(iteration);
         }
         if iteration >= opts.max_iterations {
@@ -176,73 +192,16 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
                 last_iterate: ws.flat_iterate(),
             });
         }
-        let Workspace {
-            x,
-            nu,
-            residual,
-            jets,
-            psi,
-            psi_grad,
-            ..
-        } = ws;
-        evaluate(problem, x, nu, residual, Some(jets), psi, psi_grad)
-            .map_err(|e| e.at_iteration(iteration))?;
-
-        // J Δ = −F.
-        assemble(problem, ws);
-        if let Err(p) = ws.band.factor() {
-            return Err(SolveError::SingularJacobian {
-                iteration,
-                node: (p.row / (2 * D)).min(problem.steps),
-            });
-        }
-        for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
-            *d = -r;
-        }
-        // Factored just above, so this cannot fail.
-        let _ = ws.band.solve_in_place(&mut ws.delta);
-        let step_norm = amax(&ws.delta);
-        if !step_norm.is_finite() {
-            return Err(SolveError::SingularJacobian { iteration, node: 0 });
-        }
+        let step_norm = newton_direction(problem, ws, iteration)?;
 
         // Backtracking on ‖F‖₂; the trial point and its residual land in the trial buffers.
         let f0 = norm2(&ws.residual);
-        let Workspace {
-            x,
-            nu,
-            trial_x,
-            trial_nu,
-            trial_residual,
-            delta,
-            psi,
-            psi_grad,
-            ..
-        } = ws;
         let alpha = backtracking(f0, opts.min_step, |alpha| {
-            for (k, (t, y)) in trial_x.iter_mut().zip(x.iter()).enumerate() {
-                let dy = State::<D>::from_slice(&delta[2 * D * k..2 * D * (k + 1)]);
-                *t = *y + alpha * dy;
-            }
-            let off = 2 * D * (problem.steps + 1);
-            for (j, (t, v)) in trial_nu.iter_mut().zip(nu.iter()).enumerate() {
-                *t = v + alpha * delta[off + j];
-            }
-            evaluate(
-                problem,
-                trial_x,
-                trial_nu,
-                trial_residual,
-                None,
-                psi,
-                psi_grad,
-            )?;
-            Ok(norm2(trial_residual))
+            trial_point(problem, ws, alpha)?;
+            Ok(norm2(&ws.trial_residual))
         })
         .map_err(|e: SolveError| e.at_iteration(iteration))?;
-        core::mem::swap(&mut ws.x, &mut ws.trial_x);
-        core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
-        core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
+        accept_trial(ws);
         if let Some(obs) = problem.observer.as_mut() {
             obs(&IterationReport {
                 iteration,
@@ -251,8 +210,115 @@ pub(crate) fn solve<S: System<D, M>, const D: usize, const M: usize>(
                 step_norm,
             });
         }
+        previous = res;
         iteration += 1;
     }
+}
+
+/// `‖F‖∞ / (1 + max_k ‖y_k‖∞)` at the current iterate.
+fn scaled_residual<const D: usize>(ws: &Workspace<D>) -> f64 {
+    amax(&ws.residual) / scale_of(&ws.x)
+}
+
+/// The Newton step `Δ = −J⁻¹F` at the current iterate (whose F is in `ws.residual`), in
+/// `ws.delta`; returns `‖Δ‖∞`.
+fn newton_direction<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    ws: &mut Workspace<D>,
+    iteration: usize,
+) -> Result<f64, SolveError> {
+    let Workspace {
+        x,
+        nu,
+        residual,
+        jets,
+        psi,
+        psi_grad,
+        ..
+    } = ws;
+    evaluate(problem, x, nu, residual, Some(jets), psi, psi_grad)
+        .map_err(|e| e.at_iteration(iteration))?;
+    assemble(problem, ws);
+    if let Err(p) = ws.band.factor() {
+        return Err(SolveError::SingularJacobian {
+            iteration,
+            node: (p.row / (2 * D)).min(problem.steps),
+        });
+    }
+    for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
+        *d = -r;
+    }
+    // Factored just above, so this cannot fail.
+    let _ = ws.band.solve_in_place(&mut ws.delta);
+    let step_norm = amax(&ws.delta);
+    if !step_norm.is_finite() {
+        return Err(SolveError::SingularJacobian { iteration, node: 0 });
+    }
+    Ok(step_norm)
+}
+
+/// `x + αΔ` and its residual into the trial buffers.
+fn trial_point<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    ws: &mut Workspace<D>,
+    alpha: f64,
+) -> Result<(), SolveError> {
+    let Workspace {
+        x,
+        nu,
+        trial_x,
+        trial_nu,
+        trial_residual,
+        delta,
+        psi,
+        psi_grad,
+        ..
+    } = ws;
+    for (k, (t, y)) in trial_x.iter_mut().zip(x.iter()).enumerate() {
+        let dy = State::<D>::from_slice(&delta[2 * D * k..2 * D * (k + 1)]);
+        *t = *y + alpha * dy;
+    }
+    let off = 2 * D * (problem.steps + 1);
+    for (j, (t, v)) in trial_nu.iter_mut().zip(nu.iter()).enumerate() {
+        *t = v + alpha * delta[off + j];
+    }
+    evaluate(
+        problem,
+        trial_x,
+        trial_nu,
+        trial_residual,
+        None,
+        psi,
+        psi_grad,
+    )
+}
+
+/// The trial point becomes the iterate.
+fn accept_trial<const D: usize>(ws: &mut Workspace<D>) {
+    core::mem::swap(&mut ws.x, &mut ws.trial_x);
+    core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
+    core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
+}
+
+/// One full Newton step from a converged iterate, kept if it lowers the scaled residual;
+/// returns its `‖Δ‖∞` when kept.
+fn polish<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    ws: &mut Workspace<D>,
+    res: f64,
+    iteration: usize,
+) -> Option<f64> {
+    let step_norm = newton_direction(problem, ws, iteration).ok()?;
+    trial_point(problem, ws, 1.0).ok()?;
+    let polished = amax(&ws.trial_residual) / scale_of(&ws.trial_x);
+    if polished >= res {
+        return None;
+    }
+    accept_trial(ws);
+    if ws.history.len() < HISTORY {
+        ws.history.push(polished);
+    }
+    Some(step_norm)
 }
 
 /// Evaluates F at `(x, ν)`; with `jets`, also stores every step's jet for the Jacobian.
