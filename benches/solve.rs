@@ -10,7 +10,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use ocp::models::OrbitTransfer;
-use ocp::scheme::{self, Scheme};
+use ocp::{Discretisation, Scheme};
 use ocp::{State, Vector};
 
 /// Median wall time of `f` in seconds over `reps` runs (after one warm-up).
@@ -54,14 +54,9 @@ fn main() {
     let generated = median(reps, || {
         for k in 0..1000 {
             black_box(
-                scheme::step_jet(
-                    &model,
-                    Scheme::Midpoint,
-                    h,
-                    black_box(&nodes[k]),
-                    &nodes[k + 1],
-                )
-                .ok(),
+                Discretisation::new(&model, Scheme::Midpoint, h)
+                    .step_jet(black_box(&nodes[k]), &nodes[k + 1])
+                    .ok(),
             );
         }
     }) / 1000.0;
@@ -78,14 +73,9 @@ fn main() {
     let residual_only = median(reps, || {
         for k in 0..1000 {
             black_box(
-                scheme::slot_derivatives(
-                    &model,
-                    Scheme::Midpoint,
-                    h,
-                    black_box(&nodes[k]),
-                    &nodes[k + 1],
-                )
-                .ok(),
+                Discretisation::new(&model, Scheme::Midpoint, h)
+                    .slot_derivatives(black_box(&nodes[k]), &nodes[k + 1])
+                    .ok(),
             );
         }
     }) / 1000.0;
@@ -105,8 +95,8 @@ fn main() {
     println!("band LU of the Newton matrix alone (N = 1000, n = 4004, kl = ku = 7):");
     {
         let n = 4 * 1001;
-        let mut band = ocp::band::BandMatrix::zeros(n, 7, 7);
-        let fill = |band: &mut ocp::band::BandMatrix| {
+        let mut band = ocp::__private::band::BandMatrix::zeros(n, 7, 7);
+        let fill = |band: &mut ocp::__private::band::BandMatrix| {
             band.clear();
             for i in 0..n {
                 for j in i.saturating_sub(7)..(i + 8).min(n) {

@@ -108,13 +108,15 @@ fn main() {
         };
         let (polar, cart) = (transfer.polar_model(), transfer.cartesian_model());
         if args.cartesian {
-            let mut p = transfer
-                .cartesian_problem(&cart, args.steps)
-                .scheme(args.scheme);
-            if let Some(g) = guess {
-                p = p.initial_guess(Guess::Solution(g));
-            }
-            p.solve()
+            let guess = guess.map_or_else(
+                || Guess::States(transfer.spiral_guess(args.steps)),
+                Guess::Solution,
+            );
+            transfer
+                .cartesian_definition(&cart, args.steps)
+                .scheme(args.scheme)
+                .initial_guess(guess)
+                .solve()
         } else {
             let guess = guess.map_or(Guess::Interpolate, Guess::Solution);
             transfer

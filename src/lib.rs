@@ -50,11 +50,11 @@ pub mod models;
 /// Everything a model file needs: `use ocp::prelude::*;`.
 pub mod prelude {
     pub use ocp_macros::ocp_system;
+    pub use ocp_runtime::Scheme;
     #[cfg(feature = "alloc")]
     pub use ocp_runtime::Solution;
-    pub use ocp_runtime::scheme::Scheme;
     pub use ocp_runtime::{
-        Final, Guess, ModelError, Problem, Scalar, SolveError, State, System, Vector,
+        Final, Guess, ModelError, Problem, Scalar, Solve, SolveError, State, System, Vector,
     };
 }
 

@@ -295,8 +295,8 @@ impl OrbitTransfer {
     }
 
     /// Cartesian problem: `q(0) = (1, 0)`, `q̇(0) = (0, 1)`, final state on the target orbit
-    /// at any angle (the model's terminal manifold), started from a spiral guess.
-    pub fn cartesian_problem<'a>(
+    /// at any angle (the model's terminal manifold).
+    pub fn cartesian_definition<'a>(
         &self,
         model: &'a OrbitCartesian,
         steps: usize,
@@ -304,6 +304,15 @@ impl OrbitTransfer {
         Problem::new(model, self.horizon(), steps)
             .initial([1.0, 0.0], [0.0, 1.0])
             .final_conditions(Final::manifold())
+    }
+
+    /// [`Self::cartesian_definition`] started from the spiral guess.
+    pub fn cartesian_problem<'a>(
+        &self,
+        model: &'a OrbitCartesian,
+        steps: usize,
+    ) -> Solve<'a, OrbitCartesian, 2, 1> {
+        self.cartesian_definition(model, steps)
             .initial_guess(Guess::States(self.spiral_guess(steps)))
     }
 

@@ -6,7 +6,7 @@ mod support;
 
 use ocp::models::{CoupledPendulums, OrbitPolar};
 use ocp::prelude::*;
-use ocp::scheme::{self, Scheme};
+use ocp::{Discretisation, Scheme};
 use ocp::{Final, Problem, SingleShooting};
 use support::{Rng, block_error, fd_jacobian};
 
@@ -25,8 +25,9 @@ fn generated_del_equals_the_hand_written_baseline() {
         let flat = |s: &State<2>| [s.q[0], s.q[1], s.lam[0], s.lam[1]];
         let (res, blocks) =
             support::polar_handwritten::del(1.0, h, &flat(&y0), &flat(&y1), &flat(&y2));
-        let (gres, gblocks) =
-            scheme::del_jacobian(&model, Scheme::Midpoint, h, &y0, &y1, &y2).unwrap();
+        let (gres, gblocks) = Discretisation::new(&model, Scheme::Midpoint, h)
+            .del_jacobian(&y0, &y1, &y2)
+            .unwrap();
         let g = flat(&gres);
         for i in 0..4 {
             assert!((g[i] - res[i]).abs() <= 1e-12 * (1.0 + res[i].abs()));
@@ -53,9 +54,13 @@ fn jacobians_of_a_model_with_metric_and_velocity_dependent_drift() {
             let y0 = rng.state::<3>(-1.0, 1.0);
             let y1 = y0 + h * rng.state(-1.0, 1.0);
             let y2 = y1 + h * rng.state(-1.0, 1.0);
-            let (_, blocks) = scheme::del_jacobian(&model, scheme, h, &y0, &y1, &y2).unwrap();
+            let (_, blocks) = Discretisation::new(&model, scheme, h)
+                .del_jacobian(&y0, &y1, &y2)
+                .unwrap();
             let fd = fd_jacobian(&y1, 1e-6, |y| {
-                scheme::del_residual(&model, scheme, h, &y0, y, &y2).unwrap()
+                Discretisation::new(&model, scheme, h)
+                    .del_residual(&y0, y, &y2)
+                    .unwrap()
             });
             assert!(block_error(&blocks[1], &fd) < 1e-7);
         }
@@ -67,7 +72,7 @@ fn single_shooting_solves_the_polar_transfer() {
     let model = OrbitPolar { mu: 1.0 };
     let rt: f64 = 2.0;
     let horizon = core::f64::consts::PI * ((1.0 + rt) / 2.0).powf(1.5);
-    let mut problem = Problem::new(&model, horizon, 200)
+    let problem = Problem::new(&model, horizon, 200)
         .initial([1.0, 0.0], [0.0, 1.0])
         .final_conditions(Final::fixed([rt, 0.0], [0.0, rt.powf(-1.5)]).free_q(1));
     let mut ws = SingleShooting::<2>::new(0);

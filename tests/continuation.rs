@@ -20,7 +20,7 @@ fn the_step_shrinks_after_a_failure_and_grows_after_a_success() {
             return Err(SolveError::NotConverged {
                 iterations: 1,
                 residual: 1.0,
-                last_iterate: vec![],
+                last_iterate: Default::default(),
             });
         }
         last = s;
@@ -57,7 +57,7 @@ fn the_step_shrinks_after_a_failure_and_grows_after_a_success() {
             Err(SolveError::NotConverged {
                 iterations: 1,
                 residual: s,
-                last_iterate: vec![],
+                last_iterate: Default::default(),
             })
         } else {
             Ok(base.clone())

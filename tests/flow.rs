@@ -3,6 +3,7 @@
 
 mod support;
 
+use ocp::Discretisation;
 use ocp::models::{CoupledPendulums, Kepler3, OrbitPolar};
 use ocp::prelude::*;
 use ocp::{Flow, Sensitivity};
@@ -57,7 +58,9 @@ fn check_symplectic<S: System<D, M>, const D: usize, const M: usize>(
                 S::NAME
             );
             // The step solves the discrete Legendre relations.
-            let pm = ocp::scheme::legendre_minus(model, scheme, h, &y, &step.y).unwrap();
+            let pm = Discretisation::new(model, scheme, h)
+                .legendre_minus(&y, &step.y)
+                .unwrap();
             assert!((pm - p).amax() < 1e-13 * (1.0 + p.amax()));
             // Φ against central differences of the step map.
             let eps = 1e-6;

@@ -5,7 +5,7 @@
 mod support;
 
 use ocp::models::{CoupledPendulums, DoubleIntegrator, Kepler3, OrbitCartesian, OrbitPolar};
-use ocp::scheme::{self, Scheme};
+use ocp::{Discretisation, Scheme};
 use ocp::{ModelError, State, System, Vector};
 use support::{Rng, block_error, fd_jacobian, rel, state_error};
 
@@ -153,8 +153,9 @@ fn generated_del_equals_the_hand_written_polar_baseline() {
         let flat = |s: &State<2>| [s.q[0], s.q[1], s.lam[0], s.lam[1]];
         let (res, blocks) =
             support::polar_handwritten::del(1.0, h, &flat(&y0), &flat(&y1), &flat(&y2));
-        let (gres, gblocks) =
-            scheme::del_jacobian(&POLAR, Scheme::Midpoint, h, &y0, &y1, &y2).unwrap();
+        let (gres, gblocks) = Discretisation::new(&POLAR, Scheme::Midpoint, h)
+            .del_jacobian(&y0, &y1, &y2)
+            .unwrap();
         let scale = res.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
         let g = flat(&gres);
         for i in 0..4 {
@@ -194,9 +195,13 @@ fn check_jacobians<S: System<D, M>, const D: usize, const M: usize>(
             let y0 = point(rng);
             let y1 = y0 + h * rng.state(-1.0, 1.0);
             let y2 = y1 + h * rng.state(-1.0, 1.0);
-            let (_, blocks) = scheme::del_jacobian(model, scheme, h, &y0, &y1, &y2).unwrap();
+            let (_, blocks) = Discretisation::new(model, scheme, h)
+                .del_jacobian(&y0, &y1, &y2)
+                .unwrap();
             let del = |a: &State<D>, b: &State<D>, c: &State<D>| {
-                scheme::del_residual(model, scheme, h, a, b, c).unwrap()
+                Discretisation::new(model, scheme, h)
+                    .del_residual(a, b, c)
+                    .unwrap()
             };
             let eps = 1e-6;
             let fd = [
@@ -213,12 +218,19 @@ fn check_jacobians<S: System<D, M>, const D: usize, const M: usize>(
                 );
             }
             // Legendre maps p⁻_0 = −D1 L_d, p⁺_1 = D2 L_d and their Jacobians.
-            let jet = scheme::step_jet(model, scheme, h, &y0, &y1).unwrap();
+            let jet = Discretisation::new(model, scheme, h)
+                .step_jet(&y0, &y1)
+                .unwrap();
             let pm = |a: &State<D>, b: &State<D>| {
-                scheme::legendre_minus(model, scheme, h, a, b).unwrap()
+                Discretisation::new(model, scheme, h)
+                    .legendre_minus(a, b)
+                    .unwrap()
             };
-            let pp =
-                |a: &State<D>, b: &State<D>| scheme::legendre_plus(model, scheme, h, a, b).unwrap();
+            let pp = |a: &State<D>, b: &State<D>| {
+                Discretisation::new(model, scheme, h)
+                    .legendre_plus(a, b)
+                    .unwrap()
+            };
             assert!(state_error(&(-jet.d1), &pm(&y0, &y1)) < 1e-13);
             assert!(state_error(&jet.d2, &pp(&y0, &y1)) < 1e-13);
             let checks = [
@@ -237,7 +249,9 @@ fn check_jacobians<S: System<D, M>, const D: usize, const M: usize>(
             }
             // D1/D2 are the gradient of L_d itself.
             let ld = |a: &State<D>, b: &State<D>| {
-                scheme::discrete_lagrangian(model, scheme, h, a, b).unwrap()
+                Discretisation::new(model, scheme, h)
+                    .discrete_lagrangian(a, b)
+                    .unwrap()
             };
             assert!(rel(jet.value, ld(&y0, &y1)) < 1e-13);
             for i in 0..2 * D {

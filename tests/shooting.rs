@@ -94,7 +94,7 @@ fn single_shooting_lives_on_the_stack_and_warm_starts() {
     };
     let model = transfer.polar_model();
     let mut ws = SingleShooting::<2>::new(0);
-    let mut problem = transfer.polar_problem(&model, 300);
+    let problem = transfer.polar_problem(&model, 300);
     let cold = problem.single_shooting_in(&mut ws).unwrap();
     // Memory independent of N: the whole workspace is a small fixed-size value.
     assert!(std::mem::size_of::<SingleShooting<2>>() < 1024);
@@ -103,9 +103,9 @@ fn single_shooting_lives_on_the_stack_and_warm_starts() {
         .initial_guess(Guess::Current);
     let warm = again.single_shooting_in(&mut ws).unwrap();
     assert!(cold.iterations >= 3);
-    assert_eq!(warm.iterations, 0);
-    let (y0, p0) = ws.start(&again);
-    let (yn, _) = Flow::new(&model, Scheme::Midpoint, again.step())
+    assert_eq!(warm.iterations, 0, "{cold:?} {warm:?}");
+    let (y0, p0) = again.problem().initial_state().start(&ws.lam0, &ws.pq0);
+    let (yn, _) = Flow::new(&model, Scheme::Midpoint, again.problem().step())
         .integrate(y0, p0, 300, |_, _, _| {})
         .unwrap();
     assert!((yn.q[0] - 2.0).abs() < 1e-11);

@@ -164,11 +164,8 @@ fn double_integrator_transversality_conditions_hold_in_the_limit() {
     let lam_t = sol.lam(n)[0];
     assert!((lam_t + 2.0 * (sol.v(n)[0] - 0.5)).abs() < 1e-11, "{lam_t}");
     assert!(matches!(
-        Final::<1>::free().free_q(0),
-        Final::Components {
-            q: [Condition::Free],
-            ..
-        }
+        Final::<1>::free().free_q(0).conditions(),
+        Some(([Condition::Free], _))
     ));
 }
 
@@ -376,7 +373,7 @@ fn solution_outputs() {
     assert_eq!(lines[0], "k,t,q0,q1,lambda0,lambda1,v0,v1,u0,H,I_rotation");
     assert_eq!(lines.len(), 52);
     assert_eq!(lines[1].split(',').count(), 11);
-    let json: String = sol.to_json();
+    let json: String = sol.to_json().unwrap();
     assert!(json.starts_with("{\"model\":\"OrbitPolar\",\"scheme\":\"midpoint\""));
     assert!(json.contains("\"momentum_maps\":[[\"rotation\","));
     // Controls are the control law at the step midpoints.
@@ -478,7 +475,7 @@ fn not_converged_reports_iterations_residual_and_the_last_iterate() {
             assert_eq!(iterations, 2);
             assert!(residual > 1e-12 && residual.is_finite());
             assert_eq!(last_iterate.len(), 4 * 31);
-            assert!((last_iterate[0] - 1.0).abs() < 1e-12); // q_0 = (1, 0) holds (linear rows)
+            assert!((last_iterate.values()[0] - 1.0).abs() < 1e-12); // q_0 = (1, 0) holds (linear rows)
         }
         other => panic!("{other:?}"),
     }

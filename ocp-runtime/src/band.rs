@@ -74,12 +74,18 @@ impl BandMatrix {
         i < self.n && j < self.n && j + self.kl >= i && j <= i + self.ku
     }
 
-    /// `A[i][j] += value`; `(i, j)` must lie inside the band.
+    /// `A[i][j] += value` for `(i, j)` inside the band; returns `false` (and changes nothing)
+    /// for an entry outside it, which the matrix cannot represent.
     #[inline]
-    pub fn add(&mut self, i: usize, j: usize, value: f64) {
-        debug_assert!(self.in_band(i, j), "({i}, {j}) outside the band");
+    pub fn add(&mut self, i: usize, j: usize, value: f64) -> bool {
+        if !self.in_band(i, j) {
+            debug_assert!(false, "({i}, {j}) outside the band");
+            return false;
+        }
         let k = self.index(i, j);
         self.data[k] += value;
+        self.factored = false;
+        true
     }
 
     /// `A[i][j]` of the (unfactored) matrix; zero outside the band.

@@ -18,6 +18,8 @@ pub struct ContinuationOptions {
     pub growth: f64,
     /// Factor on the step after a failure.
     pub shrink: f64,
+    /// Most solves attempted before giving up (default 10 000).
+    pub max_stages: usize,
 }
 
 impl Default for ContinuationOptions {
@@ -28,6 +30,31 @@ impl Default for ContinuationOptions {
             max_step: f64::INFINITY,
             growth: 1.5,
             shrink: 0.5,
+            max_stages: 10_000,
+        }
+    }
+}
+
+impl ContinuationOptions {
+    /// Whether the step control can terminate: `0 < min_step ≤ initial_step`, `max_step ≥
+    /// min_step`, `growth ≥ 1` and finite, `0 < shrink < 1`, all of them numbers.
+    fn check(&self) -> Result<(), &'static str> {
+        let ok = self.min_step > 0.0
+            && self.min_step.is_finite()
+            && self.initial_step.is_finite()
+            && self.initial_step.abs() >= self.min_step
+            && self.max_step >= self.min_step
+            && self.growth >= 1.0
+            && self.growth.is_finite()
+            && self.shrink > 0.0
+            && self.shrink < 1.0;
+        if ok {
+            Ok(())
+        } else {
+            Err(
+                "continuation needs 0 < min_step ≤ |initial_step| (finite), max_step ≥ min_step, \
+                 finite growth ≥ 1 and 0 < shrink < 1",
+            )
         }
     }
 }
@@ -45,7 +72,22 @@ pub struct Stage {
 
 /// Why a continuation stopped short.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ContinuationError {
+    /// The path or the step control is malformed (caught before any solve).
+    #[error("invalid continuation: {reason}")]
+    InvalidOptions {
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The stage limit was reached before the end of the path.
+    #[error("continuation reached parameter {reached} after {stages} solves, not the end")]
+    TooManyStages {
+        /// Last parameter value that solved.
+        reached: f64,
+        /// Solves attempted.
+        stages: usize,
+    },
     /// The solve at the start of the path failed.
     #[error("the start of the path (parameter {parameter}) did not solve: {source}")]
     Start {
@@ -70,6 +112,36 @@ pub enum ContinuationError {
 /// warm-started from `previous` (None at the start). After a success the step grows by
 /// `growth` (up to `max_step`), after a failure it shrinks by `shrink` and the stage is
 /// retried from the last solution. Every attempt is reported to `observe`.
+///
+/// ```
+/// use ocp::models::DoubleIntegrator;
+/// use ocp::{ContinuationOptions, Final, Guess, Problem, continuation};
+///
+/// // Move the target of q̈ = u from 1 to 2, each solve warm-started from the last.
+/// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+/// let sol = continuation(
+///     1.0,
+///     2.0,
+///     ContinuationOptions::default(),
+///     |target, previous| {
+///         let problem = Problem::new(&model, 1.0, 50)
+///             .initial([0.0], [0.0])
+///             .final_conditions(Final::fixed([target], [0.0]));
+///         match previous {
+///             Some(sol) => problem.initial_guess(Guess::Solution(sol)).solve(),
+///             None => problem.solve(),
+///         }
+///     },
+///     |_| {},
+/// )?;
+/// assert!((sol.q(50)[0] - 2.0).abs() < 1e-12);
+/// # Ok::<(), ocp::ContinuationError>(())
+/// ```
+///
+/// # Errors
+/// [`ContinuationError::InvalidOptions`] for a non-finite end or unusable step control, the
+/// failure of the first solve, a step below `min_step`, or `max_stages` solves without reaching
+/// `to`.
 pub fn continuation<const D: usize, const M: usize>(
     from: f64,
     to: f64,
@@ -77,6 +149,15 @@ pub fn continuation<const D: usize, const M: usize>(
     mut solve: impl FnMut(f64, Option<&Solution<D, M>>) -> Result<Solution<D, M>, SolveError>,
     mut observe: impl FnMut(&Stage),
 ) -> Result<Solution<D, M>, ContinuationError> {
+    if !(from.is_finite() && to.is_finite()) {
+        return Err(ContinuationError::InvalidOptions {
+            reason: "the ends of the path must be finite",
+        });
+    }
+    options
+        .check()
+        .map_err(|reason| ContinuationError::InvalidOptions { reason })?;
+    let mut stages = 1;
     let mut current = match solve(from, None) {
         Ok(sol) => {
             observe(&Stage {
@@ -108,6 +189,16 @@ pub fn continuation<const D: usize, const M: usize>(
             s + direction * step
         };
         let taken = (next - s).abs();
+        if stages >= options.max_stages {
+            return Err(ContinuationError::TooManyStages { reached: s, stages });
+        }
+        if taken == 0.0 {
+            // The step is below the resolution of the parameter: no progress is possible.
+            return Err(ContinuationError::InvalidOptions {
+                reason: "the step is below the floating-point resolution of the parameter",
+            });
+        }
+        stages += 1;
         match solve(next, Some(&current)) {
             Ok(sol) => {
                 observe(&Stage {

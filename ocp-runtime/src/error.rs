@@ -2,6 +2,7 @@
 
 /// A model evaluation that has no valid result.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ModelError {
     /// The metric `g(q)` is not symmetric positive definite, so `g⁻¹` (and the control law
     /// `u = g⁻¹ρᵀλ`) does not exist. `pivot` is the Cholesky pivot that failed.
@@ -24,6 +25,7 @@ pub enum ModelError {
 
 /// Why a solve failed. Every variant carries the data to act on; none is a panic.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SolveError {
     /// The problem is malformed (caught before any work).
     #[error("invalid problem: {reason}")]
@@ -40,9 +42,8 @@ pub enum SolveError {
         residual: f64,
         /// The last iterate, flat: `[q_0, λ_0, q_1, λ_1, …, q_N, λ_N, ν]` for the full
         /// discretisation, `[λ_0, p_{q,0}, ν]` for single shooting, the segment starts
-        /// `(q, λ, p_q, p_λ)` and `ν` for multiple shooting.
-        #[cfg(feature = "alloc")]
-        last_iterate: alloc::vec::Vec<f64>,
+        /// `(q, λ, p_q, p_λ)` and `ν` for multiple shooting. Its `Debug` shows its size only.
+        last_iterate: Iterate,
     },
     /// The Jacobian of the discrete equations is singular (to working precision).
     #[error("singular Jacobian at node {node} (iteration {iteration})")]
@@ -84,6 +85,55 @@ pub enum SolveError {
         /// What the model reported.
         source: ModelError,
     },
+}
+
+/// The last iterate of a solve that did not converge. `Debug` prints its length and largest
+/// entry, not the numbers (which can be millions); [`Iterate::values`] has them.
+#[derive(Clone, Default, PartialEq)]
+pub struct Iterate {
+    #[cfg(feature = "alloc")]
+    values: alloc::vec::Vec<f64>,
+    len: usize,
+    max_abs: f64,
+}
+
+impl Iterate {
+    /// The iterate from its entries (kept only with `alloc`).
+    pub(crate) fn new(values: impl Iterator<Item = f64>) -> Self {
+        let mut out = Self::default();
+        for v in values {
+            out.len += 1;
+            out.max_abs = out.max_abs.max(v.abs());
+            #[cfg(feature = "alloc")]
+            out.values.push(v);
+        }
+        out
+    }
+
+    /// Number of unknowns.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are no unknowns.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The entries.
+    #[cfg(feature = "alloc")]
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+}
+
+impl core::fmt::Debug for Iterate {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Iterate")
+            .field("len", &self.len)
+            .field("max_abs", &self.max_abs)
+            .finish_non_exhaustive()
+    }
 }
 
 impl SolveError {

@@ -14,8 +14,9 @@
 //! ```
 
 use crate::dense::{BlockLu, Square};
+use crate::discretisation::{Discretisation, StepJet};
 use crate::error::SolveError;
-use crate::scheme::{self, Scheme};
+use crate::scheme::Scheme;
 use crate::state::{Block, State};
 use crate::system::System;
 
@@ -37,13 +38,17 @@ impl Default for FlowOptions {
 }
 
 /// The discrete flow of a model's new Lagrangian for one scheme and step `h`.
-#[derive(Clone, Copy)]
 pub struct Flow<'a, S, const D: usize, const M: usize> {
-    sys: &'a S,
-    scheme: Scheme,
-    h: f64,
+    disc: Discretisation<'a, S, D, M>,
     options: FlowOptions,
 }
+
+impl<S, const D: usize, const M: usize> Clone for Flow<'_, S, D, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<S, const D: usize, const M: usize> Copy for Flow<'_, S, D, M> {}
 
 /// A step of the flow with everything a shooting driver needs.
 #[derive(Clone, Copy, Debug)]
@@ -57,14 +62,28 @@ pub struct FlowStep<const D: usize> {
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
-    /// The flow of `sys` with `scheme` and step `h`.
+    /// The flow of `sys` with `scheme` and step `h` (a step that is not positive and finite
+    /// makes every step an [`SolveError::InvalidProblem`]).
     pub fn new(sys: &'a S, scheme: Scheme, h: f64) -> Self {
+        Self::of(Discretisation::new(sys, scheme, h))
+    }
+
+    /// The flow of a discretisation.
+    pub fn of(disc: Discretisation<'a, S, D, M>) -> Self {
         Self {
-            sys,
-            scheme,
-            h,
+            disc,
             options: FlowOptions::default(),
         }
+    }
+
+    /// The discretisation that defines the flow.
+    pub fn discretisation(&self) -> &Discretisation<'a, S, D, M> {
+        &self.disc
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'a S {
+        self.disc.model()
     }
 
     /// With other step settings.
@@ -75,29 +94,46 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
 
     /// The step `h`.
     pub fn step_size(&self) -> f64 {
-        self.h
+        self.disc.step_size()
     }
 
     /// Solves `p = −D1 L_d(y, y1)` for `y1`; returns `y1`, the Newton iterations and the
     /// step jet at `(y, y1)`.
+    ///
+    /// Converged when `|g| ≤ 8ε(1 + |p|)` for `g = p + D1 L_d`, or when a Newton correction no
+    /// longer moves `y1` and every row of `g` is within 64 times its round-off floor
+    /// `ε (Σ_j |∂g_i/∂y1_j||y1_j| + |p_i|)` — provided that floor is below `10⁻⁸(1 + |p|)`:
+    /// a step so small that `y1 − y` cannot be resolved has no meaningful solution.
     fn implicit(
         &self,
         k: usize,
         y: &State<D>,
         p: &State<D>,
-    ) -> Result<(State<D>, usize, scheme::StepJet<D>), SolveError> {
-        let (sys, sch, h) = (self.sys, self.scheme, self.h);
-        let model = |e| SolveError::Model {
+    ) -> Result<(State<D>, usize, StepJet<D>), SolveError> {
+        let h = self.disc.step_size();
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(SolveError::InvalidProblem {
+                reason: "the flow step h must be positive and finite",
+            });
+        }
+        let model = |source| SolveError::Model {
             iteration: 0,
             node: k,
-            source: e,
+            source,
         };
+        if !(y.is_finite() && p.is_finite()) {
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: k,
+            });
+        }
         // Explicit predictor.
-        let mut y1 = *y + h * sys.velocities(y, p);
+        let mut y1 = *y + h * self.disc.model().velocities(y, p);
         let scale = 1.0 + p.amax();
         let mut iterations = 0;
+        let mut stalled = false;
         loop {
-            let jet = scheme::step_jet(sys, sch, h, y, &y1).map_err(model)?;
+            let jet = self.disc.step_jet(y, &y1).map_err(model)?;
             let g = *p + jet.d1;
             if !g.is_finite() {
                 return Err(SolveError::NonFiniteResidual {
@@ -105,7 +141,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                     node: k,
                 });
             }
-            if g.amax() <= 8.0 * f64::EPSILON * scale {
+            if g.amax() <= 8.0 * f64::EPSILON * scale
+                || (stalled && at_round_off(&g, &jet.jac[0][1], &y1, p, scale))
+            {
                 return Ok((y1, iterations, jet));
             }
             if iterations >= self.options.max_iterations {
@@ -122,12 +160,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
             let delta = lu.solve(&g);
             y1 = y1 - delta;
             iterations += 1;
-            // At round-off the residual can stall above the threshold: accept a step that no
-            // longer moves y1.
-            if delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax()) {
-                let jet = scheme::step_jet(sys, sch, h, y, &y1).map_err(model)?;
-                return Ok((y1, iterations, jet));
-            }
+            stalled = delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax());
         }
     }
 
@@ -193,6 +226,36 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         }
         Ok((y, p))
     }
+}
+
+/// Whether every row of the implicit residual `g` is within 64 times its round-off floor
+/// (see [`Flow::implicit`]) and that floor is meaningful.
+fn at_round_off<const D: usize>(
+    g: &State<D>,
+    jac: &Block<D>,
+    y1: &State<D>,
+    p: &State<D>,
+    scale: f64,
+) -> bool {
+    let mut worst_floor = 0.0_f64;
+    for i in 0..2 * D {
+        let mut floor =
+            p.q.iter()
+                .chain(p.lam.iter())
+                .nth(i)
+                .map_or(0.0, |v| v.abs());
+        for j in 0..2 * D {
+            let yj = if j < D { y1.q[j] } else { y1.lam[j - D] };
+            floor += (jac.get(i, j) * yj).abs();
+        }
+        let floor = f64::EPSILON * floor;
+        let gi = if i < D { g.q[i] } else { g.lam[i - D] };
+        if gi.abs() > 64.0 * floor {
+            return false;
+        }
+        worst_floor = worst_floor.max(floor);
+    }
+    worst_floor <= 1e-8 * scale
 }
 
 /// `A B` for `2d × 2d` blocks.

@@ -100,14 +100,10 @@ impl<const D: usize> LagrangianJet<D> {
         drift: &DriftJet<D>,
         control: &ControlJet<D, M>,
     ) -> Self {
-        let (lam, v, mu) = (&y.lam, &ydot.q, &ydot.lam);
-        let value = -mu.dot(v) - lam.dot(&drift.f) - control.cost;
-        let grad = [
-            -(drift.jq.tr_mul(lam)) - control.grad,
-            -drift.f - control.b_lam,
-            -mu - drift.jv.tr_mul(lam),
-            -v,
-        ];
+        let jq_lam = drift.jq.tr_mul(&y.lam);
+        let jv_lam = drift.jv.tr_mul(&y.lam);
+        let (value, ly, lw) = lagrangian_gradient(y, ydot, &drift.f, &jq_lam, &jv_lam, control);
+        let grad = [ly.q, ly.lam, lw.q, lw.lam];
         let z = Matrix::<D>::zeros();
         let id = Matrix::<D>::identity();
         let h_ql = -(drift.jq + control.d_b_lam).transpose();
@@ -124,6 +120,36 @@ impl<const D: usize> LagrangianJet<D> {
         ];
         Self { value, grad, hess }
     }
+}
+
+/// `L = −λ̇·q̇ − λ·f − c` from `f = f(q, q̇)` and the running cost `c = ½ λᵀbλ`: the one place
+/// the value of the new Lagrangian is written.
+pub(crate) fn lagrangian_value<const D: usize>(
+    y: &State<D>,
+    ydot: &State<D>,
+    f: &Vector<D>,
+    cost: f64,
+) -> f64 {
+    -ydot.lam.dot(&ydot.q) - y.lam.dot(f) - cost
+}
+
+/// `(L, L_y, L_ẏ)` from `f`, `(∂f/∂q)ᵀλ`, `(∂f/∂q̇)ᵀλ` and the control terms:
+///
+/// ```text
+/// L_q = −(∂f/∂q)ᵀλ − ∇c     L_λ = −f − bλ     L_q̇ = −λ̇ − (∂f/∂q̇)ᵀλ     L_λ̇ = −q̇
+/// ```
+pub(crate) fn lagrangian_gradient<const D: usize, const M: usize>(
+    y: &State<D>,
+    ydot: &State<D>,
+    f: &Vector<D>,
+    jq_lam: &Vector<D>,
+    jv_lam: &Vector<D>,
+    control: &ControlJet<D, M>,
+) -> (f64, State<D>, State<D>) {
+    let value = lagrangian_value(y, ydot, f, control.cost);
+    let ly = State::new(-jq_lam - control.grad, -f - control.b_lam);
+    let lw = State::new(-ydot.lam - jv_lam, -ydot.q);
+    (value, ly, lw)
 }
 
 // ----------------------------------------------------------------------------------------

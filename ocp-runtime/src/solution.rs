@@ -1,15 +1,25 @@
 //! The solution of a discrete optimal control problem and its outputs (CSV, JSON).
 
-use alloc::vec::Vec;
+use alloc::{string::String, vec::Vec};
 #[cfg(feature = "std")]
 use std::io::{self, Write};
 
 use nalgebra::SVector;
 
+use crate::engine::{History, SolveReport, Termination};
+use crate::error::SolveError;
 use crate::problem::Problem;
-use crate::scheme::{self, Scheme};
+use crate::scheme::Scheme;
 use crate::state::{State, Vector};
 use crate::system::System;
+
+/// What a solver holds at the end of a solve: the nodes, their discrete momenta and the
+/// terminal multipliers.
+pub(crate) struct Trajectory<'s, const D: usize> {
+    pub states: &'s [State<D>],
+    pub momenta: &'s [State<D>],
+    pub nu: &'s [f64],
+}
 
 /// A converged discrete trajectory with everything derived from it.
 ///
@@ -30,9 +40,12 @@ pub struct Solution<const D: usize, const M: usize> {
     pub states: Vec<State<D>>,
     /// Discrete momenta `p_k = (p_{q,k}, p_{λ,k})`.
     pub momenta: Vec<State<D>>,
-    /// Controls `u_{k+½} = g(q̄)⁻¹ ρ(q̄)ᵀ λ̄` at the step midpoints `ȳ = (y_k + y_{k+1})/2`
-    /// (`N` of them).
+    /// Controls `u = g(q)⁻¹ ρ(q)ᵀ λ` at the scheme's quadrature nodes of every step, in time
+    /// order (for `Midpoint` the step midpoints, `u_{k+½}`; for `Trapezoidal` both ends of
+    /// every step), at the times [`Self::control_times`].
     pub controls: Vec<SVector<f64, M>>,
+    /// Times of the controls.
+    pub control_times: Vec<f64>,
     /// Terminal multipliers `ν` (empty unless the final conditions are a manifold).
     pub multipliers: Vec<f64>,
     /// Discrete running cost `Σ_k h Σ_i w_i ½ λᵀ b λ` at the scheme's quadrature nodes.
@@ -47,83 +60,85 @@ pub struct Solution<const D: usize, const M: usize> {
     pub symmetry_names: &'static [&'static str],
     /// Newton iterations.
     pub iterations: usize,
-    /// Scaled residual before every iteration and at the end.
+    /// Residual `‖F‖∞` before every iteration and at the end (the first 64 entries).
     pub residual_history: Vec<f64>,
+    /// Final residual `‖F‖∞`.
+    pub final_residual: f64,
+    /// Which convergence test stopped the solve.
+    pub termination: Termination,
 }
 
 impl<const D: usize, const M: usize> Solution<D, M> {
-    /// The solution of `problem` with nodes `states` and multipliers `nu`, with everything
-    /// derived from them.
-    pub fn new<S: System<D, M>>(
+    /// The solution of `problem` from what its solver holds, with the costs, controls,
+    /// Hamiltonian and momentum maps evaluated on it.
+    pub(crate) fn new<S: System<D, M>>(
         problem: &Problem<'_, S, D, M>,
-        states: &[State<D>],
-        nu: &[f64],
-        iterations: usize,
-        residual_history: &[f64],
-    ) -> Self {
-        let sys = problem.model;
-        let (sch, h, n) = (problem.scheme, problem.step(), problem.steps);
-        let states = states.to_vec();
-        let mut momenta = Vec::with_capacity(n + 1);
-        let mut controls = Vec::with_capacity(n);
-        let mut running_cost = 0.0;
-        let mut p_plus = State::zeros();
-        for k in 0..n {
-            let (y0, y1) = (&states[k], &states[k + 1]);
-            // The iterate converged, so the evaluations below succeeded inside Newton.
-            let (d1, d2) = scheme::slot_derivatives(sys, sch, h, y0, y1)
-                .unwrap_or((State::zeros(), State::zeros()));
-            momenta.push(-d1);
-            p_plus = d2;
-            let mid = 0.5 * (*y0 + *y1);
-            controls.push(
-                sys.control(&mid.q, &mid.lam)
-                    .unwrap_or_else(|_| SVector::repeat(f64::NAN)),
-            );
-            for &(c, w) in sch.nodes() {
-                let node = (1.0 - c) * *y0 + c * *y1;
-                running_cost += h * w * sys.running_cost(&node.q, &node.lam).unwrap_or(f64::NAN);
+        trajectory: Trajectory<'_, D>,
+        report: &SolveReport,
+        history: &History,
+    ) -> Result<Self, SolveError> {
+        let (sys, disc) = (problem.model, problem.discretisation());
+        let Trajectory {
+            states,
+            momenta,
+            nu,
+        } = trajectory;
+        let (h, n) = (problem.step(), problem.steps);
+        let model = |node| {
+            move |source| SolveError::Model {
+                iteration: report.iterations,
+                node,
+                source,
             }
+        };
+        let mut controls = Vec::with_capacity(n * problem.scheme.nodes().len());
+        let mut control_times = Vec::with_capacity(controls.capacity());
+        let mut running_cost = 0.0;
+        for k in 0..n {
+            running_cost += disc
+                .step_cost_and_controls(&states[k], &states[k + 1], |c, u| {
+                    controls.push(u);
+                    control_times.push((k as f64 + c) * h);
+                })
+                .map_err(model(k))?;
         }
-        momenta.push(p_plus);
-        let last = &states[n];
-        let terminal_cost = sys.terminal_cost(&last.q, &scheme::discrete_velocity(&p_plus));
-        let hamiltonian = states
-            .iter()
-            .zip(&momenta)
-            .map(|(y, p)| sys.hamiltonian(y, p).unwrap_or(f64::NAN))
-            .collect();
+        let (last, p_last) = (&states[n], &momenta[n]);
+        let terminal_cost = sys.terminal_cost(&last.q, &(-p_last.lam));
+        let hamiltonian = (states.iter().zip(momenta).enumerate())
+            .map(|(k, (y, p))| sys.hamiltonian(y, p).map_err(model(k)))
+            .collect::<Result<Vec<f64>, SolveError>>()?;
         let momentum_maps = (0..S::SYMMETRIES.len())
             .map(|i| {
-                states
-                    .iter()
-                    .zip(&momenta)
-                    .map(|(y, p)| sys.momentum_map(i, y, p).unwrap_or(f64::NAN))
+                (states.iter().zip(momenta))
+                    .map_while(|(y, p)| disc.momentum_map(i, y, p))
                     .collect()
             })
             .collect();
-        Self {
+        Ok(Self {
             model: S::NAME,
-            scheme: sch,
+            scheme: problem.scheme,
             horizon: problem.horizon,
             times: (0..=n).map(|k| k as f64 * h).collect(),
-            states,
-            momenta,
+            states: states.to_vec(),
+            momenta: momenta.to_vec(),
             controls,
+            control_times,
             multipliers: nu.to_vec(),
             running_cost,
             terminal_cost,
             hamiltonian,
             momentum_maps,
             symmetry_names: S::SYMMETRIES,
-            iterations,
-            residual_history: residual_history.to_vec(),
-        }
+            iterations: report.iterations,
+            residual_history: history.entries().to_vec(),
+            final_residual: report.residual,
+            termination: report.termination,
+        })
     }
 
-    /// Number of steps `N`.
+    /// Number of steps `N` (0 for a solution without nodes).
     pub fn steps(&self) -> usize {
-        self.states.len() - 1
+        self.states.len().saturating_sub(1)
     }
 
     /// The discrete cost `J_d = φ(q_N, v_N) + Σ_k h Σ_i w_i ½ λᵀ b(q) λ`.
@@ -136,12 +151,17 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         self.iterations
     }
 
-    /// Final scaled residual.
+    /// Final residual `‖F‖∞`.
     pub fn residual(&self) -> f64 {
-        self.residual_history.last().copied().unwrap_or(f64::NAN)
+        self.final_residual
     }
 
-    /// `q_k`.
+    /// Which convergence test stopped the solve.
+    pub fn termination(&self) -> Termination {
+        self.termination
+    }
+
+    /// `q_k` (panics past `N`, like slice indexing).
     pub fn q(&self, k: usize) -> Vector<D> {
         self.states[k].q
     }
@@ -153,7 +173,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
 
     /// Discrete velocity `v_k = −p_{λ,k}`.
     pub fn v(&self, k: usize) -> Vector<D> {
-        scheme::discrete_velocity(&self.momenta[k])
+        -self.momenta[k].lam
     }
 
     /// Largest `|I_k − I_0|` of symmetry `index` (the discrete Noether drift); `None` past
@@ -169,50 +189,68 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         self.state_at_fraction(t / self.horizon)
     }
 
-    /// The state at normalised time `s = t/T ∈ [0, 1]`, linear between nodes.
+    /// The state at normalised time `s = t/T ∈ [0, 1]`, linear between nodes (zero for a
+    /// solution without nodes).
     pub fn state_at_fraction(&self, fraction: f64) -> State<D> {
         let n = self.steps();
-        let s = (fraction * n as f64).clamp(0.0, n as f64);
-        let k = (libm::floor(s) as usize).min(n - 1);
-        let w = s - k as f64;
-        (1.0 - w) * self.states[k] + w * self.states[k + 1]
+        match self.states.as_slice() {
+            [] => State::zeros(),
+            [only] => *only,
+            states => {
+                let s = (fraction * n as f64).clamp(0.0, n as f64);
+                let s = if s.is_nan() { 0.0 } else { s };
+                let k = (libm::floor(s) as usize).min(n - 1);
+                let w = s - k as f64;
+                (1.0 - w) * states[k] + w * states[k + 1]
+            }
+        }
     }
 
-    #[cfg(feature = "std")]
-    /// Writes one CSV row per node: `k, t, q_i…, lambda_i…, v_i…, u_a…` (the control of the
-    /// step that starts at the node; empty on the last row), `H`, one column per symmetry.
-    pub fn write_csv<W: Write>(&self, mut out: W) -> io::Result<()> {
-        let mut header = vec!["k".to_string(), "t".to_string()];
+    /// One CSV row per node: `k, t, q_i…, lambda_i…, v_i…, u_a…` (the control at the first
+    /// quadrature node of the step that starts at the node; empty on the last row), `H`, one
+    /// column per symmetry.
+    pub fn to_csv(&self) -> String {
+        use alloc::{format, string::ToString};
+        let nodes = self.scheme.nodes().len();
+        let mut header = alloc::vec!["k".to_string(), "t".to_string()];
         header.extend((0..D).map(|i| format!("q{i}")));
         header.extend((0..D).map(|i| format!("lambda{i}")));
         header.extend((0..D).map(|i| format!("v{i}")));
         header.extend((0..M).map(|a| format!("u{a}")));
         header.push("H".to_string());
         header.extend(self.symmetry_names.iter().map(|s| format!("I_{s}")));
-        writeln!(out, "{}", header.join(","))?;
+        let mut out = header.join(",");
+        out.push('\n');
         for k in 0..self.states.len() {
-            let mut row = vec![k.to_string(), self.times[k].to_string()];
+            let mut row = alloc::vec![k.to_string(), self.times[k].to_string()];
             row.extend(self.states[k].q.iter().map(f64::to_string));
             row.extend(self.states[k].lam.iter().map(f64::to_string));
             row.extend(self.v(k).iter().map(f64::to_string));
-            match self.controls.get(k) {
+            match self.controls.get(k * nodes).filter(|_| k < self.steps()) {
                 Some(u) => row.extend(u.iter().map(f64::to_string)),
                 None => row.extend((0..M).map(|_| String::new())),
             }
-            row.push(self.hamiltonian[k].to_string());
-            row.extend(self.momentum_maps.iter().map(|i| i[k].to_string()));
-            writeln!(out, "{}", row.join(","))?;
+            row.push(
+                self.hamiltonian
+                    .get(k)
+                    .map_or(String::new(), f64::to_string),
+            );
+            row.extend(
+                (self.momentum_maps.iter()).map(|i| i.get(k).map_or(String::new(), f64::to_string)),
+            );
+            out.push_str(&row.join(","));
+            out.push('\n');
         }
-        Ok(())
+        out
     }
 
     #[cfg(feature = "std")]
-    /// The CSV as a string.
-    pub fn to_csv(&self) -> String {
-        let mut buf = Vec::new();
-        // Writing into a Vec cannot fail.
-        let _ = self.write_csv(&mut buf);
-        String::from_utf8_lossy(&buf).into_owned()
+    /// Writes [`Self::to_csv`] to `out`.
+    ///
+    /// # Errors
+    /// The writer's.
+    pub fn write_csv<W: Write>(&self, mut out: W) -> io::Result<()> {
+        out.write_all(self.to_csv().as_bytes())
     }
 }
 
@@ -259,8 +297,11 @@ mod json {
 
     impl<const D: usize, const M: usize> Solution<D, M> {
         /// The solution as one JSON object.
-        pub fn to_json(&self) -> String {
-            serde_json::to_string(self).unwrap_or_default()
+        ///
+        /// # Errors
+        /// The serializer's (none for finite numbers; JSON has no NaN or ∞, which become `null`).
+        pub fn to_json(&self) -> Result<String, serde_json::Error> {
+            serde_json::to_string(self)
         }
     }
 }

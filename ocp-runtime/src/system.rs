@@ -2,7 +2,7 @@
 //! objects of the new Lagrangian that follow from it.
 
 use crate::error::ModelError;
-use crate::jet::{ControlJet, DriftJet, LagrangianJet, TerminalJet};
+use crate::jet::{self, ControlJet, DriftJet, LagrangianJet, TerminalJet};
 use crate::state::{Matrix, State, Vector};
 use nalgebra::{SMatrix, SVector};
 
@@ -97,7 +97,22 @@ pub trait System<const D: usize, const M: usize> {
     fn lagrangian(&self, y: &State<D>, ydot: &State<D>) -> Result<f64, ModelError> {
         let f = self.drift(&y.q, &ydot.q);
         let c = self.running_cost(&y.q, &y.lam)?;
-        Ok(-ydot.lam.dot(&ydot.q) - y.lam.dot(&f) - c)
+        Ok(jet::lagrangian_value(y, ydot, &f, c))
+    }
+
+    /// `L` with its first derivatives `(L, L_y, L_ẏ)` (see [`LagrangianJet::new`] for the
+    /// formulas), without second-order duals.
+    fn lagrangian_gradient(
+        &self,
+        y: &State<D>,
+        ydot: &State<D>,
+    ) -> Result<(f64, State<D>, State<D>), ModelError> {
+        let f = self.drift(&y.q, &ydot.q);
+        let (jq_lam, jv_lam) = self.drift_costate_gradient(&y.q, &ydot.q, &y.lam);
+        let control = self.control_jet(&y.q, &y.lam)?;
+        Ok(jet::lagrangian_gradient(
+            y, ydot, &f, &jq_lam, &jv_lam, &control,
+        ))
     }
 
     /// `L` with its gradient and Hessian in `(q, λ, q̇, λ̇)` (see [`LagrangianJet::new`]).

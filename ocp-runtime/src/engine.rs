@@ -1,0 +1,311 @@
+//! The Newton engine: the one loop every driver (full discretisation, single and multiple
+//! shooting) runs.
+//!
+//! A driver owns its unknowns `x`, its residual `F(x)` and its linear algebra, and offers four
+//! operations ([`Driver`]): linearise and compute the direction `Δ = −F'(x)⁻¹F(x)`, put the
+//! trial point `x + αΔ` in place with its residual, accept it. The engine owns everything
+//! else: the iteration count, the residual history, the convergence test, the backtracking
+//! line search, the observer, `NotConverged`, and the final polishing step.
+//!
+//! # Convergence
+//!
+//! With `r_i = |F_i(x)|` and the round-off floor of each row
+//! `ε_i = ε Σ_j |∂F_i/∂x_j| |x_j|` (what perturbing every unknown by one ulp does to the row;
+//! it grows like `ε‖y‖/h` on fine grids, and with the size of a coordinate that is offset),
+//! the solve stops when
+//!
+//! - `max_i r_i ≤ tol` ([`Termination::Tolerance`]; then, in the quadratic phase, one more
+//!   full step is taken if it lowers the residual), or
+//! - every row satisfies `r_i ≤ tol + κ ε_i`, κ = 64 ([`Termination::RoundOff`]: the residual
+//!   is as small as the arithmetic allows), or
+//! - a step no longer decreases `‖F‖₂` while every row satisfies `r_i ≤ tol + 10³ κ ε_i`
+//!   ([`Termination::Stagnation`]).
+//!
+//! The residual rows are momenta and positions in the model's own units and do not depend on
+//! an offset of a cyclic or decoupled coordinate, so neither does the test.
+
+use crate::error::{Iterate, SolveError};
+
+/// Multiple of the round-off floor within which a row counts as converged.
+pub(crate) const FLOOR_FACTOR: f64 = 64.0;
+/// The same for a step that no longer decreases the residual.
+const STAGNATION_FACTOR: f64 = 1e3 * FLOOR_FACTOR;
+/// Residual-history entries a solve keeps (later iterations are counted, not stored).
+pub const HISTORY: usize = 64;
+
+/// One Newton iteration, as reported to an observer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterationReport {
+    /// Iteration number (0-based).
+    pub iteration: usize,
+    /// Residual `‖F‖∞` before the step.
+    pub residual: f64,
+    /// Accepted line-search step length `α ∈ (0, 1]`.
+    pub step_length: f64,
+    /// `‖Δx‖∞` of the full Newton step.
+    pub step_norm: f64,
+}
+
+/// Newton solver settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonOptions {
+    /// Converged when `‖F‖∞` is at most this (default `1e-12`); see the round-off rule in
+    /// [`Termination`].
+    pub tolerance: f64,
+    /// Iteration limit (default 100).
+    pub max_iterations: usize,
+    /// Smallest line-search step before the step is taken anyway (default `2⁻²⁰`).
+    pub min_step: f64,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-12,
+            max_iterations: 100,
+            min_step: 1.0 / 1_048_576.0,
+        }
+    }
+}
+
+impl NewtonOptions {
+    /// Whether the settings can terminate: positive finite tolerance, `min_step ∈ (0, 1]`.
+    pub(crate) fn check(&self) -> Result<(), &'static str> {
+        let tol_ok = self.tolerance > 0.0 && self.tolerance.is_finite();
+        let step_ok = self.min_step > 0.0 && self.min_step <= 1.0;
+        if tol_ok && step_ok {
+            Ok(())
+        } else {
+            Err("tolerance must be positive and finite, min_step in (0, 1]")
+        }
+    }
+}
+
+/// Why a solve stopped successfully.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Termination {
+    /// `‖F‖∞ ≤ tolerance`.
+    #[default]
+    Tolerance,
+    /// Every residual row is within the tolerance plus a small multiple of its round-off
+    /// floor `ε Σ_j |∂F_i/∂x_j||x_j|`: no iterate in floating point does measurably better.
+    RoundOff,
+    /// A Newton step no longer decreased the residual, which was within a larger multiple of
+    /// the round-off floor.
+    Stagnation,
+}
+
+/// The residual history of a solve: the first [`HISTORY`] entries, the last one and the count
+/// (fixed size: no allocation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct History {
+    entries: [f64; HISTORY],
+    count: usize,
+    last: f64,
+}
+
+impl Default for History {
+    fn default() -> Self {
+        Self {
+            entries: [0.0; HISTORY],
+            count: 0,
+            last: f64::NAN,
+        }
+    }
+}
+
+impl History {
+    fn clear(&mut self) {
+        *self = Self::default();
+    }
+
+    fn record(&mut self, residual: f64) {
+        if self.count < HISTORY {
+            self.entries[self.count] = residual;
+        }
+        self.count += 1;
+        self.last = residual;
+    }
+
+    /// The recorded residuals (at most [`HISTORY`]).
+    pub fn entries(&self) -> &[f64] {
+        &self.entries[..self.count.min(HISTORY)]
+    }
+
+    /// The residual of the last iterate (also past the stored entries).
+    pub fn last(&self) -> f64 {
+        self.last
+    }
+}
+
+/// What a solve in a workspace reports (the solution stays in the workspace).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveReport {
+    /// Newton iterations.
+    pub iterations: usize,
+    /// Final residual `‖F‖∞`.
+    pub residual: f64,
+    /// Which test stopped the solve.
+    pub termination: Termination,
+}
+
+/// The linearisation at the current iterate.
+pub(crate) struct Direction {
+    /// `‖Δ‖∞`.
+    pub step_norm: f64,
+    /// `max_i |F_i| / (tol + ε_i)`: at most [`FLOOR_FACTOR`] when every row is at its floor.
+    pub floor_ratio: f64,
+}
+
+/// The part of a Newton solve that depends on the unknowns and equations.
+pub(crate) trait Driver {
+    /// Evaluates `F` at the current iterate.
+    fn evaluate(&mut self) -> Result<(), SolveError>;
+    /// `‖F‖∞` at the current iterate.
+    fn residual(&self) -> f64;
+    /// `‖F‖₂` at the current iterate.
+    fn residual_norm(&self) -> f64;
+    /// Linearises at the current iterate and computes the Newton direction.
+    fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError>;
+    /// Puts `x + αΔ` in the trial slot with its residual; returns its `(‖F‖₂, ‖F‖∞)`.
+    fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError>;
+    /// The trial point becomes the current iterate.
+    fn accept(&mut self);
+    /// The current iterate, flat (for [`SolveError::NotConverged`]).
+    fn iterate(&self) -> Iterate;
+}
+
+/// An observer of the iterations of a solve.
+pub type Observer<'a> = &'a mut (dyn FnMut(&IterationReport) + Send);
+
+/// Runs Newton from the driver's current iterate.
+pub(crate) fn run<'o>(
+    driver: &mut impl Driver,
+    options: &NewtonOptions,
+    mut observer: Option<&mut (dyn FnMut(&IterationReport) + Send + 'o)>,
+    history: &mut History,
+) -> Result<SolveReport, SolveError> {
+    history.clear();
+    driver.evaluate().map_err(|e| e.at_iteration(0))?;
+    let mut notify = |report: IterationReport| {
+        if let Some(obs) = observer.as_mut() {
+            obs(&report);
+        }
+    };
+    let mut iteration = 0;
+    let mut previous = f64::INFINITY;
+    loop {
+        let res = driver.residual();
+        history.record(res);
+        let done = |iterations, termination, history: &History| SolveReport {
+            iterations,
+            residual: history.last(),
+            termination,
+        };
+        if res <= options.tolerance {
+            // In the quadratic phase (the last step gained more than 100×; never on a warm start
+            // that is converged already) one more full step
+            // brings the iterate to round-off, and with it the discrete Noether momenta, whose
+            // drift is the accumulated residual. Kept only if it helps; never an error.
+            if iteration > 0 && previous > 100.0 * res {
+                if let Some(report) = polish(driver, options, iteration, res) {
+                    history.record(driver.residual());
+                    notify(report);
+                    iteration += 1;
+                }
+            }
+            return Ok(done(iteration, Termination::Tolerance, history));
+        }
+        if iteration >= options.max_iterations {
+            return Err(SolveError::NotConverged {
+                iterations: iteration,
+                residual: res,
+                last_iterate: driver.iterate(),
+            });
+        }
+        let direction = driver
+            .direction(options.tolerance)
+            .map_err(|e| e.at_iteration(iteration))?;
+        if direction.floor_ratio <= FLOOR_FACTOR {
+            return Ok(done(iteration, Termination::RoundOff, history));
+        }
+        let f0 = driver.residual_norm();
+        let (alpha, f1) = backtracking(f0, options.min_step, |alpha| driver.trial(alpha))
+            .map_err(|e| e.at_iteration(iteration))?;
+        if f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
+            return Ok(done(iteration, Termination::Stagnation, history));
+        }
+        driver.accept();
+        notify(IterationReport {
+            iteration,
+            residual: res,
+            step_length: alpha,
+            step_norm: direction.step_norm,
+        });
+        previous = res;
+        iteration += 1;
+    }
+}
+
+/// One full Newton step from a converged iterate, accepted if it lowers `‖F‖∞`.
+fn polish(
+    driver: &mut impl Driver,
+    options: &NewtonOptions,
+    iteration: usize,
+    res: f64,
+) -> Option<IterationReport> {
+    let direction = driver.direction(options.tolerance).ok()?;
+    let (_, polished) = driver.trial(1.0).ok()?;
+    if polished.is_nan() || polished >= res {
+        return None;
+    }
+    driver.accept();
+    Some(IterationReport {
+        iteration,
+        residual: res,
+        step_length: 1.0,
+        step_norm: direction.step_norm,
+    })
+}
+
+/// Backtracking line search on `‖F‖₂`: tries `α = 1, ½, ¼, …` and accepts the first `α`
+/// with `‖F(x + αΔ)‖ ≤ (1 − 10⁻⁴ α) ‖F(x)‖` (Armijo), or the first `α ≤ min_step` at all.
+/// `trial(α)` puts `x + αΔ` in place and returns its `(‖F‖₂, ‖F‖∞)`, or the error of an
+/// evaluation outside the model's domain (a trial that is then retried shorter; at
+/// `α ≤ min_step` the error is returned). Returns the accepted `α` and its `‖F‖₂`.
+fn backtracking(
+    f0: f64,
+    min_step: f64,
+    mut trial: impl FnMut(f64) -> Result<(f64, f64), SolveError>,
+) -> Result<(f64, f64), SolveError> {
+    let mut alpha = 1.0;
+    loop {
+        let outcome = trial(alpha);
+        let f1 = match &outcome {
+            Ok((f1, _)) if f1.is_finite() => *f1,
+            _ => f64::INFINITY,
+        };
+        if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= min_step {
+            return outcome.map(|(f1, _)| (alpha, f1));
+        }
+        alpha *= 0.5;
+    }
+}
+
+/// `max |x|` over a slice.
+pub(crate) fn amax(x: &[f64]) -> f64 {
+    x.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+}
+
+/// `‖x‖₂`.
+pub(crate) fn norm2(x: &[f64]) -> f64 {
+    libm::sqrt(x.iter().map(|v| v * v).sum::<f64>())
+}
+
+/// `max_i |F_i| / (tol + ε floor_i)` with `floor_i = Σ_j |J_ij||x_j|` given.
+pub(crate) fn floor_ratio(residual: &[f64], floor: &[f64], tolerance: f64) -> f64 {
+    residual.iter().zip(floor).fold(0.0_f64, |m, (r, f)| {
+        m.max(r.abs() / (tolerance + f64::EPSILON * f))
+    })
+}

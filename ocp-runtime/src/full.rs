@@ -1,0 +1,397 @@
+//! The full-discretisation driver: Newton on all nodes `y_0 … y_N` (and `ν`) at once, with
+//! the banded system of [`crate::kkt`]. Each step's discrete Lagrangian jet is computed once
+//! per linearisation and shared by the two nodes it touches.
+
+use alloc::{vec, vec::Vec};
+
+use crate::boundary::{FinalRows, Initial};
+use crate::discretisation::{Discretisation, StepJet};
+use crate::engine::{self, Direction, Driver, History, SolveReport};
+use crate::error::{Iterate, SolveError};
+use crate::guess::Guess;
+use crate::kkt::{BandLu, Kkt, KktSolver};
+use crate::problem::{Problem, Solve};
+use crate::solution::{Solution, Trajectory};
+use crate::state::State;
+use crate::system::System;
+
+/// Everything a full-discretisation solve needs, allocated once for a grid of `N` steps and
+/// `k` terminal multipliers; [`Problem::solve_in`] reuses it without allocating.
+#[derive(Clone, Debug)]
+pub struct Workspace<const D: usize> {
+    steps: usize,
+    pub(crate) x: Vec<State<D>>,
+    pub(crate) nu: Vec<f64>,
+    /// Discrete momenta of `x`: `p⁻_k` for `k < N`, `p⁺_N`.
+    pub(crate) momenta: Vec<State<D>>,
+    trial_x: Vec<State<D>>,
+    trial_nu: Vec<f64>,
+    trial_momenta: Vec<State<D>>,
+    residual: Vec<f64>,
+    trial_residual: Vec<f64>,
+    delta: Vec<f64>,
+    floor: Vec<f64>,
+    jets: Vec<StepJet<D>>,
+    solver: BandLu,
+    pub(crate) history: History,
+}
+
+impl<const D: usize> Workspace<D> {
+    /// A workspace for `steps ≥ 1` intervals and `multipliers` terminal multipliers.
+    pub fn new(steps: usize, multipliers: usize) -> Self {
+        let steps = steps.max(1);
+        let n = 2 * D * (steps + 1) + multipliers;
+        Self {
+            steps,
+            x: vec![State::zeros(); steps + 1],
+            nu: vec![0.0; multipliers],
+            momenta: vec![State::zeros(); steps + 1],
+            trial_x: vec![State::zeros(); steps + 1],
+            trial_nu: vec![0.0; multipliers],
+            trial_momenta: vec![State::zeros(); steps + 1],
+            residual: vec![0.0; n],
+            trial_residual: vec![0.0; n],
+            delta: vec![0.0; n],
+            floor: vec![0.0; n],
+            jets: vec![StepJet::zeros(); steps],
+            solver: BandLu::new::<D>(steps, multipliers),
+            history: History::default(),
+        }
+    }
+
+    /// Grid intervals `N` the workspace was made for.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Terminal multipliers `k` the workspace was made for.
+    pub fn multipliers(&self) -> usize {
+        self.nu.len()
+    }
+
+    /// Order of the Newton system, `2d(N + 1) + k`.
+    pub fn unknowns(&self) -> usize {
+        self.residual.len()
+    }
+
+    /// The current iterate `y_0 … y_N`.
+    pub fn states(&self) -> &[State<D>] {
+        &self.x
+    }
+
+    /// The discrete momenta of the current iterate: `p⁻_k` for `k < N`, `p⁺_N`.
+    pub fn momenta(&self) -> &[State<D>] {
+        &self.momenta
+    }
+
+    /// The current terminal multipliers.
+    pub fn nu(&self) -> &[f64] {
+        &self.nu
+    }
+
+    /// The residual history of the last solve.
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+
+    /// Moves the iterate `shift` nodes to the left (the warm start of a receding-horizon
+    /// solve one or more periods later), extrapolating the freed tail linearly from the last
+    /// two kept nodes; a shift of `N` or more keeps only the last node (repeated).
+    pub fn shift_left(&mut self, shift: usize) {
+        let n = self.steps;
+        let shift = shift.min(n);
+        if shift == 0 {
+            return;
+        }
+        self.x.copy_within(shift.., 0);
+        let kept = n + 1 - shift;
+        for k in kept..=n {
+            self.x[k] = if k >= 2 && kept >= 2 {
+                2.0 * self.x[k - 1] - self.x[k - 2]
+            } else {
+                self.x[k - 1]
+            };
+        }
+    }
+}
+
+/// The full discretisation as a Newton [`Driver`].
+pub(crate) struct FullDriver<'w, 'a, S, const D: usize, const M: usize> {
+    pub disc: Discretisation<'a, S, D, M>,
+    pub initial: Initial<D>,
+    pub fin: crate::boundary::Final<D>,
+    pub ws: &'w mut Workspace<D>,
+}
+
+impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> FullDriver<'w, 'a, S, D, M> {
+    pub fn new(problem: &Problem<'a, S, D, M>, ws: &'w mut Workspace<D>) -> Self {
+        Self {
+            disc: problem.discretisation(),
+            initial: problem.initial,
+            fin: problem.fin,
+            ws,
+        }
+    }
+}
+
+/// Evaluates F at `(x, ν)` into `out` and the discrete momenta into `momenta`; with `jets`,
+/// from second-order step jets that are kept for the Jacobian. Returns the final rows.
+fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
+    driver: (
+        &Discretisation<'_, S, D, M>,
+        &Initial<D>,
+        &crate::boundary::Final<D>,
+    ),
+    (x, nu): (&[State<D>], &[f64]),
+    out: &mut [f64],
+    momenta: &mut [State<D>],
+    mut jets: Option<&mut [StepJet<D>]>,
+) -> Result<FinalRows<D>, SolveError> {
+    let (disc, initial, fin) = driver;
+    let n = x.len() - 1;
+    let d2 = 2 * D;
+    let model = |node| {
+        move |source| SolveError::Model {
+            iteration: 0,
+            node,
+            source,
+        }
+    };
+    // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2.
+    let mut prev_d2 = State::zeros();
+    for k in 0..n {
+        let (d1, d2_) = match jets.as_deref_mut() {
+            Some(jets) => {
+                jets[k] = disc.step_jet(&x[k], &x[k + 1]).map_err(model(k))?;
+                (jets[k].d1, jets[k].d2)
+            }
+            None => disc.slot_derivatives(&x[k], &x[k + 1]).map_err(model(k))?,
+        };
+        if !(d1.is_finite() && d2_.is_finite()) {
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: k,
+            });
+        }
+        momenta[k] = -d1;
+        let row = if k == 0 {
+            initial.residual(&x[0], &momenta[0])
+        } else {
+            prev_d2 + d1
+        };
+        row.write_to(&mut out[d2 * k..d2 * (k + 1)]);
+        prev_d2 = d2_;
+    }
+    momenta[n] = prev_d2;
+    let rows = fin.rows(disc.model(), &x[n], &prev_d2, nu);
+    out[d2 * n..].copy_from_slice(rows.residual());
+    if !rows.residual().iter().all(|r| r.is_finite()) {
+        return Err(SolveError::NonFiniteResidual {
+            iteration: 0,
+            node: n,
+        });
+    }
+    Ok(rows)
+}
+
+impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, '_, S, D, M> {
+    fn evaluate(&mut self) -> Result<(), SolveError> {
+        let ws = &mut *self.ws;
+        evaluate(
+            (&self.disc, &self.initial, &self.fin),
+            (&ws.x, &ws.nu),
+            &mut ws.residual,
+            &mut ws.momenta,
+            None,
+        )
+        .map(|_| ())
+    }
+
+    fn residual(&self) -> f64 {
+        engine::amax(&self.ws.residual)
+    }
+
+    fn residual_norm(&self) -> f64 {
+        engine::norm2(&self.ws.residual)
+    }
+
+    fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
+        let ws = &mut *self.ws;
+        let fin = evaluate(
+            (&self.disc, &self.initial, &self.fin),
+            (&ws.x, &ws.nu),
+            &mut ws.residual,
+            &mut ws.momenta,
+            Some(&mut ws.jets),
+        )?;
+        let kkt = Kkt {
+            jets: &ws.jets,
+            fin: &fin,
+        };
+        // Round-off floor Σ_j |J_ij||x_j| of every row.
+        ws.floor.fill(0.0);
+        let nu_col = 2 * D * (ws.x.len());
+        let (x, nu, floor) = (&ws.x, &ws.nu, &mut ws.floor);
+        kkt.entries(|i, j, v| {
+            let xj = if j < nu_col {
+                let y = &x[j / (2 * D)];
+                let part = j % (2 * D);
+                if part < D { y.q[part] } else { y.lam[part - D] }
+            } else {
+                nu[j - nu_col]
+            };
+            floor[i] += (v * xj).abs();
+        });
+        let floor_ratio = engine::floor_ratio(&ws.residual, &ws.floor, tolerance);
+        let steps = ws.jets.len();
+        ws.solver
+            .factor(&kkt)
+            .map_err(|p| SolveError::SingularJacobian {
+                iteration: 0,
+                node: (p.row / (2 * D)).min(steps),
+            })?;
+        for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
+            *d = -r;
+        }
+        let solved = ws.solver.solve_in_place(&mut ws.delta);
+        let step_norm = engine::amax(&ws.delta);
+        if solved.is_err() || !step_norm.is_finite() {
+            return Err(SolveError::SingularJacobian {
+                iteration: 0,
+                node: 0,
+            });
+        }
+        Ok(Direction {
+            step_norm,
+            floor_ratio,
+        })
+    }
+
+    fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
+        let ws = &mut *self.ws;
+        for (k, (t, y)) in ws.trial_x.iter_mut().zip(&ws.x).enumerate() {
+            let dy = State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
+            *t = *y + alpha * dy;
+        }
+        let off = 2 * D * ws.x.len();
+        for (j, (t, v)) in ws.trial_nu.iter_mut().zip(&ws.nu).enumerate() {
+            *t = v + alpha * ws.delta[off + j];
+        }
+        evaluate(
+            (&self.disc, &self.initial, &self.fin),
+            (&ws.trial_x, &ws.trial_nu),
+            &mut ws.trial_residual,
+            &mut ws.trial_momenta,
+            None,
+        )?;
+        Ok((
+            engine::norm2(&ws.trial_residual),
+            engine::amax(&ws.trial_residual),
+        ))
+    }
+
+    fn accept(&mut self) {
+        let ws = &mut *self.ws;
+        core::mem::swap(&mut ws.x, &mut ws.trial_x);
+        core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
+        core::mem::swap(&mut ws.momenta, &mut ws.trial_momenta);
+        core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
+    }
+
+    fn iterate(&self) -> Iterate {
+        let states = self
+            .ws
+            .x
+            .iter()
+            .flat_map(|y| y.q.iter().chain(y.lam.iter()));
+        Iterate::new(states.chain(self.ws.nu.iter()).copied())
+    }
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
+    /// Solves the discrete optimality system by Newton's method on the full discretisation.
+    ///
+    /// # Errors
+    /// Any [`SolveError`]: an invalid problem, no convergence, a singular Jacobian, a model
+    /// evaluation that fails on an iterate.
+    pub fn solve(&mut self) -> Result<Solution<D, M>, SolveError> {
+        self.validate()?;
+        let mut ws = self.problem.workspace();
+        let report = self.solve_in(&mut ws)?;
+        let trajectory = Trajectory {
+            states: &ws.x,
+            momenta: &ws.momenta,
+            nu: &ws.nu,
+        };
+        Solution::new(&self.problem, trajectory, &report, &ws.history)
+    }
+
+    /// [`Solve::solve`] in a caller's workspace (made for the same `N` and multipliers),
+    /// without allocating: the trajectory stays in the workspace (`workspace.states()`).
+    /// With [`Guess::Current`] Newton starts from what the workspace holds.
+    ///
+    /// # Errors
+    /// As [`Solve::solve`], and a workspace made for another grid.
+    pub fn solve_in(&mut self, ws: &mut Workspace<D>) -> Result<SolveReport, SolveError> {
+        self.validate()?;
+        let problem = self.problem;
+        if ws.steps() != problem.steps || ws.multipliers() != problem.multipliers() {
+            return Err(SolveError::InvalidProblem {
+                reason: "the workspace was made for another grid",
+            });
+        }
+        if !matches!(self.guess, Guess::Current) {
+            for k in 0..=problem.steps {
+                ws.x[k] = self.guess.state(&problem, k);
+            }
+            self.guess.multipliers(&mut ws.nu);
+        }
+        let mut history = History::default();
+        let mut driver = FullDriver::new(&problem, ws);
+        let outcome = engine::run(
+            &mut driver,
+            &self.options,
+            self.observer.as_deref_mut(),
+            &mut history,
+        );
+        ws.history = history;
+        outcome
+    }
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
+    /// The workspace of the full discretisation (allocate once, reuse for repeated solves).
+    pub fn workspace(&self) -> Workspace<D> {
+        Workspace::new(self.steps, self.multipliers())
+    }
+
+    /// [`Solve::solve`] with the default guess and settings.
+    ///
+    /// ```
+    /// use ocp::models::DoubleIntegrator;
+    /// use ocp::{Final, Problem};
+    ///
+    /// // Steer q̈ = u from rest at 0 to rest at 1 in T = 1: u = 6 − 12t, J = 6.
+    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+    /// let sol = Problem::new(&model, 1.0, 100)
+    ///     .initial([0.0], [0.0])
+    ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .solve()?;
+    /// assert!((sol.cost() - 6.0).abs() < 1e-3);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Solve::solve`].
+    pub fn solve(&self) -> Result<Solution<D, M>, SolveError> {
+        self.solver().solve()
+    }
+
+    /// [`Solve::solve_in`] with the default guess and settings.
+    ///
+    /// # Errors
+    /// As [`Solve::solve_in`].
+    pub fn solve_in(&self, ws: &mut Workspace<D>) -> Result<SolveReport, SolveError> {
+        self.solver().solve_in(ws)
+    }
+}

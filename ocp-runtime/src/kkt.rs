@@ -1,0 +1,160 @@
+//! The Newton system of the full discretisation and the seam to its factorisation.
+//!
+//! Unknowns `x = (y_0, …, y_N, ν)`; rows, in this order (banded with `kl = ku = 4d − 1 + k`):
+//!
+//! ```text
+//! rows 0 .. 2d            q_0 − q0,  p⁻_{λ,0} + v0                       (y_0, y_1)
+//! rows 2dk .. 2d(k+1)     D2 L_d(y_{k−1}, y_k) + D1 L_d(y_k, y_{k+1})   (y_{k−1}, y_k, y_{k+1})
+//! rows 2dN .. 2d(N+1)+k   final rows (boundary module)                 (y_{N−1}, y_N, ν)
+//! ```
+//!
+//! [`Kkt`] is the matrix as the blocks the discretisation and the boundary conditions
+//! produced; a [`KktSolver`] factorises it. The band LU with partial pivoting is the one
+//! solver today; a structure-exploiting or inertia-revealing factorisation reads the same
+//! blocks.
+
+use crate::band::{BandMatrix, NotFactored};
+use crate::boundary::FinalRows;
+use crate::dense::Square;
+use crate::discretisation::StepJet;
+use crate::state::Matrix;
+
+/// The Jacobian of the full discretisation at one iterate, by blocks.
+pub(crate) struct Kkt<'s, const D: usize> {
+    /// The step jets `(y_k, y_{k+1})`, `k = 0 … N−1`.
+    pub jets: &'s [StepJet<D>],
+    /// The final rows at `(y_N, p⁺_N, ν)`.
+    pub fin: &'s FinalRows<D>,
+}
+
+impl<const D: usize> Kkt<'_, D> {
+    /// Half-bandwidth `4d − 1 + k` (both sides).
+    pub fn bandwidth(multipliers: usize) -> usize {
+        4 * D - 1 + multipliers
+    }
+
+    /// Calls `f(row, column, value)` for every structurally nonzero entry: the one place the
+    /// layout of the system is written.
+    pub fn entries(&self, mut f: impl FnMut(usize, usize, f64)) {
+        let n = self.jets.len();
+        let d2 = 2 * D;
+        let mut matrix = |row: usize, col: usize, m: &Matrix<D>, sign: f64| {
+            for i in 0..D {
+                for j in 0..D {
+                    let v = m[(i, j)];
+                    if v != 0.0 {
+                        f(row + i, col + j, sign * v);
+                    }
+                }
+            }
+        };
+        // q_0 − q0.
+        matrix(0, 0, &Matrix::identity(), 1.0);
+        // p⁻_{λ,0} = −D1_λ L_d(y_0, y_1): the λ rows of −jac[0][b].
+        for b in 0..2 {
+            for c in 0..2 {
+                matrix(D, d2 * b + c * D, &self.jets[0].jac[0][b].0[1][c], -1.0);
+            }
+        }
+        // DEL rows.
+        for k in 1..n {
+            let (before, after) = (&self.jets[k - 1], &self.jets[k]);
+            let blocks = [
+                before.jac[1][0],
+                before.jac[1][1] + after.jac[0][0],
+                after.jac[0][1],
+            ];
+            for (b, block) in blocks.iter().enumerate() {
+                for r in 0..2 {
+                    for c in 0..2 {
+                        matrix(
+                            d2 * k + r * D,
+                            d2 * (k - 1 + b) + c * D,
+                            &block.0[r][c],
+                            1.0,
+                        );
+                    }
+                }
+            }
+        }
+        self.final_entries(&mut f);
+    }
+
+    /// The final rows through `∂(y_N, p⁺_N)/∂(y_{N−1}, y_N) = [[0, I], [jac[1][0], jac[1][1]]]`,
+    /// and their ν columns.
+    fn final_entries(&self, f: &mut impl FnMut(usize, usize, f64)) {
+        let n = self.jets.len();
+        let d2 = 2 * D;
+        let last = &self.jets[n - 1];
+        let mut sens = Square::<D, 4>::zeros();
+        for i in 0..d2 {
+            sens.set(i, d2 + i, 1.0);
+        }
+        sens.set_block(1, 0, &last.jac[1][0]);
+        sens.set_block(1, 1, &last.jac[1][1]);
+        let (row0, col0) = (d2 * n, d2 * (n - 1));
+        for r in 0..self.fin.count() {
+            for c in 0..4 * D {
+                let v = self.fin.chained(&sens, r, c);
+                if v != 0.0 {
+                    f(row0 + r, col0 + c, v);
+                }
+            }
+        }
+        let nu_col = d2 * (n + 1);
+        for r in 0..d2 {
+            for j in 0..self.fin.multipliers {
+                let v = self.fin.d_nu.get(r, j);
+                if v != 0.0 {
+                    f(row0 + r, nu_col + j, v);
+                }
+            }
+        }
+    }
+}
+
+/// A pivot that is zero or not finite, in row `row` of the system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct SingularRow {
+    pub row: usize,
+}
+
+/// A factorisation of the full-discretisation system.
+pub(crate) trait KktSolver {
+    /// Factorises the system.
+    fn factor<const D: usize>(&mut self, kkt: &Kkt<'_, D>) -> Result<(), SingularRow>;
+    /// Overwrites `rhs` with the solution of the factorised system.
+    fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored>;
+}
+
+/// Band LU with partial pivoting across the whole band (see [`crate::band`]).
+#[derive(Clone, Debug)]
+pub(crate) struct BandLu {
+    band: BandMatrix,
+}
+
+impl BandLu {
+    /// Storage for `steps` steps and `multipliers` terminal multipliers.
+    pub fn new<const D: usize>(steps: usize, multipliers: usize) -> Self {
+        let n = 2 * D * (steps + 1) + multipliers;
+        let w = Kkt::<D>::bandwidth(multipliers);
+        Self {
+            band: BandMatrix::zeros(n, w, w),
+        }
+    }
+}
+
+impl KktSolver for BandLu {
+    fn factor<const D: usize>(&mut self, kkt: &Kkt<'_, D>) -> Result<(), SingularRow> {
+        self.band.clear();
+        let band = &mut self.band;
+        kkt.entries(|i, j, v| {
+            band.add(i, j, v);
+        });
+        self.band.factor().map_err(|p| SingularRow { row: p.row })
+    }
+
+    fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored> {
+        self.band.solve_in_place(rhs)
+    }
+}

@@ -1,0 +1,487 @@
+//! Multiple shooting on the discrete flow with `K` segments: unknowns `(y, p)` at the
+//! segment starts (only `(λ_0, p_{q,0})` for the first, whose `q_0` and `p_{λ,0}` the initial
+//! state fixes) and `ν`; rows: the matching conditions `end_j − start_{j+1} = 0` and the final
+//! rows. The Jacobian is block bidiagonal, solved as a band matrix.
+//!
+//! Column layout: `(λ_0, p_{q,0})` in `0 .. 2d`, segment start `j ≥ 1` in
+//! `2d + 4d(j − 1) ..`, ordered `(q, λ, p_q, p_λ)`, then `ν`.
+
+use alloc::{vec, vec::Vec};
+
+use crate::band::BandMatrix;
+use crate::boundary::{Final, FinalRows, Initial};
+use crate::engine::{self, Direction, Driver, History, SolveReport};
+use crate::error::{Iterate, SolveError};
+use crate::flow::{Flow, Sensitivity};
+use crate::guess::Guess;
+use crate::problem::{Problem, Solve};
+use crate::solution::{Solution, Trajectory};
+use crate::state::State;
+use crate::system::System;
+
+/// A point `(y, p)` of the discrete phase space.
+type Phase<const D: usize> = (State<D>, State<D>);
+
+/// The unknowns of multiple shooting with what was computed at them.
+#[derive(Clone, Debug)]
+struct Point<const D: usize> {
+    starts: Vec<Phase<D>>,
+    nu: Vec<f64>,
+    ends: Vec<Phase<D>>,
+    /// `∂end_j/∂start_j` when integrated along.
+    phis: Vec<Sensitivity<D>>,
+    with_sens: bool,
+    residual: Vec<f64>,
+    fin: Option<FinalRows<D>>,
+}
+
+impl<const D: usize> Point<D> {
+    fn new(segments: usize, multipliers: usize, rows: usize) -> Self {
+        let zero = (State::zeros(), State::zeros());
+        Self {
+            starts: vec![zero; segments],
+            nu: vec![0.0; multipliers],
+            ends: vec![zero; segments],
+            phis: vec![Sensitivity::zeros(); segments],
+            with_sens: false,
+            residual: vec![0.0; rows],
+            fin: None,
+        }
+    }
+}
+
+/// The workspace of multiple shooting: allocated once for `N` steps, `K` segments and `k`
+/// multipliers; [`Problem::multiple_shooting_in`](crate::Problem::multiple_shooting_in)
+/// then allocates nothing.
+#[derive(Clone, Debug)]
+pub struct MultipleShooting<const D: usize> {
+    steps: usize,
+    /// Segment boundaries `0 = n_0 < n_1 < … < n_K = N`.
+    bounds: Vec<usize>,
+    current: Point<D>,
+    trial: Point<D>,
+    delta: Vec<f64>,
+    floor: Vec<f64>,
+    band: BandMatrix,
+    pub(crate) history: History,
+    /// The trajectory `y_0 … y_N` and momenta `p_0 … p_N` of the last solve.
+    pub(crate) states: Vec<State<D>>,
+    pub(crate) momenta: Vec<State<D>>,
+}
+
+impl<const D: usize> MultipleShooting<D> {
+    /// A workspace for `steps` steps in `segments` segments (clamped to `1 ..= steps`) and
+    /// `multipliers` terminal multipliers.
+    pub fn new(steps: usize, segments: usize, multipliers: usize) -> Self {
+        let steps = steps.max(1);
+        let kseg = segments.clamp(1, steps);
+        let bounds: Vec<usize> = (0..=kseg).map(|j| j * steps / kseg).collect();
+        let n = 2 * D + 4 * D * (kseg - 1) + multipliers;
+        let width = 6 * D - 1 + multipliers;
+        Self {
+            steps,
+            bounds,
+            current: Point::new(kseg, multipliers, n),
+            trial: Point::new(kseg, multipliers, n),
+            delta: vec![0.0; n],
+            floor: vec![0.0; n],
+            band: BandMatrix::zeros(n, width, width),
+            history: History::default(),
+            states: vec![State::zeros(); steps + 1],
+            momenta: vec![State::zeros(); steps + 1],
+        }
+    }
+
+    /// Number of segments `K`.
+    pub fn segments(&self) -> usize {
+        self.current.starts.len()
+    }
+
+    /// Grid intervals `N` the workspace was made for.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Terminal multipliers `k` the workspace was made for.
+    pub fn multipliers(&self) -> usize {
+        self.current.nu.len()
+    }
+
+    /// The first node of every segment, and `N`.
+    pub fn bounds(&self) -> &[usize] {
+        &self.bounds
+    }
+
+    /// The trajectory of the last solve.
+    pub fn states(&self) -> &[State<D>] {
+        &self.states
+    }
+
+    /// The terminal multipliers of the last solve.
+    pub fn nu(&self) -> &[f64] {
+        &self.current.nu
+    }
+
+    /// The residual history of the last solve.
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+
+    /// The segment bounds, and the segment starts `(y, p)` and multipliers to start from.
+    pub(crate) fn starts_mut(&mut self) -> (&[usize], &mut [Phase<D>], &mut [f64]) {
+        (&self.bounds, &mut self.current.starts, &mut self.current.nu)
+    }
+}
+
+/// Multiple shooting as a Newton [`Driver`].
+pub(crate) struct MultipleDriver<'w, 'a, S, const D: usize, const M: usize> {
+    pub flow: Flow<'a, S, D, M>,
+    pub initial: Initial<D>,
+    pub fin: Final<D>,
+    pub ws: &'w mut MultipleShooting<D>,
+}
+
+/// Column of flat entry `c` (q, λ, p_q, p_λ) of segment start `j`; `None` for the entries of
+/// the first start the initial state fixes (`q_0`, `p_{λ,0}`).
+fn column<const D: usize>(j: usize, c: usize) -> Option<usize> {
+    match (j, c / D) {
+        (0, 1 | 2) => Some(c - D),
+        (0, _) => None,
+        _ => Some(2 * D + 4 * D * (j - 1) + c),
+    }
+}
+
+/// Integrates every segment of `point` (with sensitivities if asked) and writes its residual
+/// and final rows.
+fn shoot<S: System<D, M>, const D: usize, const M: usize>(
+    (flow, fin_conditions): (&Flow<'_, S, D, M>, &Final<D>),
+    bounds: &[usize],
+    point: &mut Point<D>,
+    with_sens: bool,
+) -> Result<(), SolveError> {
+    let kseg = point.starts.len();
+    for j in 0..kseg {
+        let (mut y, mut p) = point.starts[j];
+        let mut phi = Sensitivity::<D>::identity();
+        for k in bounds[j]..bounds[j + 1] {
+            if with_sens {
+                let (step, step_phi) = flow.step_with_sensitivity(k, &y, &p)?;
+                phi = step_phi.mul(&phi);
+                (y, p) = (step.y, step.p);
+            } else {
+                let step = flow.step(k, &y, &p)?;
+                (y, p) = (step.y, step.p);
+            }
+        }
+        point.ends[j] = (y, p);
+        point.phis[j] = phi;
+        if j + 1 < kseg {
+            let (ny, np) = point.starts[j + 1];
+            let row = &mut point.residual[4 * D * j..4 * D * (j + 1)];
+            (y - ny).write_to(&mut row[..2 * D]);
+            (p - np).write_to(&mut row[2 * D..]);
+        }
+    }
+    point.with_sens = with_sens;
+    let (y, p) = point.ends[kseg - 1];
+    let fin = fin_conditions.rows(flow.model(), &y, &p, &point.nu);
+    let row = 4 * D * (kseg - 1);
+    point.residual[row..].copy_from_slice(fin.residual());
+    point.fin = Some(fin);
+    if !point.residual.iter().all(|v| v.is_finite()) {
+        return Err(SolveError::NonFiniteResidual {
+            iteration: 0,
+            node: bounds[kseg],
+        });
+    }
+    Ok(())
+}
+
+impl<S: System<D, M>, const D: usize, const M: usize> MultipleDriver<'_, '_, S, D, M> {
+    /// Calls `f(row, column, value)` for every entry of the block-bidiagonal Newton matrix.
+    fn entries(point: &Point<D>, fin: &FinalRows<D>, mut f: impl FnMut(usize, usize, f64)) {
+        let kseg = point.starts.len();
+        for j in 0..kseg - 1 {
+            let row = 4 * D * j;
+            for r in 0..4 * D {
+                for c in 0..4 * D {
+                    let v = point.phis[j].get(r, c);
+                    if let (Some(cc), true) = (column::<D>(j, c), v != 0.0) {
+                        f(row + r, cc, v);
+                    }
+                }
+                if let Some(cc) = column::<D>(j + 1, r) {
+                    f(row + r, cc, -1.0);
+                }
+            }
+        }
+        let (j, row) = (kseg - 1, 4 * D * (kseg - 1));
+        for r in 0..fin.count() {
+            for c in 0..4 * D {
+                let Some(cc) = column::<D>(j, c) else {
+                    continue;
+                };
+                let v = fin.chained(&point.phis[j], r, c);
+                if v != 0.0 {
+                    f(row + r, cc, v);
+                }
+            }
+        }
+        let nu_col = 2 * D + 4 * D * (kseg - 1);
+        for jj in 0..fin.multipliers {
+            for r in 0..2 * D {
+                f(row + r, nu_col + jj, fin.d_nu.get(r, jj));
+            }
+        }
+    }
+
+    /// The value of unknown `col` at `point`.
+    fn unknown(point: &Point<D>, col: usize) -> f64 {
+        let part = |phase: &Phase<D>, c: usize| {
+            let s = if c < 2 * D { &phase.0 } else { &phase.1 };
+            let c = c % (2 * D);
+            if c < D { s.q[c] } else { s.lam[c - D] }
+        };
+        let nu_col = 2 * D + 4 * D * (point.starts.len() - 1);
+        if col < 2 * D {
+            part(&point.starts[0], col + D)
+        } else if col < nu_col {
+            let off = col - 2 * D;
+            part(&point.starts[1 + off / (4 * D)], off % (4 * D))
+        } else {
+            point.nu[col - nu_col]
+        }
+    }
+}
+
+impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<'_, '_, S, D, M> {
+    fn evaluate(&mut self) -> Result<(), SolveError> {
+        let ws = &mut *self.ws;
+        let (y, p) = ws.current.starts[0];
+        ws.current.starts[0] = self.initial.start(&y.lam, &p.q);
+        shoot((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)
+    }
+
+    fn residual(&self) -> f64 {
+        engine::amax(&self.ws.current.residual)
+    }
+
+    fn residual_norm(&self) -> f64 {
+        engine::norm2(&self.ws.current.residual)
+    }
+
+    fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
+        let ws = &mut *self.ws;
+        if !ws.current.with_sens {
+            shoot((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)?;
+        }
+        let Some(fin) = ws.current.fin else {
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: ws.steps,
+            });
+        };
+        ws.band.clear();
+        ws.floor.fill(0.0);
+        // Integration adds rounding at every step: ε √N (1 + ‖start‖∞) per row.
+        let scale = ws
+            .current
+            .starts
+            .iter()
+            .fold(1.0_f64, |m, (y, p)| m.max(1.0 + y.amax().max(p.amax())));
+        ws.floor.fill(libm::sqrt(ws.steps as f64) * scale);
+        let (band, floor, point) = (&mut ws.band, &mut ws.floor, &ws.current);
+        Self::entries(point, &fin, |i, j, v| {
+            band.add(i, j, v);
+            floor[i] += (v * Self::unknown(point, j)).abs();
+        });
+        let floor_ratio = engine::floor_ratio(&ws.current.residual, &ws.floor, tolerance);
+        if let Err(e) = ws.band.factor() {
+            // Row → segment → its first node.
+            let seg = (e.row / (4 * D)).min(ws.segments() - 1);
+            return Err(SolveError::SingularJacobian {
+                iteration: 0,
+                node: ws.bounds[seg],
+            });
+        }
+        for (d, r) in ws.delta.iter_mut().zip(&ws.current.residual) {
+            *d = -r;
+        }
+        let solved = ws.band.solve_in_place(&mut ws.delta);
+        let step_norm = engine::amax(&ws.delta);
+        if solved.is_err() || !step_norm.is_finite() {
+            return Err(SolveError::SingularJacobian {
+                iteration: 0,
+                node: 0,
+            });
+        }
+        Ok(Direction {
+            step_norm,
+            floor_ratio,
+        })
+    }
+
+    fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
+        let ws = &mut *self.ws;
+        let trial = &mut ws.trial;
+        trial.nu.copy_from_slice(&ws.current.nu);
+        for (j, (t, s)) in trial.starts.iter_mut().zip(&ws.current.starts).enumerate() {
+            *t = *s;
+            for c in 0..4 * D {
+                let Some(col) = column::<D>(j, c) else {
+                    continue;
+                };
+                let (state, i) = if c < 2 * D {
+                    (&mut t.0, c)
+                } else {
+                    (&mut t.1, c - 2 * D)
+                };
+                let v = alpha * ws.delta[col];
+                if i < D {
+                    state.q[i] += v
+                } else {
+                    state.lam[i - D] += v
+                }
+            }
+        }
+        let nu_col = 2 * D + 4 * D * (trial.starts.len() - 1);
+        for (j, v) in trial.nu.iter_mut().enumerate() {
+            *v += alpha * ws.delta[nu_col + j];
+        }
+        // The full step, usually accepted, is integrated with sensitivities right away.
+        shoot((&self.flow, &self.fin), &ws.bounds, trial, alpha == 1.0)?;
+        Ok((
+            engine::norm2(&trial.residual),
+            engine::amax(&trial.residual),
+        ))
+    }
+
+    fn accept(&mut self) {
+        let ws = &mut *self.ws;
+        core::mem::swap(&mut ws.current, &mut ws.trial);
+    }
+
+    fn iterate(&self) -> Iterate {
+        let point = &self.ws.current;
+        let starts = point.starts.iter().flat_map(|(y, p)| {
+            y.q.iter()
+                .chain(y.lam.iter())
+                .chain(p.q.iter())
+                .chain(p.lam.iter())
+        });
+        Iterate::new(starts.chain(point.nu.iter()).copied())
+    }
+}
+
+impl<S: System<D, M>, const D: usize, const M: usize> MultipleDriver<'_, '_, S, D, M> {
+    /// Integrates the converged segments into the workspace's trajectory.
+    pub fn trajectory(&mut self) -> Result<(), SolveError> {
+        let ws = &mut *self.ws;
+        for j in 0..ws.current.starts.len() {
+            let (from, to) = (ws.bounds[j], ws.bounds[j + 1]);
+            let (mut y, mut p) = ws.current.starts[j];
+            for k in from..to {
+                ws.states[k] = y;
+                ws.momenta[k] = p;
+                let s = self.flow.step(k, &y, &p)?;
+                (y, p) = (s.y, s.p);
+            }
+            ws.states[to] = y;
+            ws.momenta[to] = p;
+        }
+        Ok(())
+    }
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
+    /// Solves the problem by multiple shooting with `segments` segments.
+    ///
+    /// # Errors
+    /// As [`Solve::solve`], and a failing implicit step of the flow.
+    pub fn solve_multiple_shooting(
+        &mut self,
+        segments: usize,
+    ) -> Result<Solution<D, M>, SolveError> {
+        self.validate()?;
+        let mut ws = self.problem.multiple_shooting_workspace(segments);
+        let report = self.multiple_shooting_in(&mut ws)?;
+        let trajectory = Trajectory {
+            states: &ws.states,
+            momenta: &ws.momenta,
+            nu: ws.nu(),
+        };
+        Solution::new(&self.problem, trajectory, &report, &ws.history)
+    }
+
+    /// Multiple shooting in a caller's workspace, without allocation. The trajectory is left
+    /// in `workspace.states()`. With [`Guess::Current`] it starts from the workspace.
+    ///
+    /// # Errors
+    /// As [`Solve::solve_multiple_shooting`], and a workspace made for another grid.
+    pub fn multiple_shooting_in(
+        &mut self,
+        ws: &mut MultipleShooting<D>,
+    ) -> Result<SolveReport, SolveError> {
+        self.validate()?;
+        let problem = self.problem;
+        if ws.steps() != problem.steps || ws.multipliers() != problem.multipliers() {
+            return Err(SolveError::InvalidProblem {
+                reason: "the workspace was made for another grid",
+            });
+        }
+        if !matches!(self.guess, Guess::Current) {
+            let (bounds, starts, nu) = ws.starts_mut();
+            for (start, &node) in starts.iter_mut().zip(bounds) {
+                *start = self.guess.phase(&problem, node);
+            }
+            self.guess.multipliers(nu);
+        }
+        let mut history = History::default();
+        let mut driver = MultipleDriver {
+            flow: Flow::of(problem.discretisation()),
+            initial: problem.initial,
+            fin: problem.fin,
+            ws,
+        };
+        let outcome = engine::run(
+            &mut driver,
+            &self.options,
+            self.observer.as_deref_mut(),
+            &mut history,
+        );
+        let outcome = outcome.and_then(|report| {
+            driver
+                .trajectory()
+                .map(|()| report)
+                .map_err(|e| e.at_iteration(report.iterations))
+        });
+        ws.history = history;
+        outcome
+    }
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
+    /// A multiple-shooting workspace for `segments` segments (clamped to `1 ..= N`).
+    pub fn multiple_shooting_workspace(&self, segments: usize) -> MultipleShooting<D> {
+        MultipleShooting::new(self.steps, segments, self.multipliers())
+    }
+
+    /// [`Solve::solve_multiple_shooting`] with the default guess and settings.
+    ///
+    /// # Errors
+    /// As [`Solve::solve_multiple_shooting`].
+    pub fn solve_multiple_shooting(&self, segments: usize) -> Result<Solution<D, M>, SolveError> {
+        self.solver().solve_multiple_shooting(segments)
+    }
+
+    /// [`Solve::multiple_shooting_in`] with the default guess and settings.
+    ///
+    /// # Errors
+    /// As [`Solve::multiple_shooting_in`].
+    pub fn multiple_shooting_in(
+        &self,
+        ws: &mut MultipleShooting<D>,
+    ) -> Result<SolveReport, SolveError> {
+        self.solver().multiple_shooting_in(ws)
+    }
+}

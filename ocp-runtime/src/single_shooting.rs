@@ -1,0 +1,374 @@
+//! Single shooting on the discrete flow: unknowns `(λ_0, p_{q,0})` and the terminal
+//! multipliers `ν`. From `y_0 = (q0, λ_0)`, `p_0 = (p_{q,0}, −v0)` the flow gives
+//! `(y_N, p_N)`, and Newton solves the final rows, with the sensitivities chained step by step
+//! (`S_{k+1} = Φ_k S_k`, no finite differences). It solves exactly the discrete equations of
+//! the full discretisation. Memory is independent of `N`: the workspace [`SingleShooting`] is
+//! a fixed-size value (stack storage only).
+
+use crate::boundary::{Final, FinalRows, Initial};
+use crate::dense::{self, Square};
+use crate::engine::{self, Direction, Driver, History, SolveReport};
+use crate::error::{Iterate, SolveError};
+use crate::flow::{Flow, Sensitivity};
+use crate::guess::Guess;
+use crate::problem::{Problem, Solve};
+#[cfg(feature = "alloc")]
+use crate::solution::{Solution, Trajectory};
+use crate::state::{State, Vector};
+use crate::system::System;
+
+/// The fixed-size workspace of single shooting (no heap; `Copy`, so it can live on the
+/// stack of an embedded loop). Holds the unknowns between solves for warm starts.
+#[derive(Clone, Copy, Debug)]
+pub struct SingleShooting<const D: usize> {
+    /// `λ_0`.
+    pub lam0: Vector<D>,
+    /// `p_{q,0}`.
+    pub pq0: Vector<D>,
+    /// Terminal multipliers (first `k` entries of the flat `2d` storage).
+    nu: [[f64; D]; 2],
+    multipliers: usize,
+    pub(crate) history: History,
+}
+
+impl<const D: usize> SingleShooting<D> {
+    /// A workspace for `multipliers` terminal multipliers (at most `2d`; more make every
+    /// solve in it an invalid problem).
+    pub fn new(multipliers: usize) -> Self {
+        Self {
+            lam0: Vector::zeros(),
+            pq0: Vector::zeros(),
+            nu: [[0.0; D]; 2],
+            multipliers,
+            history: History::default(),
+        }
+    }
+
+    /// Terminal multipliers `k` the workspace was made for.
+    pub fn multipliers(&self) -> usize {
+        self.multipliers
+    }
+
+    /// The terminal multipliers `ν`.
+    pub fn nu(&self) -> &[f64] {
+        &self.nu.as_flattened()[..self.multipliers.min(2 * D)]
+    }
+
+    pub(crate) fn nu_mut(&mut self) -> &mut [f64] {
+        &mut self.nu.as_flattened_mut()[..self.multipliers.min(2 * D)]
+    }
+
+    /// The residual history of the last solve.
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+}
+
+/// The unknowns `(λ_0, p_{q,0}, ν)` with what was computed at them.
+#[derive(Clone, Copy)]
+struct Point<const D: usize> {
+    lam0: Vector<D>,
+    pq0: Vector<D>,
+    nu: [[f64; D]; 2],
+    rows: Option<FinalRows<D>>,
+    /// `(y_N, p_N)`.
+    end: (State<D>, State<D>),
+    /// `∂(y_N, p_N)/∂(λ_0, p_{q,0})` when it was integrated along.
+    sens: Option<Sensitivity<D>>,
+}
+
+/// Single shooting as a Newton [`Driver`].
+pub(crate) struct SingleDriver<'w, 'a, S, const D: usize, const M: usize> {
+    pub flow: Flow<'a, S, D, M>,
+    pub initial: Initial<D>,
+    pub fin: Final<D>,
+    pub steps: usize,
+    pub ws: &'w mut SingleShooting<D>,
+    current: Point<D>,
+    trial: Point<D>,
+    delta: [[f64; D]; 4],
+}
+
+impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, 'a, S, D, M> {
+    pub fn new(
+        flow: Flow<'a, S, D, M>,
+        (initial, fin, steps): (Initial<D>, Final<D>, usize),
+        ws: &'w mut SingleShooting<D>,
+    ) -> Self {
+        let current = Point {
+            lam0: ws.lam0,
+            pq0: ws.pq0,
+            nu: ws.nu,
+            rows: None,
+            end: (State::zeros(), State::zeros()),
+            sens: None,
+        };
+        Self {
+            flow,
+            initial,
+            fin,
+            steps,
+            ws,
+            current,
+            trial: current,
+            delta: [[0.0; D]; 4],
+        }
+    }
+
+    fn unknowns(&self) -> usize {
+        2 * D + self.ws.multipliers
+    }
+
+    /// Integrates from the point's unknowns (with the sensitivity if asked) and fills in its
+    /// end, final rows and sensitivity.
+    fn shoot(&self, point: &mut Point<D>, with_sens: bool) -> Result<(), SolveError> {
+        let (mut y, mut p) = self.initial.start(&point.lam0, &point.pq0);
+        // S_0 = ∂(y_0, p_0)/∂(λ_0, p_{q,0}).
+        let mut sens = Sensitivity::<D>::zeros();
+        for i in 0..D {
+            sens.set(D + i, i, 1.0);
+            sens.set(2 * D + i, D + i, 1.0);
+        }
+        for k in 0..self.steps {
+            if with_sens {
+                let (step, phi) = self.flow.step_with_sensitivity(k, &y, &p)?;
+                sens = phi.mul_columns(&sens, 2 * D);
+                (y, p) = (step.y, step.p);
+            } else {
+                let step = self.flow.step(k, &y, &p)?;
+                (y, p) = (step.y, step.p);
+            }
+        }
+        let k = self.ws.multipliers;
+        let rows = self
+            .fin
+            .rows(self.flow.model(), &y, &p, &point.nu.as_flattened()[..k]);
+        if !rows.residual().iter().all(|v| v.is_finite()) {
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: self.steps,
+            });
+        }
+        point.rows = Some(rows);
+        point.end = (y, p);
+        point.sens = with_sens.then_some(sens);
+        Ok(())
+    }
+
+    fn rows(point: &Point<D>) -> &[f64] {
+        point.rows.as_ref().map_or(&[], |r| r.residual())
+    }
+
+    /// The Newton matrix `[F_(y,p) S | ∂F/∂ν]` and the round-off floor of each row.
+    fn matrix(&self, rows: &FinalRows<D>, sens: &Sensitivity<D>) -> (Square<D, 4>, [[f64; D]; 4]) {
+        let (n, k) = (self.unknowns(), self.ws.multipliers);
+        let p = &self.current;
+        let mut u = [[0.0; D]; 4];
+        u[0].copy_from_slice(p.lam0.as_slice());
+        u[1].copy_from_slice(p.pq0.as_slice());
+        u.as_flattened_mut()[2 * D..2 * D + k].copy_from_slice(&p.nu.as_flattened()[..k]);
+        let u = u.as_flattened();
+        // Integration adds rounding at every step: ε √N (1 + ‖(y_N, p_N)‖∞) per row.
+        let end_scale = 1.0 + p.end.0.amax().max(p.end.1.amax());
+        let mut floor = [[libm::sqrt(self.steps as f64) * end_scale; D]; 4];
+        let mut jac = Square::<D, 4>::zeros();
+        for r in 0..n {
+            for c in 0..n {
+                let v = if c < 2 * D {
+                    rows.chained(sens, r, c)
+                } else if r < 2 * D && c - 2 * D < k {
+                    rows.d_nu.get(r, c - 2 * D)
+                } else {
+                    0.0
+                };
+                jac.set(r, c, v);
+                floor[r / D][r % D] += (v * u[c]).abs();
+            }
+        }
+        (jac, floor)
+    }
+
+    fn apply(&self, alpha: f64) -> Point<D> {
+        let (d, base) = (self.delta.as_flattened(), &self.current);
+        let mut nu = base.nu;
+        for (j, v) in nu.as_flattened_mut()[..self.ws.multipliers]
+            .iter_mut()
+            .enumerate()
+        {
+            *v += alpha * d[2 * D + j];
+        }
+        Point {
+            lam0: base.lam0 + Vector::from_fn(|i, _| alpha * d[i]),
+            pq0: base.pq0 + Vector::from_fn(|i, _| alpha * d[D + i]),
+            nu,
+            rows: None,
+            end: base.end,
+            sens: None,
+        }
+    }
+}
+
+impl<S: System<D, M>, const D: usize, const M: usize> Driver for SingleDriver<'_, '_, S, D, M> {
+    fn evaluate(&mut self) -> Result<(), SolveError> {
+        let mut current = self.current;
+        self.shoot(&mut current, true)?;
+        self.current = current;
+        Ok(())
+    }
+
+    fn residual(&self) -> f64 {
+        engine::amax(Self::rows(&self.current))
+    }
+
+    fn residual_norm(&self) -> f64 {
+        engine::norm2(Self::rows(&self.current))
+    }
+
+    fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
+        if self.current.sens.is_none() {
+            let mut current = self.current;
+            self.shoot(&mut current, true)?;
+            self.current = current;
+        }
+        let (Some(rows), Some(sens)) = (self.current.rows, self.current.sens) else {
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: self.steps,
+            });
+        };
+        let n = self.unknowns();
+        let (mut jac, floor) = self.matrix(&rows, &sens);
+        let floor_ratio =
+            engine::floor_ratio(rows.residual(), &floor.as_flattened()[..n], tolerance);
+        let mut delta = [[0.0; D]; 4];
+        for (d, r) in delta.as_flattened_mut().iter_mut().zip(rows.residual()) {
+            *d = -r;
+        }
+        let mut pivots = [[0usize; D]; 4];
+        let pivots = &mut pivots.as_flattened_mut()[..n];
+        dense::factor_in_place(jac.as_mut_slice(), 4 * D, n, pivots).map_err(|_| {
+            SolveError::SingularJacobian {
+                iteration: 0,
+                node: 0,
+            }
+        })?;
+        dense::substitute_in_place(jac.as_slice(), 4 * D, n, pivots, delta.as_flattened_mut());
+        self.delta = delta;
+        let step_norm = engine::amax(&delta.as_flattened()[..n]);
+        if !step_norm.is_finite() {
+            return Err(SolveError::SingularJacobian {
+                iteration: 0,
+                node: 0,
+            });
+        }
+        Ok(Direction {
+            step_norm,
+            floor_ratio,
+        })
+    }
+
+    fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
+        let mut trial = self.apply(alpha);
+        // The full step, usually accepted, carries its sensitivity to the next iteration.
+        self.shoot(&mut trial, alpha == 1.0)?;
+        self.trial = trial;
+        let rows = Self::rows(&self.trial);
+        Ok((engine::norm2(rows), engine::amax(rows)))
+    }
+
+    fn accept(&mut self) {
+        self.current = self.trial;
+        self.ws.lam0 = self.current.lam0;
+        self.ws.pq0 = self.current.pq0;
+        self.ws.nu = self.current.nu;
+    }
+
+    fn iterate(&self) -> Iterate {
+        let p = &self.current;
+        let values = p.lam0.iter().chain(p.pq0.iter()).copied();
+        Iterate::new(values.chain(self.ws.nu().iter().copied()))
+    }
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
+    /// Solves the problem by single shooting.
+    ///
+    /// # Errors
+    /// As [`Solve::solve`], and a failing implicit step of the flow.
+    #[cfg(feature = "alloc")]
+    pub fn solve_single_shooting(&mut self) -> Result<Solution<D, M>, SolveError> {
+        let mut ws = SingleShooting::new(self.problem.multipliers());
+        let report = self.single_shooting_in(&mut ws)?;
+        let problem = self.problem;
+        let (y0, p0) = problem.initial.start(&ws.lam0, &ws.pq0);
+        let (mut states, mut momenta) = (alloc::vec::Vec::new(), alloc::vec::Vec::new());
+        Flow::of(problem.discretisation()).integrate(y0, p0, problem.steps, |_, y, p| {
+            states.push(*y);
+            momenta.push(*p);
+        })?;
+        let trajectory = Trajectory {
+            states: &states,
+            momenta: &momenta,
+            nu: ws.nu(),
+        };
+        Solution::new(&problem, trajectory, &report, &ws.history)
+    }
+
+    /// Single shooting in a fixed-size workspace (no allocation; memory independent of `N`).
+    /// With [`Guess::Current`] it starts from the workspace's unknowns.
+    ///
+    /// # Errors
+    /// As [`Solve::solve_single_shooting`], and a workspace made for another number of
+    /// multipliers.
+    pub fn single_shooting_in(
+        &mut self,
+        ws: &mut SingleShooting<D>,
+    ) -> Result<SolveReport, SolveError> {
+        self.validate()?;
+        let problem = self.problem;
+        if ws.multipliers != problem.multipliers() {
+            return Err(SolveError::InvalidProblem {
+                reason: "the workspace was made for another number of multipliers",
+            });
+        }
+        if !matches!(self.guess, Guess::Current) {
+            let (y0, p0) = self.guess.phase(&problem, 0);
+            (ws.lam0, ws.pq0) = (y0.lam, p0.q);
+            self.guess.multipliers(ws.nu_mut());
+        }
+        let mut history = History::default();
+        let flow = Flow::of(problem.discretisation());
+        let ends = (problem.initial, problem.fin, problem.steps);
+        let mut driver = SingleDriver::new(flow, ends, ws);
+        let outcome = engine::run(
+            &mut driver,
+            &self.options,
+            self.observer.as_deref_mut(),
+            &mut history,
+        );
+        ws.history = history;
+        outcome
+    }
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
+    /// [`Solve::solve_single_shooting`] with the default guess and settings.
+    ///
+    /// # Errors
+    /// As [`Solve::solve_single_shooting`].
+    #[cfg(feature = "alloc")]
+    pub fn solve_single_shooting(&self) -> Result<Solution<D, M>, SolveError> {
+        self.solver().solve_single_shooting()
+    }
+
+    /// [`Solve::single_shooting_in`] with the default guess and settings.
+    ///
+    /// # Errors
+    /// As [`Solve::single_shooting_in`].
+    pub fn single_shooting_in(
+        &self,
+        ws: &mut SingleShooting<D>,
+    ) -> Result<SolveReport, SolveError> {
+        self.solver().single_shooting_in(ws)
+    }
+}
