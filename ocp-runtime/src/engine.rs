@@ -16,8 +16,9 @@
 //!
 //! - `max_i r_i ≤ tol` ([`Termination::Tolerance`]; then, in the quadratic phase, one more
 //!   full step is taken if it lowers the residual), or
-//! - every row satisfies `r_i ≤ tol + κ ε_i`, κ = 64 ([`Termination::RoundOff`]: the residual
-//!   is as small as the arithmetic allows), or
+//! - every row satisfies `r_i ≤ tol + κ ε_i`, κ = 64, and the Newton correction changes no
+//!   unknown by more than `tol + 10³ ε |x_j|` ([`Termination::RoundOff`]: the residual is as
+//!   small as the arithmetic allows, and so is the step), or
 //! - a step no longer decreases `‖F‖₂` while every row satisfies `r_i ≤ tol + 10³ κ ε_i`
 //!   ([`Termination::Stagnation`]).
 //!
@@ -156,6 +157,8 @@ pub(crate) struct Direction {
     pub step_norm: f64,
     /// `max_i |F_i| / (tol + ε_i)`: at most [`FLOOR_FACTOR`] when every row is at its floor.
     pub floor_ratio: f64,
+    /// `max_j |Δ_j| / (tol + 10³ ε |x_j|)`: at most 1 when the correction is at round-off.
+    pub step_ratio: f64,
 }
 
 /// The part of a Newton solve that depends on the unknowns and equations.
@@ -227,7 +230,7 @@ pub(crate) fn run<'o>(
         let direction = driver
             .direction(options.tolerance)
             .map_err(|e| e.at_iteration(iteration))?;
-        if direction.floor_ratio <= FLOOR_FACTOR {
+        if direction.floor_ratio <= FLOOR_FACTOR && direction.step_ratio <= 1.0 {
             return Ok(done(iteration, Termination::RoundOff, history));
         }
         let f0 = driver.residual_norm();
@@ -307,5 +310,12 @@ pub(crate) fn norm2(x: &[f64]) -> f64 {
 pub(crate) fn floor_ratio(residual: &[f64], floor: &[f64], tolerance: f64) -> f64 {
     residual.iter().zip(floor).fold(0.0_f64, |m, (r, f)| {
         m.max(r.abs() / (tolerance + f64::EPSILON * f))
+    })
+}
+
+/// `max_j |Δ_j| / (tol + 10³ ε |x_j|)` over the pairs `(Δ_j, x_j)`.
+pub(crate) fn step_ratio(pairs: impl Iterator<Item = (f64, f64)>, tolerance: f64) -> f64 {
+    pairs.fold(0.0_f64, |m, (d, x)| {
+        m.max(d.abs() / (tolerance + 1e3 * f64::EPSILON * x.abs()))
     })
 }

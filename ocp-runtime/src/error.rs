@@ -74,6 +74,15 @@ pub enum SolveError {
         /// Scaled residual of the implicit equation when it gave up.
         residual: f64,
     },
+    /// The solve converged, but the cost of the solution is not finite (e.g. a terminal cost
+    /// that overflows, or a model parameter that is not a number).
+    #[error("the cost of the solution is not finite ({cost}) after {iterations} iterations")]
+    NonFiniteCost {
+        /// Newton iterations performed.
+        iterations: usize,
+        /// The cost.
+        cost: f64,
+    },
     /// A model evaluation failed on the iterate, e.g. the metric `g(q)` is not positive
     /// definite there.
     #[error("model evaluation failed at node {node} (iteration {iteration}): {source}")]
@@ -144,7 +153,9 @@ impl SolveError {
             | SolveError::NonFiniteResidual { iteration: i, .. }
             | SolveError::FlowStepFailed { iteration: i, .. }
             | SolveError::Model { iteration: i, .. } => *i = iteration,
-            SolveError::InvalidProblem { .. } | SolveError::NotConverged { .. } => {}
+            SolveError::InvalidProblem { .. }
+            | SolveError::NotConverged { .. }
+            | SolveError::NonFiniteCost { .. } => {}
         }
         self
     }

@@ -261,9 +261,12 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
                 node: 0,
             });
         }
+        let unknowns = ws.x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
+        let pairs = ws.delta.iter().copied().zip(unknowns.chain(ws.nu.iter()).copied());
         Ok(Direction {
             step_norm,
             floor_ratio,
+            step_ratio: engine::step_ratio(pairs, tolerance),
         })
     }
 

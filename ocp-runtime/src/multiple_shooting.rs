@@ -315,9 +315,12 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
                 node: 0,
             });
         }
+        let point = &ws.current;
+        let pairs = (ws.delta.iter().enumerate()).map(|(j, d)| (*d, Self::unknown(point, j)));
         Ok(Direction {
             step_norm,
             floor_ratio,
+            step_ratio: engine::step_ratio(pairs, tolerance),
         })
     }
 

@@ -104,6 +104,13 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         }
         let (last, p_last) = (&states[n], &momenta[n]);
         let terminal_cost = sys.terminal_cost(&last.q, &(-p_last.lam));
+        let cost = running_cost + terminal_cost;
+        if !cost.is_finite() {
+            return Err(SolveError::NonFiniteCost {
+                iterations: report.iterations,
+                cost,
+            });
+        }
         let hamiltonian = (states.iter().zip(momenta).enumerate())
             .map(|(k, (y, p))| sys.hamiltonian(y, p).map_err(model(k)))
             .collect::<Result<Vec<f64>, SolveError>>()?;

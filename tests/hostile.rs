@@ -1,0 +1,36 @@
+//! The hostile-input harness: NaN, ∞ and huge data, empty and fine grids, non-positive
+//! horizons, wrong-length guesses, unusable step controls, on the three drivers, the discrete
+//! flow and continuation. Every case must end in a typed error or in an `Ok` that satisfies
+//! its own equations, without a panic and within 5 s.
+//!
+//! `cargo test --test hostile` runs the quick form; `cargo test --release --test hostile --
+//! --ignored` the long one (12 000 cases, grids up to N = 20 000).
+
+#[path = "support/hostile.rs"]
+mod hostile;
+
+fn check(seed: u64, cases: usize, long: bool) {
+    // The panics this harness provokes are counted, not printed.
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let tally = hostile::run(seed, cases, long);
+    std::panic::set_hook(hook);
+    eprintln!("{tally:?}");
+    assert_eq!(tally.cases, cases);
+    assert_eq!(
+        (tally.panics, tally.runaways, tally.wrong_ok),
+        (0, 0, 0),
+        "{tally:?}"
+    );
+}
+
+#[test]
+fn hostile_inputs_quick() {
+    check(1, 2_000, false);
+}
+
+#[test]
+#[ignore = "long: run with --release -- --ignored"]
+fn hostile_inputs_long() {
+    check(2, 12_000, true);
+}

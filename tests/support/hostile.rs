@@ -1,0 +1,326 @@
+//! A seeded generator of hostile problems and a judge of what the solvers return: every input
+//! must give a typed error, or an `Ok` that satisfies its own equations, without panicking and
+//! within a bounded time.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::time::{Duration, Instant};
+
+use ocp::models::{DoubleIntegrator, OrbitPolar};
+use ocp::{
+    ContinuationOptions, Discretisation, Final, Flow, Guess, Problem, Scheme, Solution, State,
+    System, Vector, continuation,
+};
+
+/// A small deterministic generator (64-bit LCG, high bits).
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407))
+    }
+    pub fn next(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.0 >> 33
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    pub fn unit(&mut self) -> f64 {
+        self.next() as f64 / (1u64 << 31) as f64
+    }
+    /// A number that is usually ordinary and sometimes hostile.
+    pub fn value(&mut self, typical: f64) -> f64 {
+        if self.below(10) != 0 {
+            return typical * (2.0 * self.unit() - 1.0);
+        }
+        match self.below(10) {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            2 => -f64::INFINITY,
+            3 => 1e300,
+            4 => 1e154,
+            5 => 1e-300,
+            6 => 0.0,
+            7 => 1e10,
+            8 => -1e8,
+            _ => f64::MIN_POSITIVE,
+        }
+    }
+}
+
+/// What happened to one case.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Tally {
+    pub cases: usize,
+    pub ok: usize,
+    pub errors: usize,
+    pub panics: usize,
+    pub runaways: usize,
+    pub wrong_ok: usize,
+}
+
+/// Largest time a case may take.
+const RUNAWAY: Duration = Duration::from_secs(5);
+
+/// The attainable accuracy of a residual row whose terms are of size `scale` on a grid of
+/// step `h`: the tolerance plus a generous multiple of `ε·scale/h`.
+fn bound(scale: f64, h: f64) -> f64 {
+    1e-9 + 1e5 * f64::EPSILON * scale / h.min(1.0)
+}
+
+/// The largest violation of its own discrete equations by a solution, as a multiple of
+/// [`bound`] (≤ 1 is satisfied).
+fn violation<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    sol: &Solution<D, M>,
+) -> f64 {
+    let disc = problem.discretisation();
+    let h = problem.step();
+    let y = &sol.states;
+    let n = problem.steps();
+    if y.len() != n + 1 || !y.iter().all(State::is_finite) || !sol.cost().is_finite() {
+        return f64::INFINITY;
+    }
+    let scale = 1.0
+        + y.iter().fold(0.0_f64, |m, s| m.max(s.amax()))
+        + sol.momenta.iter().fold(0.0_f64, |m, p| m.max(p.amax()));
+    let b = bound(scale, h);
+    let mut worst = 0.0_f64;
+    let mut check = |r: f64| worst = worst.max(if r.is_finite() { r.abs() / b } else { f64::INFINITY });
+    let init = problem.initial_state();
+    match disc.legendre_minus(&y[0], &y[1]) {
+        Ok(p0) => {
+            for i in 0..D {
+                check(y[0].q[i] - init.q0[i]);
+                check(p0.lam[i] + init.v0[i]);
+            }
+        }
+        Err(_) => return f64::INFINITY,
+    }
+    for k in 1..n {
+        match disc.del_residual(&y[k - 1], &y[k], &y[k + 1]) {
+            Ok(r) => r.q.iter().chain(r.lam.iter()).for_each(|v| check(*v)),
+            Err(_) => return f64::INFINITY,
+        }
+    }
+    let Ok(pn) = disc.legendre_plus(&y[n - 1], &y[n]) else {
+        return f64::INFINITY;
+    };
+    final_violation(problem, &y[n], &pn, &mut |r, terms| {
+        let b = bound(scale + terms, h);
+        worst = worst.max(if r.is_finite() { r.abs() / b } else { f64::INFINITY });
+    });
+    worst
+}
+
+/// The per-component final conditions at `(y_N, p_N)` (the harness uses no manifold).
+fn final_violation<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    y: &State<D>,
+    p: &State<D>,
+    check: &mut impl FnMut(f64, f64),
+) {
+    let Some((qc, vc)) = problem.final_state().conditions() else {
+        return;
+    };
+    let v = -p.lam;
+    let phi = problem.model().terminal_jet(&y.q, &v);
+    // The size of the terms of a transversality row: the gradient of φ and what one ulp of
+    // the end point does to it.
+    let hess = phi.hess.iter().flatten().fold(0.0_f64, |m, b| m.max(b.amax()));
+    let terms = |g: f64| g.abs() + hess * (y.q.amax() + v.amax());
+    for i in 0..D {
+        match qc[i].value() {
+            Some(t) => check(y.q[i] - t, t.abs()),
+            None => check(p.q[i] + phi.grad[0][i], terms(phi.grad[0][i])),
+        }
+        match vc[i].value() {
+            Some(t) => check(v[i] - t, t.abs()),
+            None => check(y.lam[i] + phi.grad[1][i], terms(phi.grad[1][i])),
+        }
+    }
+}
+
+fn final_conditions<const D: usize>(rng: &mut Rng, typical: f64) -> Final<D> {
+    let mut fin = match rng.below(3) {
+        0 => Final::free(),
+        _ => Final::fixed(
+            core::array::from_fn(|_| rng.value(typical)),
+            core::array::from_fn(|_| rng.value(typical)),
+        ),
+    };
+    for _ in 0..rng.below(3) {
+        let i = rng.below(D + 1); // sometimes out of range
+        fin = if rng.below(2) == 0 { fin.free_q(i) } else { fin.free_v(i) };
+    }
+    fin
+}
+
+fn grid(rng: &mut Rng, long: bool) -> usize {
+    let choices: &[usize] = if long {
+        &[0, 1, 2, 3, 5, 10, 40, 200, 1000, 20_000]
+    } else {
+        &[0, 1, 2, 3, 5, 10, 40, 200]
+    };
+    choices[rng.below(choices.len())]
+}
+
+fn horizon(rng: &mut Rng) -> f64 {
+    [-1.0, 0.0, 1e-6, 0.5, 1.0, 1.0, 3.0, 3.0, 50.0, f64::NAN, f64::INFINITY, 1e-300][rng.below(12)]
+}
+
+/// One random case on model `S`; returns whether an `Ok` satisfied its equations (`None`
+/// for an error).
+fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
+    rng: &mut Rng,
+    model: &S,
+    long: bool,
+) -> Option<bool> {
+    let problem = Problem::new(model, horizon(rng), grid(rng, long))
+        .scheme([Scheme::Midpoint, Scheme::Trapezoidal][rng.below(2)])
+        .initial(
+            core::array::from_fn(|_| rng.value(1.0)),
+            core::array::from_fn(|_| rng.value(1.0)),
+        )
+        .final_conditions(final_conditions(rng, 2.0));
+    let n = problem.steps();
+    let guess = match rng.below(4) {
+        0 => Guess::States(vec![State::zeros(); (n + 1).saturating_sub(rng.below(2) * rng.below(2))]),
+        _ => Guess::Interpolate,
+    };
+    let mut solve = problem.initial_guess(guess).max_iterations(30);
+    let outcome = match rng.below(3) {
+        0 => solve.solve(),
+        1 => solve.solve_single_shooting(),
+        _ => solve.solve_multiple_shooting(1 + rng.below(6)),
+    };
+    outcome.ok().map(|sol| {
+        let v = violation(&problem, &sol);
+        if v > 1.0 && std::env::var_os("HOSTILE_VERBOSE").is_some() {
+            eprintln!(
+                "violation {v:e}: T = {}, N = {n}, {:?} {:?}, J = {}, {:?}",
+                problem.horizon(),
+                problem.initial_state(),
+                problem.final_state(),
+                sol.cost(),
+                sol.termination
+            );
+        }
+        v <= 1.0
+    })
+}
+
+/// One step of the discrete flow from a random point.
+fn flow_case<S: System<D, M>, const D: usize, const M: usize>(rng: &mut Rng, model: &S) -> Option<bool> {
+    let h = [1e-300, 1e-8, 1e-3, 0.1, 1.0, -0.1, 0.0, f64::NAN][rng.below(8)];
+    let flow = Flow::new(model, [Scheme::Midpoint, Scheme::Trapezoidal][rng.below(2)], h);
+    let y = State::new(
+        Vector::from_fn(|_, _| rng.value(2.0)),
+        Vector::from_fn(|_, _| rng.value(2.0)),
+    );
+    let p = State::new(
+        Vector::from_fn(|_, _| rng.value(2.0)),
+        Vector::from_fn(|_, _| rng.value(2.0)),
+    );
+    let step = flow.step(0, &y, &p).ok()?;
+    let disc = Discretisation::new(model, flow.discretisation().scheme(), h);
+    let Ok((d1, d2)) = disc.slot_derivatives(&y, &step.y) else {
+        return Some(false);
+    };
+    let g = p + d1;
+    let scale = 1.0 + y.amax().max(step.y.amax()) + p.amax();
+    let ok = g.amax() <= bound(scale, h) && (d2 - step.p).amax() <= bound(scale, h) && step.y.is_finite();
+    if !ok && std::env::var_os("HOSTILE_VERBOSE").is_some() {
+        eprintln!("flow h = {h:e}: |g| = {:e}, y = {y:?}, p = {p:?}", g.amax());
+    }
+    Some(ok)
+}
+
+/// A continuation along a random path with random step control.
+fn continuation_case(rng: &mut Rng) -> Option<bool> {
+    let model = DoubleIntegrator {
+        weight: 0.0,
+        q_target: [0.0],
+        v_target: [0.0],
+    };
+    let to = [1.0, 2.0, f64::NAN, f64::INFINITY, 1e300, 1.0 + 1e-15][rng.below(6)];
+    let options = ContinuationOptions {
+        initial_step: [0.0, 0.25, -0.5, 1e-300, f64::NAN][rng.below(5)],
+        min_step: [0.0, -1.0, 1e-4, 0.5, f64::NAN][rng.below(5)],
+        max_step: [0.0, 0.1, f64::INFINITY][rng.below(3)],
+        growth: [0.5, 1.0, 1.5, f64::INFINITY][rng.below(4)],
+        shrink: [0.5, 1.0, 2.0, 0.0][rng.below(4)],
+        max_stages: [0, 10, 10_000][rng.below(3)],
+    };
+    let fails_above = 1.0 + rng.unit();
+    let sol = continuation(
+        1.0,
+        to,
+        options,
+        |target, previous: Option<&Solution<1, 1>>| {
+            let problem = Problem::new(&model, 1.0, 10)
+                .initial([0.0], [0.0])
+                .final_conditions(Final::fixed([target], [0.0]));
+            if target > fails_above {
+                // A solver that fails on part of the path.
+                return Problem::new(&model, -1.0, 10).solve();
+            }
+            match previous {
+                Some(p) => problem.initial_guess(Guess::Solution(p)).solve(),
+                None => problem.solve(),
+            }
+        },
+        |_| {},
+    )
+    .ok()?;
+    Some(sol.q(10)[0].is_finite() && (sol.q(10)[0] - to).abs() <= 1e-9)
+}
+
+/// Runs `cases` seeded cases; `long` adds fine grids.
+pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
+    let mut rng = Rng::new(seed);
+    let mut tally = Tally::default();
+    let polar = OrbitPolar { mu: 1.0 };
+    for _ in 0..cases {
+        let kind = rng.below(8);
+        let weight = [0.0, 1.0, 1.0, 0.0, 1e300, f64::NAN][rng.below(6)];
+        let di1 = DoubleIntegrator {
+            weight,
+            q_target: [rng.value(1.0)],
+            v_target: [rng.value(1.0)],
+        };
+        let di2 = DoubleIntegrator {
+            weight,
+            q_target: [rng.value(1.0), 1e10],
+            v_target: [rng.value(1.0), 0.0],
+        };
+        let start = Instant::now();
+        let outcome = catch_unwind(AssertUnwindSafe(|| match kind {
+            0 | 1 => solve_case(&mut rng, &di1, long),
+            2 => solve_case(&mut rng, &di2, long),
+            3 | 4 => solve_case(&mut rng, &polar, long),
+            5 => flow_case(&mut rng, &polar),
+            6 => flow_case(&mut rng, &di2),
+            _ => continuation_case(&mut rng),
+        }));
+        tally.cases += 1;
+        if start.elapsed() > RUNAWAY {
+            tally.runaways += 1;
+        }
+        match outcome {
+            Err(_) => tally.panics += 1,
+            Ok(None) => tally.errors += 1,
+            Ok(Some(true)) => tally.ok += 1,
+            Ok(Some(false)) => {
+                if std::env::var_os("HOSTILE_VERBOSE").is_some() {
+                    eprintln!("wrong Ok: case kind {kind}");
+                }
+                tally.wrong_ok += 1
+            }
+        }
+    }
+    tally
+}
