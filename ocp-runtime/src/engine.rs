@@ -18,7 +18,8 @@
 //!   full step is taken if it lowers the residual), or
 //! - every row satisfies `r_i ≤ tol + κ ε_i`, κ = 64, and the Newton correction changes no
 //!   unknown by more than `tol + 10³ ε |x_j|` ([`Termination::RoundOff`]: the residual is as
-//!   small as the arithmetic allows, and so is the step), or
+//!   small as the arithmetic allows, and so is the step; also when a step from such a point no
+//!   longer halves `‖F‖₂`), or
 //! - a step no longer decreases `‖F‖₂` while every row satisfies `r_i ≤ tol + 10³ κ ε_i`
 //!   ([`Termination::Stagnation`]).
 //!
@@ -238,6 +239,13 @@ pub(crate) fn run<'o>(
             .map_err(|e| e.at_iteration(iteration))?;
         if f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
             return Ok(done(iteration, Termination::Stagnation, history));
+        }
+        if direction.floor_ratio <= FLOOR_FACTOR && f1 > 0.5 * f0 {
+            // At the floor, a step that no longer halves the residual is round-off noise:
+            // keep it if it helped, and stop.
+            driver.accept();
+            history.record(driver.residual());
+            return Ok(done(iteration + 1, Termination::RoundOff, history));
         }
         driver.accept();
         notify(IterationReport {

@@ -1,0 +1,285 @@
+//! Regression tests of contracts the runtime once broke: panics on edge cases, runaway
+//! loops, convergence tests fooled by scale, unreadable errors.
+
+use ocp::models::{DoubleIntegrator, OrbitPolar, OrbitTransfer};
+use ocp::{
+    ContinuationError, ContinuationOptions, Final, Flow, Guess, Problem, Scheme, SolveError,
+    State, Termination, Vector, continuation,
+};
+
+fn integrator1() -> DoubleIntegrator<1> {
+    DoubleIntegrator {
+        weight: 0.0,
+        q_target: [0.0],
+        v_target: [0.0],
+    }
+}
+
+fn transfer() -> OrbitTransfer {
+    OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    }
+}
+
+#[test]
+fn shifting_a_workspace_by_the_whole_horizon_or_more_does_not_panic() {
+    let model = integrator1();
+    let problem = Problem::new(&model, 1.0, 4)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]));
+    let mut ws = problem.workspace();
+    problem.solve_in(&mut ws).unwrap();
+    let last = ws.states()[4];
+    for shift in [4, 5, 1000] {
+        ws.shift_left(shift);
+        assert!(ws.states().iter().all(|y| *y == last), "shift {shift}");
+    }
+    // And the workspace still solves.
+    problem.solve_in(&mut ws).unwrap();
+}
+
+#[test]
+fn continuation_options_that_cannot_terminate_are_errors() {
+    let solve = |_: f64, _: Option<&ocp::Solution<1, 1>>| {
+        let model = integrator1();
+        Problem::new(&model, 1.0, 4).solve()
+    };
+    let base = ContinuationOptions::default();
+    let bad = [
+        ContinuationOptions {
+            initial_step: 0.0,
+            ..base
+        },
+        ContinuationOptions {
+            min_step: 0.0,
+            ..base
+        },
+        ContinuationOptions {
+            min_step: -1.0,
+            ..base
+        },
+        ContinuationOptions {
+            shrink: 1.0,
+            ..base
+        },
+        ContinuationOptions {
+            shrink: f64::NAN,
+            ..base
+        },
+        ContinuationOptions {
+            growth: 0.5,
+            ..base
+        },
+        ContinuationOptions {
+            max_step: 0.0,
+            ..base
+        },
+    ];
+    for opts in bad {
+        let err = continuation(0.0, 1.0, opts, solve, |_| {}).unwrap_err();
+        assert!(
+            matches!(err, ContinuationError::InvalidOptions { .. }),
+            "{opts:?}: {err:?}"
+        );
+    }
+    for to in [f64::NAN, f64::INFINITY] {
+        let err = continuation(0.0, to, base, solve, |_| {}).unwrap_err();
+        assert!(matches!(err, ContinuationError::InvalidOptions { .. }));
+    }
+    // A path longer than the stage limit stops with an error, not after hours.
+    let opts = ContinuationOptions {
+        initial_step: 1.0,
+        growth: 1.0,
+        max_step: 1.0,
+        max_stages: 5,
+        ..base
+    };
+    let err = continuation(0.0, 100.0, opts, solve, |_| {}).unwrap_err();
+    assert!(matches!(err, ContinuationError::TooManyStages { stages: 5, .. }));
+}
+
+#[test]
+fn an_out_of_range_final_component_is_an_invalid_problem() {
+    let model = DoubleIntegrator {
+        weight: 0.0,
+        q_target: [0.0; 2],
+        v_target: [0.0; 2],
+    };
+    for fin in [
+        Final::fixed([1.0, 1.0], [0.0, 0.0]).free_q(5),
+        Final::free().fix_v(2, 1.0),
+    ] {
+        let err = Problem::new(&model, 1.0, 10)
+            .final_conditions(fin)
+            .solve()
+            .unwrap_err();
+        match err {
+            SolveError::InvalidProblem { reason } => assert!(reason.contains("index"), "{reason}"),
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+#[test]
+fn an_empty_solution_answers_without_panicking() {
+    let model = integrator1();
+    let mut sol = Problem::new(&model, 1.0, 4).solve().unwrap();
+    sol.states.clear();
+    assert_eq!(sol.steps(), 0);
+    assert_eq!(sol.state_at(0.5), State::zeros());
+    assert!(!sol.to_csv().is_empty());
+}
+
+#[test]
+fn the_debug_of_a_failure_prints_the_size_of_the_iterate_not_its_numbers() {
+    let model = OrbitPolar { mu: 1.0 };
+    let err = transfer()
+        .polar_problem(&model, 2000)
+        .max_iterations(1)
+        .solve()
+        .unwrap_err();
+    let text = format!("{err:?}");
+    assert!(text.len() < 200, "{} bytes: {text}", text.len());
+    assert!(text.contains("len: 8004"), "{text}");
+    let SolveError::NotConverged { last_iterate, .. } = err else {
+        panic!()
+    };
+    assert_eq!(last_iterate.values().len(), 8004);
+}
+
+#[test]
+fn fine_grids_converge_at_the_round_off_floor() {
+    // At N = 100 000 the attainable residual (ε‖y‖/h) is above the default tolerance.
+    let model = integrator1();
+    let sol = Problem::new(&model, 1.0, 100_000)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]))
+        .solve()
+        .unwrap();
+    eprintln!(
+        "double integrator N = 1e5: {} iterations, residual {:e}, {:?}",
+        sol.iterations(),
+        sol.residual(),
+        sol.termination()
+    );
+    assert!((sol.cost() - 6.0).abs() < 1e-6, "{}", sol.cost());
+    let model = OrbitPolar { mu: 1.0 };
+    let sol = transfer().polar_problem(&model, 100_000).solve().unwrap();
+    eprintln!(
+        "polar N = 1e5: {} iterations, residual {:e}, {:?}",
+        sol.iterations(),
+        sol.residual(),
+        sol.termination()
+    );
+    assert!((sol.cost() - 0.0378533826489849).abs() < 1e-8, "{}", sol.cost());
+}
+
+#[test]
+fn the_convergence_test_is_invariant_to_an_offset_of_a_cyclic_coordinate() {
+    let model = OrbitPolar { mu: 1.0 };
+    let t = transfer();
+    let plain = t.polar_problem(&model, 400).solve().unwrap();
+    for offset in [1e6, 1e11] {
+        let shifted = Problem::new(&model, t.horizon(), 400)
+            .initial([1.0, offset], [0.0, 1.0])
+            .final_conditions(Final::fixed([2.0, 0.0], [0.0, 2.0f64.powf(-1.5)]).free_q(1))
+            .solve()
+            .unwrap();
+        let rel = (shifted.cost() - plain.cost()).abs() / plain.cost();
+        eprintln!(
+            "φ(0) = {offset:e}: J = {} ({rel:.1e} from {}), {} iterations, {:?}",
+            shifted.cost(),
+            plain.cost(),
+            shifted.iterations(),
+            shifted.termination()
+        );
+        // At φ = 1e11 the angle itself is resolved only to 1.5e-5.
+        assert!(rel < if offset > 1e10 { 1e-3 } else { 1e-8 }, "{rel:e}");
+    }
+}
+
+#[test]
+fn the_convergence_test_is_invariant_to_an_offset_of_a_decoupled_coordinate() {
+    let model = DoubleIntegrator {
+        weight: 0.0,
+        q_target: [0.0; 2],
+        v_target: [0.0; 2],
+    };
+    let solve = |offset: f64| {
+        Problem::new(&model, 1.0, 50)
+            .initial([0.0, offset], [0.0, 0.0])
+            .final_conditions(Final::fixed([1.0, offset], [0.0, 0.0]))
+            .solve()
+            .unwrap()
+    };
+    let (plain, shifted) = (solve(0.0), solve(1e10));
+    assert!(plain.iterations() >= 1 && shifted.iterations() >= 1);
+    assert!(
+        (shifted.cost() - plain.cost()).abs() < 1e-9 * plain.cost(),
+        "{} vs {}",
+        shifted.cost(),
+        plain.cost()
+    );
+}
+
+#[test]
+fn degenerate_horizons_and_steps_are_errors_not_answers() {
+    let model = OrbitPolar { mu: 1.0 };
+    // Single shooting on T = 1e-6 cannot reach r = 2: it must not claim it did.
+    let t = transfer();
+    let tiny = Problem::new(&model, 1e-6, 20)
+        .initial([1.0, 0.0], [0.0, 1.0])
+        .final_conditions(Final::fixed([1.5, 0.5], [0.0, 0.0]));
+    if let Ok(sol) = tiny.solve_single_shooting() {
+        let n = sol.steps();
+        assert!((sol.q(n) - Vector::from([1.5, 0.5])).amax() < 1e-6, "{:?}", sol.q(n));
+    }
+    // A flow step far below the resolution of y.
+    let flow = Flow::new(&model, Scheme::Midpoint, 1e-300);
+    let y = State::new(Vector::from([1.0, 0.0]), Vector::from([0.1, 0.2]));
+    let p = State::new(Vector::from([0.3, 0.1]), Vector::from([0.0, -1.0]));
+    assert!(flow.step(0, &y, &p).is_err());
+    // Finite inputs with an infinite cost.
+    let huge = Problem::new(&model, t.horizon(), 50)
+        .initial([1.0, 0.0], [0.0, 1e154])
+        .final_conditions(Final::fixed([2.0, 0.0], [0.0, 0.35]).free_q(1))
+        .solve();
+    if let Ok(sol) = huge {
+        assert!(sol.cost().is_finite());
+    }
+}
+
+#[test]
+fn a_warm_started_solve_that_is_converged_takes_no_iteration() {
+    let model = OrbitPolar { mu: 1.0 };
+    let problem = transfer().polar_problem(&model, 100);
+    let sol = problem.solve().unwrap();
+    assert_eq!(sol.termination(), Termination::Tolerance);
+    let again = problem.initial_guess(Guess::Solution(&sol)).solve().unwrap();
+    assert_eq!(again.iterations(), 0);
+}
+
+#[test]
+fn problems_and_workspaces_are_send() {
+    fn send<T: Send>(_: &T) {}
+    let model = OrbitPolar { mu: 1.0 };
+    let problem = transfer().polar_problem(&model, 10);
+    send(&problem);
+    send(&problem.workspace());
+    send(&problem.multiple_shooting_workspace(2));
+    send(&ocp::SingleShooting::<2>::new(0));
+    let mut seen = 0;
+    let mut observer = |_: &ocp::IterationReport| seen += 1;
+    let solve = problem.on_iteration(&mut observer);
+    send(&solve);
+    // Independent solves on threads.
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|_| s.spawn(|| problem.solve().map(|sol| sol.cost())))
+            .collect();
+        for h in handles {
+            assert!(h.join().unwrap().is_ok());
+        }
+    });
+}
