@@ -3,8 +3,8 @@
 
 use ocp::models::{DoubleIntegrator, OrbitPolar, OrbitTransfer};
 use ocp::{
-    ContinuationError, ContinuationOptions, Final, Flow, Guess, Problem, Scheme, SolveError,
-    State, Termination, Vector, continuation,
+    ContinuationError, ContinuationOptions, Final, Flow, Guess, Problem, Scheme, SolveError, State,
+    Termination, Vector, continuation,
 };
 
 fn integrator1() -> DoubleIntegrator<1> {
@@ -96,7 +96,10 @@ fn continuation_options_that_cannot_terminate_are_errors() {
         ..base
     };
     let err = continuation(0.0, 100.0, opts, solve, |_| {}).unwrap_err();
-    assert!(matches!(err, ContinuationError::TooManyStages { stages: 5, .. }));
+    assert!(matches!(
+        err,
+        ContinuationError::TooManyStages { stages: 5, .. }
+    ));
 }
 
 #[test]
@@ -172,7 +175,11 @@ fn fine_grids_converge_at_the_round_off_floor() {
         sol.residual(),
         sol.termination()
     );
-    assert!((sol.cost() - 0.0378533826489849).abs() < 1e-8, "{}", sol.cost());
+    assert!(
+        (sol.cost() - 0.0378533826489849).abs() < 1e-8,
+        "{}",
+        sol.cost()
+    );
 }
 
 #[test]
@@ -233,7 +240,11 @@ fn degenerate_horizons_and_steps_are_errors_not_answers() {
         .final_conditions(Final::fixed([1.5, 0.5], [0.0, 0.0]));
     if let Ok(sol) = tiny.solve_single_shooting() {
         let n = sol.steps();
-        assert!((sol.q(n) - Vector::from([1.5, 0.5])).amax() < 1e-6, "{:?}", sol.q(n));
+        assert!(
+            (sol.q(n) - Vector::from([1.5, 0.5])).amax() < 1e-6,
+            "{:?}",
+            sol.q(n)
+        );
     }
     // A flow step far below the resolution of y.
     let flow = Flow::new(&model, Scheme::Midpoint, 1e-300);
@@ -256,7 +267,10 @@ fn a_warm_started_solve_that_is_converged_takes_no_iteration() {
     let problem = transfer().polar_problem(&model, 100);
     let sol = problem.solve().unwrap();
     assert_eq!(sol.termination(), Termination::Tolerance);
-    let again = problem.initial_guess(Guess::Solution(&sol)).solve().unwrap();
+    let again = problem
+        .initial_guess(Guess::Solution(&sol))
+        .solve()
+        .unwrap();
     assert_eq!(again.iterations(), 0);
 }
 

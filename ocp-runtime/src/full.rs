@@ -262,7 +262,11 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             });
         }
         let unknowns = ws.x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
-        let pairs = ws.delta.iter().copied().zip(unknowns.chain(ws.nu.iter()).copied());
+        let pairs = ws
+            .delta
+            .iter()
+            .copied()
+            .zip(unknowns.chain(ws.nu.iter()).copied());
         Ok(Direction {
             step_norm,
             floor_ratio,

@@ -263,7 +263,10 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for SingleDriver<'_
         }
         let p = &self.current;
         let unknowns = p.lam0.iter().chain(p.pq0.iter()).chain(p.nu.as_flattened());
-        let pairs = delta.as_flattened()[..n].iter().copied().zip(unknowns.copied());
+        let pairs = delta.as_flattened()[..n]
+            .iter()
+            .copied()
+            .zip(unknowns.copied());
         Ok(Direction {
             step_norm,
             floor_ratio,

@@ -16,7 +16,10 @@ pub struct Rng(u64);
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Self(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407))
+        Self(
+            seed.wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407),
+        )
     }
     pub fn next(&mut self) -> u64 {
         self.0 = self
@@ -89,7 +92,13 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
         + sol.momenta.iter().fold(0.0_f64, |m, p| m.max(p.amax()));
     let b = bound(scale, h);
     let mut worst = 0.0_f64;
-    let mut check = |r: f64| worst = worst.max(if r.is_finite() { r.abs() / b } else { f64::INFINITY });
+    let mut check = |r: f64| {
+        worst = worst.max(if r.is_finite() {
+            r.abs() / b
+        } else {
+            f64::INFINITY
+        })
+    };
     let init = problem.initial_state();
     match disc.legendre_minus(&y[0], &y[1]) {
         Ok(p0) => {
@@ -111,7 +120,11 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
     };
     final_violation(problem, &y[n], &pn, &mut |r, terms| {
         let b = bound(scale + terms, h);
-        worst = worst.max(if r.is_finite() { r.abs() / b } else { f64::INFINITY });
+        worst = worst.max(if r.is_finite() {
+            r.abs() / b
+        } else {
+            f64::INFINITY
+        });
     });
     worst
 }
@@ -130,7 +143,11 @@ fn final_violation<S: System<D, M>, const D: usize, const M: usize>(
     let phi = problem.model().terminal_jet(&y.q, &v);
     // The size of the terms of a transversality row: the gradient of φ and what one ulp of
     // the end point does to it.
-    let hess = phi.hess.iter().flatten().fold(0.0_f64, |m, b| m.max(b.amax()));
+    let hess = phi
+        .hess
+        .iter()
+        .flatten()
+        .fold(0.0_f64, |m, b| m.max(b.amax()));
     let terms = |g: f64| g.abs() + hess * (y.q.amax() + v.amax());
     for i in 0..D {
         match qc[i].value() {
@@ -154,7 +171,11 @@ fn final_conditions<const D: usize>(rng: &mut Rng, typical: f64) -> Final<D> {
     };
     for _ in 0..rng.below(3) {
         let i = rng.below(D + 1); // sometimes out of range
-        fin = if rng.below(2) == 0 { fin.free_q(i) } else { fin.free_v(i) };
+        fin = if rng.below(2) == 0 {
+            fin.free_q(i)
+        } else {
+            fin.free_v(i)
+        };
     }
     fin
 }
@@ -169,7 +190,20 @@ fn grid(rng: &mut Rng, long: bool) -> usize {
 }
 
 fn horizon(rng: &mut Rng) -> f64 {
-    [-1.0, 0.0, 1e-6, 0.5, 1.0, 1.0, 3.0, 3.0, 50.0, f64::NAN, f64::INFINITY, 1e-300][rng.below(12)]
+    [
+        -1.0,
+        0.0,
+        1e-6,
+        0.5,
+        1.0,
+        1.0,
+        3.0,
+        3.0,
+        50.0,
+        f64::NAN,
+        f64::INFINITY,
+        1e-300,
+    ][rng.below(12)]
 }
 
 /// One random case on model `S`; returns whether an `Ok` satisfied its equations (`None`
@@ -188,7 +222,10 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         .final_conditions(final_conditions(rng, 2.0));
     let n = problem.steps();
     let guess = match rng.below(4) {
-        0 => Guess::States(vec![State::zeros(); (n + 1).saturating_sub(rng.below(2) * rng.below(2))]),
+        0 => Guess::States(vec![
+            State::zeros();
+            (n + 1).saturating_sub(rng.below(2) * rng.below(2))
+        ]),
         _ => Guess::Interpolate,
     };
     let mut solve = problem.initial_guess(guess).max_iterations(30);
@@ -214,9 +251,16 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
 }
 
 /// One step of the discrete flow from a random point.
-fn flow_case<S: System<D, M>, const D: usize, const M: usize>(rng: &mut Rng, model: &S) -> Option<bool> {
+fn flow_case<S: System<D, M>, const D: usize, const M: usize>(
+    rng: &mut Rng,
+    model: &S,
+) -> Option<bool> {
     let h = [1e-300, 1e-8, 1e-3, 0.1, 1.0, -0.1, 0.0, f64::NAN][rng.below(8)];
-    let flow = Flow::new(model, [Scheme::Midpoint, Scheme::Trapezoidal][rng.below(2)], h);
+    let flow = Flow::new(
+        model,
+        [Scheme::Midpoint, Scheme::Trapezoidal][rng.below(2)],
+        h,
+    );
     let y = State::new(
         Vector::from_fn(|_, _| rng.value(2.0)),
         Vector::from_fn(|_, _| rng.value(2.0)),
@@ -232,7 +276,9 @@ fn flow_case<S: System<D, M>, const D: usize, const M: usize>(rng: &mut Rng, mod
     };
     let g = p + d1;
     let scale = 1.0 + y.amax().max(step.y.amax()) + p.amax();
-    let ok = g.amax() <= bound(scale, h) && (d2 - step.p).amax() <= bound(scale, h) && step.y.is_finite();
+    let ok = g.amax() <= bound(scale, h)
+        && (d2 - step.p).amax() <= bound(scale, h)
+        && step.y.is_finite();
     if !ok && std::env::var_os("HOSTILE_VERBOSE").is_some() {
         eprintln!("flow h = {h:e}: |g| = {:e}, y = {y:?}, p = {p:?}", g.amax());
     }
