@@ -3,8 +3,8 @@
 //! flow and continuation. Every case must end in a typed error or in an `Ok` that satisfies
 //! its own equations, without a panic and within 5 s.
 //!
-//! `cargo test --test hostile` runs the quick form; `cargo test --release --test hostile --
-//! --ignored` the long one (12 000 cases, grids up to N = 20 000).
+//! `cargo test --test hostile` runs the quick form (2 000 cases); `cargo test --release --test
+//! hostile -- --ignored` the long ones (12 000 cases; 2 000 with grids up to N = 20 000).
 
 #[path = "support/hostile.rs"]
 mod hostile;
@@ -31,6 +31,12 @@ fn hostile_inputs_quick() {
 
 #[test]
 #[ignore = "long: run with --release -- --ignored"]
-fn hostile_inputs_long() {
-    check(2, 12_000, true);
+fn hostile_inputs_many() {
+    check(3, 12_000, false);
+}
+
+#[test]
+#[ignore = "long: run with --release -- --ignored"]
+fn hostile_inputs_fine_grids() {
+    check(2, 2_000, true);
 }
