@@ -162,8 +162,34 @@ pub(crate) struct Direction {
     pub step_ratio: f64,
 }
 
+impl Direction {
+    /// From the solved correction `Δ`, the residual, the floors `Σ_j |J_ij||x_j|` of its rows
+    /// and the unknowns `x` (in the order of `Δ`).
+    pub(crate) fn new(
+        delta: &[f64],
+        (residual, floor): (&[f64], &[f64]),
+        unknowns: impl Iterator<Item = f64>,
+        tolerance: f64,
+    ) -> Result<Self, SolveError> {
+        let step_norm = amax(delta);
+        if !step_norm.is_finite() {
+            return Err(SolveError::SingularJacobian {
+                iteration: 0,
+                node: 0,
+            });
+        }
+        Ok(Self {
+            step_norm,
+            floor_ratio: floor_ratio(residual, floor, tolerance),
+            step_ratio: step_ratio(delta.iter().copied().zip(unknowns), tolerance),
+        })
+    }
+}
+
 /// The part of a Newton solve that depends on the unknowns and equations.
 pub(crate) trait Driver {
+    /// Where the residual history of the solve is kept.
+    fn history(&mut self) -> &mut History;
     /// Evaluates `F` at the current iterate.
     fn evaluate(&mut self) -> Result<(), SolveError>;
     /// `‖F‖∞` at the current iterate.
@@ -188,9 +214,8 @@ pub(crate) fn run<'o>(
     driver: &mut impl Driver,
     options: &NewtonOptions,
     mut observer: Option<&mut (dyn FnMut(&IterationReport) + Send + 'o)>,
-    history: &mut History,
 ) -> Result<SolveReport, SolveError> {
-    history.clear();
+    driver.history().clear();
     driver.evaluate().map_err(|e| e.at_iteration(0))?;
     let mut notify = |report: IterationReport| {
         if let Some(obs) = observer.as_mut() {
@@ -201,7 +226,7 @@ pub(crate) fn run<'o>(
     let mut previous = f64::INFINITY;
     loop {
         let res = driver.residual();
-        history.record(res);
+        driver.history().record(res);
         let done = |iterations, termination, history: &History| SolveReport {
             iterations,
             residual: history.last(),
@@ -214,12 +239,13 @@ pub(crate) fn run<'o>(
             // drift is the accumulated residual. Kept only if it helps; never an error.
             if iteration > 0 && previous > 100.0 * res {
                 if let Some(report) = polish(driver, options, iteration, res) {
-                    history.record(driver.residual());
+                    let r = driver.residual();
+                    driver.history().record(r);
                     notify(report);
                     iteration += 1;
                 }
             }
-            return Ok(done(iteration, Termination::Tolerance, history));
+            return Ok(done(iteration, Termination::Tolerance, driver.history()));
         }
         if iteration >= options.max_iterations {
             return Err(SolveError::NotConverged {
@@ -232,20 +258,21 @@ pub(crate) fn run<'o>(
             .direction(options.tolerance)
             .map_err(|e| e.at_iteration(iteration))?;
         if direction.floor_ratio <= FLOOR_FACTOR && direction.step_ratio <= 1.0 {
-            return Ok(done(iteration, Termination::RoundOff, history));
+            return Ok(done(iteration, Termination::RoundOff, driver.history()));
         }
         let f0 = driver.residual_norm();
         let (alpha, f1) = backtracking(f0, options.min_step, |alpha| driver.trial(alpha))
             .map_err(|e| e.at_iteration(iteration))?;
         if f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
-            return Ok(done(iteration, Termination::Stagnation, history));
+            return Ok(done(iteration, Termination::Stagnation, driver.history()));
         }
         if direction.floor_ratio <= FLOOR_FACTOR && f1 > 0.5 * f0 {
             // At the floor, a step that no longer halves the residual is round-off noise:
             // keep it if it helped, and stop.
             driver.accept();
-            history.record(driver.residual());
-            return Ok(done(iteration + 1, Termination::RoundOff, history));
+            let r = driver.residual();
+            driver.history().record(r);
+            return Ok(done(iteration + 1, Termination::RoundOff, driver.history()));
         }
         driver.accept();
         notify(IterationReport {

@@ -195,6 +195,10 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
 }
 
 impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, '_, S, D, M> {
+    fn history(&mut self) -> &mut History {
+        &mut self.ws.history
+    }
+
     fn evaluate(&mut self) -> Result<(), SolveError> {
         let ws = &mut *self.ws;
         evaluate(
@@ -242,7 +246,6 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             };
             floor[i] += (v * xj).abs();
         });
-        let floor_ratio = engine::floor_ratio(&ws.residual, &ws.floor, tolerance);
         let steps = ws.jets.len();
         ws.solver
             .factor(&kkt)
@@ -253,25 +256,16 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
             *d = -r;
         }
-        let solved = ws.solver.solve_in_place(&mut ws.delta);
-        let step_norm = engine::amax(&ws.delta);
-        if solved.is_err() || !step_norm.is_finite() {
+        if ws.solver.solve_in_place(&mut ws.delta).is_err() {
             return Err(SolveError::SingularJacobian {
                 iteration: 0,
                 node: 0,
             });
         }
         let unknowns = ws.x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
-        let pairs = ws
-            .delta
-            .iter()
-            .copied()
-            .zip(unknowns.chain(ws.nu.iter()).copied());
-        Ok(Direction {
-            step_norm,
-            floor_ratio,
-            step_ratio: engine::step_ratio(pairs, tolerance),
-        })
+        let rows = (ws.residual.as_slice(), ws.floor.as_slice());
+        let unknowns = unknowns.chain(ws.nu.iter()).copied();
+        Direction::new(&ws.delta, rows, unknowns, tolerance)
     }
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
@@ -353,16 +347,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             }
             self.guess.multipliers(&mut ws.nu);
         }
-        let mut history = History::default();
         let mut driver = FullDriver::new(&problem, ws);
-        let outcome = engine::run(
-            &mut driver,
-            &self.options,
-            self.observer.as_deref_mut(),
-            &mut history,
-        );
-        ws.history = history;
-        outcome
+        engine::run(&mut driver, &self.options, self.observer.as_deref_mut())
     }
 }
 

@@ -255,6 +255,10 @@ impl<S: System<D, M>, const D: usize, const M: usize> MultipleDriver<'_, '_, S, 
 }
 
 impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<'_, '_, S, D, M> {
+    fn history(&mut self) -> &mut History {
+        &mut self.ws.history
+    }
+
     fn evaluate(&mut self) -> Result<(), SolveError> {
         let ws = &mut *self.ws;
         let (y, p) = ws.current.starts[0];
@@ -295,7 +299,6 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
             band.add(i, j, v);
             floor[i] += (v * Self::unknown(point, j)).abs();
         });
-        let floor_ratio = engine::floor_ratio(&ws.current.residual, &ws.floor, tolerance);
         if let Err(e) = ws.band.factor() {
             // Row → segment → its first node.
             let seg = (e.row / (4 * D)).min(ws.segments() - 1);
@@ -307,21 +310,16 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
         for (d, r) in ws.delta.iter_mut().zip(&ws.current.residual) {
             *d = -r;
         }
-        let solved = ws.band.solve_in_place(&mut ws.delta);
-        let step_norm = engine::amax(&ws.delta);
-        if solved.is_err() || !step_norm.is_finite() {
+        if ws.band.solve_in_place(&mut ws.delta).is_err() {
             return Err(SolveError::SingularJacobian {
                 iteration: 0,
                 node: 0,
             });
         }
         let point = &ws.current;
-        let pairs = (ws.delta.iter().enumerate()).map(|(j, d)| (*d, Self::unknown(point, j)));
-        Ok(Direction {
-            step_norm,
-            floor_ratio,
-            step_ratio: engine::step_ratio(pairs, tolerance),
-        })
+        let unknowns = (0..ws.delta.len()).map(|j| Self::unknown(point, j));
+        let rows = (ws.current.residual.as_slice(), ws.floor.as_slice());
+        Direction::new(&ws.delta, rows, unknowns, tolerance)
     }
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
@@ -439,27 +437,19 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             }
             self.guess.multipliers(nu);
         }
-        let mut history = History::default();
         let mut driver = MultipleDriver {
             flow: Flow::of(problem.discretisation()),
             initial: problem.initial,
             fin: problem.fin,
             ws,
         };
-        let outcome = engine::run(
-            &mut driver,
-            &self.options,
-            self.observer.as_deref_mut(),
-            &mut history,
-        );
-        let outcome = outcome.and_then(|report| {
+        let outcome = engine::run(&mut driver, &self.options, self.observer.as_deref_mut());
+        outcome.and_then(|report| {
             driver
                 .trajectory()
                 .map(|()| report)
                 .map_err(|e| e.at_iteration(report.iterations))
-        });
-        ws.history = history;
-        outcome
+        })
     }
 }
 

@@ -209,6 +209,10 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, '
 }
 
 impl<S: System<D, M>, const D: usize, const M: usize> Driver for SingleDriver<'_, '_, S, D, M> {
+    fn history(&mut self) -> &mut History {
+        &mut self.ws.history
+    }
+
     fn evaluate(&mut self) -> Result<(), SolveError> {
         let mut current = self.current;
         self.shoot(&mut current, true)?;
@@ -238,8 +242,6 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for SingleDriver<'_
         };
         let n = self.unknowns();
         let (mut jac, floor) = self.matrix(&rows, &sens);
-        let floor_ratio =
-            engine::floor_ratio(rows.residual(), &floor.as_flattened()[..n], tolerance);
         let mut delta = [[0.0; D]; 4];
         for (d, r) in delta.as_flattened_mut().iter_mut().zip(rows.residual()) {
             *d = -r;
@@ -254,24 +256,15 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for SingleDriver<'_
         })?;
         dense::substitute_in_place(jac.as_slice(), 4 * D, n, pivots, delta.as_flattened_mut());
         self.delta = delta;
-        let step_norm = engine::amax(&delta.as_flattened()[..n]);
-        if !step_norm.is_finite() {
-            return Err(SolveError::SingularJacobian {
-                iteration: 0,
-                node: 0,
-            });
-        }
         let p = &self.current;
         let unknowns = p.lam0.iter().chain(p.pq0.iter()).chain(p.nu.as_flattened());
-        let pairs = delta.as_flattened()[..n]
-            .iter()
-            .copied()
-            .zip(unknowns.copied());
-        Ok(Direction {
-            step_norm,
-            floor_ratio,
-            step_ratio: engine::step_ratio(pairs, tolerance),
-        })
+        let rows = (rows.residual(), &floor.as_flattened()[..n]);
+        Direction::new(
+            &delta.as_flattened()[..n],
+            rows,
+            unknowns.copied(),
+            tolerance,
+        )
     }
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
@@ -343,18 +336,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             (ws.lam0, ws.pq0) = (y0.lam, p0.q);
             self.guess.multipliers(ws.nu_mut());
         }
-        let mut history = History::default();
         let flow = Flow::of(problem.discretisation());
         let ends = (problem.initial, problem.fin, problem.steps);
         let mut driver = SingleDriver::new(flow, ends, ws);
-        let outcome = engine::run(
-            &mut driver,
-            &self.options,
-            self.observer.as_deref_mut(),
-            &mut history,
-        );
-        ws.history = history;
-        outcome
+        engine::run(&mut driver, &self.options, self.observer.as_deref_mut())
     }
 }
 
