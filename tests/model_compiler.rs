@@ -512,3 +512,66 @@ fn a_constant_metric_gives_the_same_control_terms() {
     }
     check_jacobians(&WeightedOscillator, &mut rng, |r| r.state(-1.0, 1.0));
 }
+
+/// A drift whose velocity argument is named `_v` but read: its q̇-derivatives count.
+struct UnderscoreNames;
+
+#[ocp::ocp_system]
+impl UnderscoreNames {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [-q[0] - 0.5 * _v[0]]
+    }
+    fn anchor<S: ocp::Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn metric<S: ocp::Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[2.0 + _q[0] * _q[0]]]
+    }
+}
+
+/// The same model with plain names.
+struct PlainNames;
+
+#[ocp::ocp_system]
+impl PlainNames {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 1], v: [S; 1]) -> [S; 1] {
+        [-q[0] - 0.5 * v[0]]
+    }
+    fn anchor<S: ocp::Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn metric<S: ocp::Scalar>(&self, q: [S; 1]) -> [[S; 1]; 1] {
+        [[2.0 + q[0] * q[0]]]
+    }
+}
+
+#[test]
+fn arguments_named_with_a_leading_underscore_are_read_when_used() {
+    let mut rng = Rng::new(11);
+    for _ in 0..20 {
+        let (y, yd) = (rng.state::<1>(-1.0, 1.0), rng.state::<1>(-1.0, 1.0));
+        let a = UnderscoreNames.drift_jet(&y.q, &yd.q, &y.lam);
+        assert_eq!(a.jv[(0, 0)], -0.5);
+        assert_eq!(a, PlainNames.drift_jet(&y.q, &yd.q, &y.lam));
+        assert_eq!(
+            UnderscoreNames.drift_costate_gradient(&y.q, &yd.q, &y.lam),
+            PlainNames.drift_costate_gradient(&y.q, &yd.q, &y.lam)
+        );
+        // The metric reads `_q`: its q-derivatives reach the control terms.
+        let (ca, cb) = (
+            UnderscoreNames.control_jet(&y.q, &y.lam).unwrap(),
+            PlainNames.control_jet(&y.q, &y.lam).unwrap(),
+        );
+        assert_eq!(ca, cb);
+        let (la, lb) = (
+            UnderscoreNames.lagrangian_jet(&y, &yd).unwrap(),
+            PlainNames.lagrangian_jet(&y, &yd).unwrap(),
+        );
+        assert_eq!(la, lb);
+        // L_λq̇ = −∂f/∂q̇ = ½, and p_q = −λ̇ − (∂f/∂q̇)ᵀλ = −λ̇ + ½ λ.
+        assert_eq!(la.hess[1][2][(0, 0)], 0.5);
+        let p = UnderscoreNames.momenta(&y, &yd);
+        assert!((p.q[0] - (-yd.lam[0] + 0.5 * y.lam[0])).abs() < 1e-15);
+    }
+    check_continuous(&UnderscoreNames, &mut rng, |r| r.state(-1.0, 1.0));
+}

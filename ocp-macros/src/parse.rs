@@ -330,9 +330,11 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
     let reads = |arg: Option<&&syn::PatType>| match arg {
         Some(arg) => {
             let body = f.block.to_token_stream();
+            // Only `_` discards the argument; a named binding that the body mentions is
+            // read, whatever its name (`_v` included).
             pattern_idents(&arg.pat)
                 .iter()
-                .any(|n| !n.starts_with('_') && mentions(body.clone(), n))
+                .any(|n| mentions(body.clone(), n))
         }
         None => true,
     };
