@@ -139,6 +139,14 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
         }
     };
     model.declared.push(role);
+    if let Some(cfg) = f.attrs.iter().find(|a| a.path().is_ident("cfg")) {
+        errors.error(
+            cfg,
+            "model functions cannot be conditionally compiled; gate the whole impl block \
+             (`#[cfg(…)]` next to `#[ocp_system]`), with another block for the other case",
+        );
+        return;
+    }
     let Some(parsed) = signature(f, role, errors) else {
         return;
     };
@@ -206,6 +214,41 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
     let sig = &f.sig;
     let name = sig.ident.to_string();
     let mut errs = Errors::default();
+
+    // Qualifiers: the generated code calls model functions as plain functions.
+    if let Some(c) = &sig.constness {
+        errs.error(
+            c,
+            format!("`{name}` cannot be a `const fn`: `{}`", role.signature()),
+        );
+    }
+    if let Some(a) = &sig.asyncness {
+        errs.error(
+            a,
+            format!(
+                "`{name}` cannot be `async`: the generated derivative code calls model \
+                 functions synchronously, on `f64` and on dual numbers"
+            ),
+        );
+    }
+    if let Some(u) = &sig.unsafety {
+        errs.error(
+            u,
+            format!(
+                "`{name}` cannot be an `unsafe fn`: the generated code calls it from safe code; \
+                 put an `unsafe` block inside the body instead"
+            ),
+        );
+    }
+    if let Some(abi) = &sig.abi {
+        errs.error(abi, format!("`{name}` uses the Rust ABI: remove `extern`"));
+    }
+    if let Some(d) = &f.defaultness {
+        errs.error(d, format!("`{name}` cannot be a `default fn`"));
+    }
+    if let Some(v) = &sig.variadic {
+        errs.error(v, format!("`{name}` cannot be variadic"));
+    }
 
     // Receiver.
     match sig.inputs.first() {
