@@ -30,6 +30,8 @@ impl Shape {
 pub struct Spanned<T> {
     pub value: T,
     pub span: Span,
+    /// The span of the outermost array length (the type's span for a scalar).
+    pub len_span: Span,
 }
 
 /// The role a function of the impl block plays in the model.

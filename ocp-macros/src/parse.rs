@@ -426,6 +426,7 @@ fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<
         Type::Path(p) if p.qself.is_none() && p.path.is_ident(scalar) => Some(Spanned {
             value: Shape::Scalar,
             span,
+            len_span: span,
         }),
         Type::Path(p) if p.path.is_ident("f64") || p.path.is_ident("f32") => {
             errors.error(
@@ -441,14 +442,17 @@ fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<
         Type::Array(a) => {
             let inner = shape(&a.elem, scalar, errors)?;
             let n = array_len(&a.len, errors)?;
+            let len_span = a.len.span();
             match inner.value {
                 Shape::Scalar => Some(Spanned {
                     value: Shape::Vector(n),
                     span,
+                    len_span,
                 }),
                 Shape::Vector(c) => Some(Spanned {
                     value: Shape::Matrix(n, c),
                     span,
+                    len_span,
                 }),
                 Shape::Matrix(..) => {
                     errors.error(ty, "model functions take scalars, vectors `[S; n]` and matrices `[[S; m]; n]`, not deeper arrays");

@@ -5,6 +5,14 @@
 use crate::errors::Errors;
 use crate::ir::{Dims, Model, ModelFn, Role, Shape, Spanned};
 
+/// The largest number of degrees of freedom. A solve keeps fixed-size derivative blocks on the
+/// stack (dual numbers with a Hessian in 2d variables, 4d × 4d Jacobians). Measured on a
+/// decoupled double integrator with m = d and N = 10, unoptimised: at d = 10 the deepest
+/// solver (single shooting) needs about 1.5 MiB, at d = 11 already 1.95 MiB of the 2 MiB of a
+/// spawned thread; the full discretisation overflows a 2 MiB thread from d = 14 and the 8 MiB
+/// main thread from d = 20 (optimised: d = 16 and d = 24).
+pub const MAX_DOF: usize = 10;
+
 /// Checks the model and establishes its dimensions.
 pub fn model(model: &Model, errors: &mut Errors) -> Dims {
     let self_ty = &model.item.self_ty;
@@ -34,11 +42,30 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
         .chain(&model.terminal)
         .chain(&model.terminal_constraint)
         .chain(&model.symmetries)
-        .find_map(|f| match f.args.first()?.value {
-            Shape::Vector(n) => Some((n, f.ident.to_string())),
-            _ => None,
+        .find_map(|f| {
+            let q = f.args.first()?;
+            match q.value {
+                Shape::Vector(n) => Some((n, f.ident.to_string(), q.len_span)),
+                _ => None,
+            }
         });
-    let (dof, source) = reference.unwrap_or((1, String::new()));
+    let (dof, source) = match reference {
+        Some((n, source, span)) => {
+            if n > MAX_DOF {
+                errors.push(syn::Error::new(
+                    span,
+                    format!(
+                        "ocp supports d ≤ {MAX_DOF} degrees of freedom; this model has d = {n} \
+                         (the derivative code keeps second-order dual numbers in 2d variables \
+                         and 4d × 4d Jacobian blocks on the stack, which would overflow a \
+                         thread's stack)"
+                    ),
+                ));
+            }
+            (n, source)
+        }
+        None => (1, String::new()),
+    };
     let d = Dim {
         n: dof,
         what: "d",
