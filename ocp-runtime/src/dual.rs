@@ -1,7 +1,7 @@
 //! Dual numbers for builds without `std` (where num-dual, which needs `std`, is not
 //! available): first order in `N` variables ([`Dual`]) and second order ([`Dual2`]), with the
 //! elementary functions through `libm`. Same semantics as num-dual's `DualSVec64<N>` and
-//! `Dual2SVec64<N>`; only what model functions and the generated code use.
+//! `Dual2SVec64<N>`, and the same methods (see [`crate::scalar::Elementary`]).
 
 use core::cmp::Ordering;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -73,6 +73,18 @@ impl<const N: usize> Dual<N> {
             re: self.re * k,
             eps: self.eps.map(|e| e * k),
         }
+    }
+}
+
+impl<const N: usize> Dual<N> {
+    fn derivatives(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, " + {:?}ε", self.eps)
+    }
+}
+
+impl<const N: usize> Dual2<N> {
+    fn derivatives(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, " + {:?}ε1 + {:?}ε1²", self.v1, self.v2)
     }
 }
 
@@ -380,6 +392,131 @@ macro_rules! dual_impls {
             }
             fn abs(&self) -> Self {
                 if self.re < 0.0 { -*self } else { *self }
+            }
+            fn exp2(&self) -> Self {
+                let e = libm::exp2(self.re);
+                let l = core::f64::consts::LN_2;
+                self.chain(e, e * l, e * l * l)
+            }
+            fn exp_m1(&self) -> Self {
+                let e = libm::exp(self.re);
+                self.chain(libm::expm1(self.re), e, e)
+            }
+            fn log(&self, base: f64) -> Self {
+                let r = 1.0 / self.re;
+                let l = libm::log(base);
+                self.chain(libm::log(self.re) / l, r / l, -r * r / l)
+            }
+            fn log2(&self) -> Self {
+                let r = 1.0 / self.re;
+                let l = core::f64::consts::LN_2;
+                self.chain(libm::log2(self.re), r / l, -r * r / l)
+            }
+            fn log10(&self) -> Self {
+                let r = 1.0 / self.re;
+                let l = core::f64::consts::LN_10;
+                self.chain(libm::log10(self.re), r / l, -r * r / l)
+            }
+            fn ln_1p(&self) -> Self {
+                let r = 1.0 / (1.0 + self.re);
+                self.chain(libm::log1p(self.re), r, -r * r)
+            }
+            fn sin_cos(&self) -> (Self, Self) {
+                let (s, c) = libm::sincos(self.re);
+                (self.chain(s, c, -s), self.chain(c, -s, -c))
+            }
+            fn asinh(&self) -> Self {
+                let x = self.re;
+                let r = 1.0 / (1.0 + x * x);
+                let d = libm::sqrt(r);
+                self.chain(libm::asinh(x), d, -x * d * r)
+            }
+            fn acosh(&self) -> Self {
+                let x = self.re;
+                let r = 1.0 / (x * x - 1.0);
+                let d = libm::sqrt(r);
+                self.chain(libm::acosh(x), d, -x * d * r)
+            }
+            fn atanh(&self) -> Self {
+                let x = self.re;
+                let r = 1.0 / (1.0 - x * x);
+                self.chain(libm::atanh(x), r, 2.0 * x * r * r)
+            }
+            // The spherical Bessel functions as num-dual composes them on dual numbers.
+            fn sph_j0(&self) -> Self {
+                let x = *self;
+                if libm::fabs(x.re) < f64::EPSILON {
+                    Self::one() - x * x / 6.0
+                } else {
+                    x.sin() / x
+                }
+            }
+            fn sph_j1(&self) -> Self {
+                let x = *self;
+                if libm::fabs(x.re) < f64::EPSILON {
+                    x / 3.0
+                } else {
+                    let (s, c) = x.sin_cos();
+                    (s - x * c) / (x * x)
+                }
+            }
+            fn sph_j2(&self) -> Self {
+                let x = *self;
+                if libm::fabs(x.re) < f64::EPSILON {
+                    x * x / 15.0
+                } else {
+                    let (s, c) = x.sin_cos();
+                    let x2 = x * x;
+                    ((s - x * c) * 3.0 - x2 * s) / (x2 * x)
+                }
+            }
+            fn mul_add(&self, a: Self, b: Self) -> Self {
+                *self * a + b
+            }
+            fn signum(&self) -> Self {
+                if self.is_positive() {
+                    Self::one()
+                } else if self.is_zero() {
+                    Self::zero()
+                } else {
+                    -Self::one()
+                }
+            }
+            fn abs_sub(&self, other: &Self) -> Self {
+                if self.re > other.re {
+                    *self - *other
+                } else {
+                    Self::zero()
+                }
+            }
+            fn is_positive(&self) -> bool {
+                self.re.is_sign_positive()
+            }
+            fn is_negative(&self) -> bool {
+                self.re.is_sign_negative()
+            }
+            fn is_zero(&self) -> bool {
+                self.re == 0.0
+            }
+            fn is_one(&self) -> bool {
+                self.re == 1.0
+            }
+        }
+        impl<const N: usize> core::iter::Sum for $t<N> {
+            fn sum<I: Iterator<Item = Self>>(iter: I) -> Self {
+                iter.fold(Self::from_re(0.0), |a, b| a + b)
+            }
+        }
+        impl<const N: usize> core::iter::Product for $t<N> {
+            fn product<I: Iterator<Item = Self>>(iter: I) -> Self {
+                iter.fold(Self::from_re(1.0), |a, b| a * b)
+            }
+        }
+        impl<const N: usize> core::fmt::Display for $t<N> {
+            /// The value, then the derivative parts.
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                write!(f, "{}", self.re)?;
+                self.derivatives(f)
             }
         }
     };

@@ -3,19 +3,26 @@
 //! A model function is written once, generic over `S: Scalar`, and is evaluated on `f64` for
 //! values and on dual numbers for derivatives. With the `std` feature (default) `Scalar` is
 //! num-dual's [`DualNum`](num_dual::DualNum) over `f64`; without it, the same operations are
-//! provided by [`Elementary`] on this crate's own dual numbers ([`crate::dual`]). Either way
-//! a model can use `+ - * /`, unary `-`, `S * f64`, `S::from(f64)`, `S::zero()`, `S::one()`,
-//! and `sin cos tan asin acos atan atan2 sinh cosh tanh sqrt cbrt exp ln powi powf recip abs`.
+//! provided by [`Elementary`] on this crate's own dual numbers ([`crate::dual`]), so that a
+//! model that compiles in one configuration compiles in the other. Either way a model can use
+//! `+ - * /`, unary `-`, `S * f64`, `==`, `<`, `S::from(f64)`, `S::zero()`, `S::one()`, `.sum()`
+//! and `.product()` of scalars, and the methods of [`Elementary`]: `recip powi powf powd sqrt
+//! cbrt exp exp2 exp_m1 ln log log2 log10 ln_1p sin cos tan sin_cos asin acos atan atan2 sinh
+//! cosh tanh asinh acosh atanh sph_j0 sph_j1 sph_j2 mul_add abs signum abs_sub is_positive
+//! is_negative is_zero is_one inv re`.
 //! [`IntoScalar`] is the conversion that the `#[ocp_system]` macro uses to let users write
 //! `2.0 * x` or `self.mu / r` (an `f64` on the left of an operator).
 
 #[cfg(not(feature = "std"))]
-use core::fmt::Debug;
+use core::fmt::{Debug, Display};
+#[cfg(not(feature = "std"))]
+use core::iter::{Product, Sum};
 #[cfg(not(feature = "std"))]
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// The elementary functions of a scalar (the no-`std` counterpart of num-dual's `DualNum`
-/// methods, with the same names and meanings).
+/// The elementary functions of a scalar: the no-`std` counterpart of the methods that
+/// num-dual's `DualNum` has (with its supertraits `Signed`, `Zero`, `One` and `Inv`), with the
+/// same names, signatures and meanings.
 pub trait Elementary: Sized {
     /// `0`.
     fn zero() -> Self;
@@ -61,6 +68,59 @@ pub trait Elementary: Sized {
     fn tanh(&self) -> Self;
     /// `|x|`.
     fn abs(&self) -> Self;
+    /// `2ˣ`.
+    fn exp2(&self) -> Self;
+    /// `eˣ − 1`.
+    fn exp_m1(&self) -> Self;
+    /// `log_base x`.
+    fn log(&self, base: f64) -> Self;
+    /// `log₂ x`.
+    fn log2(&self) -> Self;
+    /// `log₁₀ x`.
+    fn log10(&self) -> Self;
+    /// `ln(1 + x)`.
+    fn ln_1p(&self) -> Self;
+    /// `(sin x, cos x)`.
+    fn sin_cos(&self) -> (Self, Self);
+    /// `asinh x`.
+    fn asinh(&self) -> Self;
+    /// `acosh x`.
+    fn acosh(&self) -> Self;
+    /// `atanh x`.
+    fn atanh(&self) -> Self;
+    /// Spherical Bessel function `j₀(x) = sin x / x`.
+    fn sph_j0(&self) -> Self;
+    /// Spherical Bessel function `j₁(x) = (sin x − x cos x) / x²`.
+    fn sph_j1(&self) -> Self;
+    /// Spherical Bessel function `j₂(x) = ((3 − x²) sin x − 3x cos x) / x³`.
+    fn sph_j2(&self) -> Self;
+    /// `x a + b`.
+    fn mul_add(&self, a: Self, b: Self) -> Self;
+    /// `1` for a positive real part (`+0.0` included), `0` for `-0.0`, `−1` for a negative
+    /// one (as num-dual's `Signed::signum`).
+    fn signum(&self) -> Self;
+    /// `x − y` when the real part of x is the larger one, else `0`.
+    fn abs_sub(&self, other: &Self) -> Self;
+    /// Whether the real part is positive (`+0.0` included).
+    fn is_positive(&self) -> bool;
+    /// Whether the real part is negative (`-0.0` included).
+    fn is_negative(&self) -> bool;
+    /// Whether the real part is `0`.
+    fn is_zero(&self) -> bool;
+    /// Whether the real part is `1`.
+    fn is_one(&self) -> bool;
+    /// Sets `x = 0`.
+    fn set_zero(&mut self) {
+        *self = Self::zero();
+    }
+    /// Sets `x = 1`.
+    fn set_one(&mut self) {
+        *self = Self::one();
+    }
+    /// `1/x`.
+    fn inv(self) -> Self {
+        self.recip()
+    }
 }
 
 /// The scalar of a model function: `f64` or one of the dual numbers the generated code uses.
@@ -73,6 +133,8 @@ pub trait Scalar:
     Elementary
     + Copy
     + Debug
+    + Display
+    + PartialEq
     + PartialOrd
     + PartialOrd<f64>
     + From<f64>
@@ -93,6 +155,8 @@ pub trait Scalar:
     + SubAssign<f64>
     + MulAssign<f64>
     + DivAssign<f64>
+    + Sum
+    + Product
     + IntoScalar<Self>
     + 'static
 {
@@ -231,6 +295,90 @@ impl Elementary for f64 {
     fn abs(&self) -> Self {
         libm::fabs(*self)
     }
+    fn exp2(&self) -> Self {
+        libm::exp2(*self)
+    }
+    fn exp_m1(&self) -> Self {
+        libm::expm1(*self)
+    }
+    fn log(&self, base: f64) -> Self {
+        libm::log(*self) / libm::log(base)
+    }
+    fn log2(&self) -> Self {
+        libm::log2(*self)
+    }
+    fn log10(&self) -> Self {
+        libm::log10(*self)
+    }
+    fn ln_1p(&self) -> Self {
+        libm::log1p(*self)
+    }
+    fn sin_cos(&self) -> (Self, Self) {
+        libm::sincos(*self)
+    }
+    fn asinh(&self) -> Self {
+        libm::asinh(*self)
+    }
+    fn acosh(&self) -> Self {
+        libm::acosh(*self)
+    }
+    fn atanh(&self) -> Self {
+        libm::atanh(*self)
+    }
+    // The spherical Bessel functions as num-dual evaluates them on f64.
+    fn sph_j0(&self) -> Self {
+        let x = *self;
+        if libm::fabs(x) < f64::EPSILON {
+            1.0 - x * x / 6.0
+        } else {
+            libm::sin(x) / x
+        }
+    }
+    fn sph_j1(&self) -> Self {
+        let x = *self;
+        if libm::fabs(x) < f64::EPSILON {
+            x / 3.0
+        } else {
+            let (s, c) = libm::sincos(x);
+            let rec = 1.0 / x;
+            (s * rec - c) * rec
+        }
+    }
+    fn sph_j2(&self) -> Self {
+        let x = *self;
+        if libm::fabs(x) < f64::EPSILON {
+            x * x / 15.0
+        } else {
+            let (s, c) = libm::sincos(x);
+            let x2 = x * x;
+            ((3.0 - x2) * s - 3.0 * x * c) / (x * x2)
+        }
+    }
+    fn mul_add(&self, a: Self, b: Self) -> Self {
+        libm::fma(*self, a, b)
+    }
+    fn signum(&self) -> Self {
+        if self.is_nan() {
+            f64::NAN
+        } else {
+            libm::copysign(1.0, *self)
+        }
+    }
+    fn abs_sub(&self, other: &Self) -> Self {
+        if *self <= *other { 0.0 } else { *self - *other }
+    }
+    fn is_positive(&self) -> bool {
+        self.is_sign_positive()
+    }
+    fn is_negative(&self) -> bool {
+        self.is_sign_negative()
+    }
+    fn is_zero(&self) -> bool {
+        *self == 0.0
+    }
+    fn is_one(&self) -> bool {
+        *self == 1.0
+    }
 }
 
 #[cfg(all(test, feature = "std"))]
@@ -250,9 +398,19 @@ mod tests {
         assert_eq!((y.re, y.eps), (9.0, 5.0));
     }
 
-    // `abs` comes from a supertrait of `DualNum`, reachable through the bound.
+    // `abs`, `signum`, `abs_sub` and `inv` come from supertraits of `DualNum`, reachable
+    // through the bound.
     fn abs<T: DualNum>(x: T) -> T {
         x.abs()
+    }
+    fn signum<T: DualNum>(x: T) -> T {
+        x.signum()
+    }
+    fn abs_sub<T: DualNum>(x: T, y: T) -> T {
+        x.abs_sub(&y)
+    }
+    fn inv<T: DualNum>(x: T) -> T {
+        x.inv()
     }
 
     /// The no-std dual numbers agree with num-dual on every elementary function.
@@ -265,7 +423,7 @@ mod tests {
         let yo = Ours::from_re(b).derivative(1);
         let xn = NumDual2::<2>::from_re(a).derivative(0);
         let yn = NumDual2::<2>::from_re(b).derivative(1);
-        let ours: [Ours; 19] = [
+        let ours: [Ours; 38] = [
             xo * yo,
             xo / yo,
             xo + yo * 2.0,
@@ -285,8 +443,27 @@ mod tests {
             Elementary::atan2(&yo, xo),
             Elementary::tanh(&(xo * yo)),
             Elementary::abs(&(-xo * yo)),
+            Elementary::exp2(&xo),
+            Elementary::exp_m1(&(xo * yo)),
+            Elementary::log(&(xo + yo), 3.0),
+            Elementary::log2(&(xo + yo)),
+            Elementary::log10(&(xo + yo)),
+            Elementary::ln_1p(&(xo * yo)),
+            Elementary::sin_cos(&(xo * yo)).0,
+            Elementary::sin_cos(&(xo * yo)).1,
+            Elementary::asinh(&(xo - yo)),
+            Elementary::acosh(&(xo + yo + 1.0)),
+            Elementary::atanh(&(xo * yo)),
+            Elementary::sph_j0(&(xo + yo)),
+            Elementary::sph_j1(&(xo + yo)),
+            Elementary::sph_j2(&(xo + yo)),
+            Elementary::mul_add(&xo, yo, xo),
+            Elementary::signum(&(-xo * yo)),
+            Elementary::abs_sub(&xo, &yo),
+            Elementary::inv(xo * yo),
+            Elementary::powd(&xo, yo),
         ];
-        let theirs: [NumDual2<2>; 19] = [
+        let theirs: [NumDual2<2>; 38] = [
             xn * yn,
             xn / yn,
             xn + yn * 2.0,
@@ -306,6 +483,25 @@ mod tests {
             yn.atan2(xn),
             (xn * yn).tanh(),
             abs(-xn * yn),
+            xn.exp2(),
+            (xn * yn).exp_m1(),
+            (xn + yn).log(3.0),
+            (xn + yn).log2(),
+            (xn + yn).log10(),
+            (xn * yn).ln_1p(),
+            (xn * yn).sin_cos().0,
+            (xn * yn).sin_cos().1,
+            (xn - yn).asinh(),
+            (xn + yn + 1.0).acosh(),
+            (xn * yn).atanh(),
+            (xn + yn).sph_j0(),
+            (xn + yn).sph_j1(),
+            (xn + yn).sph_j2(),
+            xn.mul_add(yn, xn),
+            signum(-xn * yn),
+            abs_sub(xn, yn),
+            inv(xn * yn),
+            xn.powd(yn),
         ];
         for (k, (o, t)) in ours.iter().zip(&theirs).enumerate() {
             let g = t.v1.0.unwrap_or_else(nalgebra::SMatrix::zeros);
