@@ -575,3 +575,41 @@ fn arguments_named_with_a_leading_underscore_are_read_when_used() {
     }
     check_continuous(&UnderscoreNames, &mut rng, |r| r.state(-1.0, 1.0));
 }
+
+#[test]
+fn terminal_constraints_write_only_what_fits() {
+    let cart = OrbitCartesian {
+        mu: 1.0,
+        r_target: 2.0,
+    };
+    assert_eq!(OrbitCartesian::TERMINAL_CONSTRAINTS, 3);
+    let (q, v) = (Vector::from([1.5, 0.5]), Vector::from([-0.2, 0.8]));
+    let nu = [0.3, -0.7, 1.1];
+    let mut value = [0.0; 3];
+    let mut grad = [[Vector::zeros(); 2]; 3];
+    let full = cart.terminal_constraint_jet(&q, &v, &nu, &mut value, &mut grad);
+    // Short (and empty) slices: no panic, the entries that fit are the same, a missing
+    // multiplier counts as zero.
+    for len in 0..3 {
+        let mut short_value = vec![0.0; len];
+        let mut short_grad = vec![[Vector::zeros(); 2]; len];
+        let h = cart.terminal_constraint_jet(&q, &v, &nu, &mut short_value, &mut short_grad);
+        assert_eq!(h, full);
+        assert_eq!(short_value[..], value[..len]);
+        assert_eq!(short_grad[..], grad[..len]);
+        let partial = cart.terminal_constraint_jet(&q, &v, &nu[..len], &mut [], &mut []);
+        let mut nu_padded = [0.0; 3];
+        nu_padded[..len].copy_from_slice(&nu[..len]);
+        let want = cart.terminal_constraint_jet(&q, &v, &nu_padded, &mut value, &mut grad);
+        assert_eq!(partial, want);
+    }
+    // Longer slices: the rest is left as it was.
+    let mut long_value = [9.0; 5];
+    let mut long_grad = [[Vector::from([9.0, 9.0]); 2]; 5];
+    let nu_long = [0.3, -0.7, 1.1, 5.0, 5.0];
+    let h = cart.terminal_constraint_jet(&q, &v, &nu_long, &mut long_value, &mut long_grad);
+    assert_eq!(h, full);
+    assert_eq!(long_value[..3], value[..]);
+    assert_eq!(long_value[3..], [9.0, 9.0]);
+    assert_eq!(long_grad[4], [Vector::from([9.0, 9.0]); 2]);
+}

@@ -161,7 +161,23 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
                         #p::seed_dual2::<#d, #n2>(q, 0),
                         #p::seed_dual2::<#d, #n2>(v, #d),
                     );
-                    #p::constraint_jet::<#d, #n2, #k>(&psi, nu, value, grad)
+                    // Full-length buffers, copied out as far as the caller's slices reach
+                    // (a missing multiplier counts as 0): short slices never panic.
+                    let nu: [f64; #k] = ::core::array::from_fn(|j| match nu.get(j) {
+                        ::core::option::Option::Some(x) => *x,
+                        ::core::option::Option::None => 0.0,
+                    });
+                    let mut values = [0.0; #k];
+                    let mut grads = [[#p::SVector::zeros(); 2]; #k];
+                    let hessian =
+                        #p::constraint_jet::<#d, #n2, #k>(&psi, &nu, &mut values, &mut grads);
+                    for j in 0..::core::cmp::min(#k, value.len()) {
+                        value[j] = values[j];
+                    }
+                    for j in 0..::core::cmp::min(#k, grad.len()) {
+                        grad[j] = grads[j];
+                    }
+                    hessian
                 }
             }
         }
