@@ -1,12 +1,30 @@
 //! Stage 3: the implementation of `ocp::System` for a validated model.
+//!
+//! Everything is emitted inside one anonymous `const _: () = { … };` block:
+//!
+//! - a private trait holding the model functions (their bodies, with the arithmetic
+//!   rewritten), implemented for the model type;
+//! - the model type's inherent impl block: the user's functions as thin forwarders to that
+//!   trait (so they stay callable, `model.drift::<f64>(…)`), the helpers and constants;
+//! - `impl ocp::System<d, m>`, which calls the model functions through the private trait;
+//! - a marker trait implementation.
+//!
+//! The generated code names the model functions only through the private trait of its own
+//! block, so that a second `#[ocp_system]` block for the same type cannot make those calls
+//! ambiguous: the mistake shows as one conflicting implementation of the marker trait at the
+//! second block (plus the user's own duplicate function names), not as a cascade of errors
+//! inside generated code. Every path in generated code is absolute (`::core::…`, the `ocp`
+//! crate's path), so that user imports cannot shadow it.
 
-use proc_macro2::TokenStream;
-use quote::quote;
-use syn::{ImplItem, ItemImpl};
+use proc_macro2::{Span, TokenStream};
+use quote::{format_ident, quote, quote_spanned};
+use syn::spanned::Spanned as _;
+use syn::{Attribute, FnArg, Ident, ImplItem, ImplItemFn, Pat, PatIdent};
 
 use crate::errors::Errors;
 use crate::ir::{Dims, Model, ModelFn};
-use crate::{fallback, parse, rewrite, validate};
+use crate::rewrite;
+use crate::{fallback, parse, validate};
 
 /// Runs the three stages.
 pub fn ocp_system(args: TokenStream, input: TokenStream) -> TokenStream {
@@ -23,24 +41,26 @@ pub fn ocp_system(args: TokenStream, input: TokenStream) -> TokenStream {
     }
 }
 
-/// The model functions, with the marker attributes removed and the arithmetic rewritten.
-pub fn user_items(model: &Model) -> ItemImpl {
-    let mut item = model.item.clone();
-    let fns = [
+/// The model functions in a fixed order.
+fn model_functions(model: &Model) -> Vec<&ModelFn> {
+    [
         &model.drift,
         &model.anchor,
         &model.metric,
         &model.terminal,
         &model.terminal_constraint,
-    ];
-    for f in fns.into_iter().flatten().chain(&model.symmetries) {
-        let mut func = f.item.clone();
-        rewrite::body(&mut func.block, &f.scalar);
-        item.items.push(ImplItem::Fn(func));
-    }
-    item.items.extend(helper_items(model));
-    item.items.extend(model.others.iter().cloned());
-    item
+    ]
+    .into_iter()
+    .flatten()
+    .chain(&model.symmetries)
+    .collect()
+}
+
+/// A function with its body's arithmetic rewritten for the scalar `scalar`.
+fn rewritten(f: &ImplItemFn, scalar: &Ident) -> ImplItemFn {
+    let mut func = f.clone();
+    rewrite::body(&mut func.block, scalar);
+    func
 }
 
 /// The `#[helper]` functions, rewritten where they are generic over a scalar.
@@ -48,18 +68,53 @@ pub fn helper_items(model: &Model) -> Vec<ImplItem> {
     model
         .helpers
         .iter()
-        .map(|(f, scalar)| {
-            let mut func = f.clone();
-            if let Some(s) = scalar {
-                rewrite::body(&mut func.block, s);
-            }
-            ImplItem::Fn(func)
+        .map(|(f, scalar)| match scalar {
+            Some(s) => ImplItem::Fn(rewritten(f, s)),
+            None => ImplItem::Fn(f.clone()),
         })
         .collect()
 }
 
+/// Attributes that describe the function to its callers (they go on the forwarder).
+fn is_interface_attribute(a: &Attribute) -> bool {
+    ["doc", "must_use", "deprecated"]
+        .iter()
+        .any(|n| a.path().is_ident(n))
+}
+
+/// Lint levels other than `expect` (they go on both copies).
+fn is_lint_level(a: &Attribute) -> bool {
+    ["allow", "warn", "deny", "forbid"]
+        .iter()
+        .any(|n| a.path().is_ident(n))
+}
+
+/// The arguments of `f` with simple names: the user's name where it is a plain identifier,
+/// `argN` otherwise.
+fn plain_arguments(f: &ImplItemFn) -> (syn::Signature, Vec<Ident>) {
+    let mut sig = f.sig.clone();
+    let mut names = Vec::new();
+    for (i, arg) in sig.inputs.iter_mut().enumerate() {
+        if let FnArg::Typed(t) = arg {
+            let name = match &*t.pat {
+                Pat::Ident(p) if p.subpat.is_none() => p.ident.clone(),
+                _ => format_ident!("arg{}", i),
+            };
+            t.attrs.clear();
+            *t.pat = Pat::Ident(PatIdent {
+                attrs: Vec::new(),
+                by_ref: None,
+                mutability: None,
+                ident: name.clone(),
+                subpat: None,
+            });
+            names.push(name);
+        }
+    }
+    (sig, names)
+}
+
 fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> TokenStream {
-    let user = user_items(model);
     let Dims {
         dof: d,
         controls: m,
@@ -67,15 +122,66 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
     } = dims;
     let n2 = 2 * d;
     let item = &model.item;
+    let krate = quote!(::ocp);
     let (impl_generics, _, where_clause) = item.generics.split_for_impl();
     let self_ty = &item.self_ty;
     let name = quote!(#self_ty).to_string().replace(' ', "");
-    let p = quote!(::ocp::__private);
-    let vec_d = quote!(#p::SVector<f64, #d>);
-    let mat_d = quote!(#p::SMatrix<f64, #d, #d>);
+    let p = quote!(#krate::__private);
+    let f64_ = quote!(::core::primitive::f64);
+    let usize_ = quote!(::core::primitive::usize);
+    let vec_d = quote!(#p::SVector<#f64_, #d>);
+    let mat_d = quote!(#p::SMatrix<#f64_, #d, #d>);
+    let into_array = |x: TokenStream| quote!(::core::convert::Into::<[#f64_; #d]>::into(*#x));
 
-    let drift_ident = &drift.ident;
-    let anchor_ident = &anchor.ident;
+    // The private trait of this block and the functions it holds.
+    let fns = Ident::new("__OcpModelFunctions", Span::call_site());
+    let call = |f: &ModelFn, scalar: TokenStream| {
+        let ident = &f.ident;
+        quote!(<#self_ty as #fns>::#ident::<#scalar>)
+    };
+    let mut declarations = Vec::new();
+    let mut bodies = Vec::new();
+    let mut forwarders = Vec::new();
+    for f in model_functions(model) {
+        let (sig, names) = plain_arguments(&f.item);
+        let mut body = rewritten(&f.item, &f.scalar);
+        body.vis = syn::Visibility::Inherited;
+        body.attrs.retain(|a| !is_interface_attribute(a));
+        let attrs: Vec<&Attribute> = f
+            .item
+            .attrs
+            .iter()
+            .filter(|a| is_interface_attribute(a) || is_lint_level(a))
+            .collect();
+        let (vis, ident, scalar) = (&f.item.vis, &f.ident, &f.scalar);
+        // At the user's function, where a duplicate definition is reported.
+        forwarders.push(quote_spanned! {f.item.sig.span()=>
+            #(#attrs)*
+            #[allow(dead_code)]
+            #[inline]
+            #vis #sig {
+                <Self as #fns>::#ident::<#scalar>(self, #(#names),*)
+            }
+        });
+        declarations.push(quote!(#sig;));
+        bodies.push(body);
+    }
+    let impl_attrs: Vec<&Attribute> = item
+        .attrs
+        .iter()
+        .filter(|a| is_lint_level(a) || a.path().is_ident("expect"))
+        .collect();
+    let inherent_attrs = item.attrs.iter().filter(|a| !a.path().is_ident("expect"));
+    let helpers = helper_items(model);
+    let others = &model.others;
+    let inherent = quote! {
+        #(#inherent_attrs)*
+        impl #impl_generics #self_ty #where_clause {
+            #(#forwarders)*
+            #(#helpers)*
+            #(#others)*
+        }
+    };
 
     // Drift seeded in (q, q̇), or in q only when the body never reads q̇.
     let (jet_n, seed_v2, seed_v1) = if drift.reads_velocity {
@@ -92,18 +198,25 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
         )
     };
 
+    let (q_array, v_array) = (into_array(quote!(q)), into_array(quote!(v)));
+    let drift_f64 = call(drift, f64_.clone());
+    let drift_dual2 = call(drift, quote!(#p::Dual2SVec64<#jet_n>));
+    let drift_dual = call(drift, quote!(#p::DualSVec64<#jet_n>));
+    let anchor_f64 = call(anchor, f64_.clone());
+    let anchor_dual2 = call(anchor, quote!(#p::Dual2SVec64<#d>));
+
     let metric = match &model.metric {
         Some(f) => {
-            let ident = &f.ident;
+            let metric_f64 = call(f, f64_.clone());
             quote! {
-                fn metric(&self, q: &#vec_d) -> #p::SMatrix<f64, #m, #m> {
-                    let g = <#self_ty>::#ident::<f64>(self, (*q).into());
+                fn metric(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
+                    let g = #metric_f64(self, #q_array);
                     #p::SMatrix::from_fn(|i, j| g[i][j])
                 }
             }
         }
         None => quote! {
-            fn metric(&self, _q: &#vec_d) -> #p::SMatrix<f64, #m, #m> {
+            fn metric(&self, _q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
                 #p::SMatrix::identity()
             }
         },
@@ -111,24 +224,24 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
     let metric_dual = match &model.metric {
         // A constant metric carries no derivatives: evaluate it on f64.
         Some(f) if !f.reads_configuration => {
-            let ident = &f.ident;
+            let metric_f64 = call(f, f64_.clone());
             quote!(::core::option::Option::Some(&#p::constant_matrix_dual2::<#d, #m>(
-                &<#self_ty>::#ident::<f64>(self, (*q).into())
+                &#metric_f64(self, #q_array)
             )))
         }
         Some(f) => {
-            let ident = &f.ident;
-            quote!(::core::option::Option::Some(&<#self_ty>::#ident::<#p::Dual2SVec64<#d>>(self, qd)))
+            let metric_dual2 = call(f, quote!(#p::Dual2SVec64<#d>));
+            quote!(::core::option::Option::Some(&#metric_dual2(self, qd)))
         }
         None => quote!(::core::option::Option::None),
     };
 
     let terminal = match &model.terminal {
         Some(f) => {
-            let ident = &f.ident;
+            let terminal_dual2 = call(f, quote!(#p::Dual2SVec64<#n2>));
             quote! {
                 fn terminal_jet(&self, q: &#vec_d, v: &#vec_d) -> #p::TerminalJet<#d> {
-                    let phi = <#self_ty>::#ident::<#p::Dual2SVec64<#n2>>(
+                    let phi = #terminal_dual2(
                         self,
                         #p::seed_dual2::<#d, #n2>(q, 0),
                         #p::seed_dual2::<#d, #n2>(v, #d),
@@ -146,24 +259,24 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
 
     let constraint = match &model.terminal_constraint {
         Some(f) => {
-            let ident = &f.ident;
+            let constraint_dual2 = call(f, quote!(#p::Dual2SVec64<#n2>));
             quote! {
                 fn terminal_constraint_jet(
                     &self,
                     q: &#vec_d,
                     v: &#vec_d,
-                    nu: &[f64],
-                    value: &mut [f64],
+                    nu: &[#f64_],
+                    value: &mut [#f64_],
                     grad: &mut [[#vec_d; 2]],
                 ) -> [[#mat_d; 2]; 2] {
-                    let psi = <#self_ty>::#ident::<#p::Dual2SVec64<#n2>>(
+                    let psi = #constraint_dual2(
                         self,
                         #p::seed_dual2::<#d, #n2>(q, 0),
                         #p::seed_dual2::<#d, #n2>(v, #d),
                     );
                     // Full-length buffers, copied out as far as the caller's slices reach
                     // (a missing multiplier counts as 0): short slices never panic.
-                    let nu: [f64; #k] = ::core::array::from_fn(|j| match nu.get(j) {
+                    let nu: [#f64_; #k] = ::core::array::from_fn(|j| match nu.get(j) {
                         ::core::option::Option::Some(x) => *x,
                         ::core::option::Option::None => 0.0,
                     });
@@ -186,8 +299,8 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
                 &self,
                 _q: &#vec_d,
                 _v: &#vec_d,
-                _nu: &[f64],
-                _value: &mut [f64],
+                _nu: &[#f64_],
+                _value: &mut [#f64_],
                 _grad: &mut [[#vec_d; 2]],
             ) -> [[#mat_d; 2]; 2] {
                 [[#p::SMatrix::zeros(); 2]; 2]
@@ -200,22 +313,15 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
         .iter()
         .map(|s| s.ident.to_string())
         .collect();
-    let symmetry_arms = model
-        .symmetries
-        .iter()
-        .enumerate()
-        .map(|(i, s): (usize, &ModelFn)| {
-            let ident = &s.ident;
-            quote! {
-                #i => {
-                    let xi = <#self_ty>::#ident::<#p::DualSVec64<#d>>(
-                        self,
-                        #p::seed_dual::<#d, #d>(q, 0),
-                    );
-                    ::core::option::Option::Some(#p::generator_jet::<#d>(&xi))
-                }
+    let symmetry_arms = model.symmetries.iter().enumerate().map(|(i, s)| {
+        let generator = call(s, quote!(#p::DualSVec64<#d>));
+        quote! {
+            #i => {
+                let xi = #generator(self, #p::seed_dual::<#d, #d>(q, 0));
+                ::core::option::Option::Some(#p::generator_jet::<#d>(&xi))
             }
-        });
+        }
+    });
     let doc = format!(
         "The new Lagrangian of `{name}`: d = {d} degrees of freedom, m = {m} control{}, {} \
          symmetr{}{}.",
@@ -232,77 +338,113 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
             String::new()
         }
     );
-
-    quote! {
-        #user
-
+    // At the user's type, so that a second block for the same type is reported there.
+    let at_type = |n: usize| {
+        let mut lit = proc_macro2::Literal::usize_unsuffixed(n);
+        lit.set_span(self_ty.span());
+        lit
+    };
+    let (d_at_type, m_at_type) = (at_type(d), at_type(m));
+    let mut doc = proc_macro2::Literal::string(&doc);
+    doc.set_span(self_ty.span());
+    let system_header = quote_spanned! {self_ty.span()=>
         #[doc = #doc]
-        impl #impl_generics ::ocp::System<#d, #m> for #self_ty #where_clause {
-            const NAME: &'static str = #name;
-            const SYMMETRIES: &'static [&'static str] = &[#(#symmetry_names),*];
-            const TERMINAL_CONSTRAINTS: usize = #k;
+        impl #impl_generics #krate::System<#d_at_type, #m_at_type> for #self_ty #where_clause
+    };
+    let marker = quote_spanned! {self_ty.span()=>
+        impl #impl_generics #krate::__macro::OneOcpSystemBlockPerType for #self_ty #where_clause {}
+    };
 
-            #[inline]
-            fn drift(&self, q: &#vec_d, v: &#vec_d) -> #vec_d {
-                #p::SVector::from(<#self_ty>::#drift_ident::<f64>(self, (*q).into(), (*v).into()))
-            }
+    // The braces at the user's type too: a conflicting implementation is reported at the
+    // span of the whole item.
+    let mut system_body = proc_macro2::Group::new(
+        proc_macro2::Delimiter::Brace,
+        quote! {
+                const NAME: &'static ::core::primitive::str = #name;
+                const SYMMETRIES: &'static [&'static ::core::primitive::str] =
+                    &[#(#symmetry_names),*];
+                const TERMINAL_CONSTRAINTS: #usize_ = #k;
 
-            #[inline]
-            fn drift_jet(&self, q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> #p::DriftJet<#d> {
-                let f = <#self_ty>::#drift_ident::<#p::Dual2SVec64<#jet_n>>(
-                    self,
-                    #p::seed_dual2::<#d, #jet_n>(q, 0),
-                    #seed_v2,
-                );
-                #p::drift_jet::<#d, #jet_n>(&f, lam)
-            }
+                #[inline]
+                fn drift(&self, q: &#vec_d, v: &#vec_d) -> #vec_d {
+                    <#vec_d as ::core::convert::From<[#f64_; #d]>>::from(
+                        #drift_f64(self, #q_array, #v_array)
+                    )
+                }
 
-            #[inline]
-            fn drift_costate_gradient(&self, q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> (#vec_d, #vec_d) {
-                let f = <#self_ty>::#drift_ident::<#p::DualSVec64<#jet_n>>(
-                    self,
-                    #p::seed_dual::<#d, #jet_n>(q, 0),
-                    #seed_v1,
-                );
-                #p::drift_costate_gradient::<#d, #jet_n>(&f, lam)
-            }
+                #[inline]
+                fn drift_jet(&self, q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> #p::DriftJet<#d> {
+                    let f = #drift_dual2(self, #p::seed_dual2::<#d, #jet_n>(q, 0), #seed_v2);
+                    #p::drift_jet::<#d, #jet_n>(&f, lam)
+                }
 
-            #[inline]
-            fn anchor(&self, q: &#vec_d) -> #p::SMatrix<f64, #d, #m> {
-                let a = <#self_ty>::#anchor_ident::<f64>(self, (*q).into());
-                #p::SMatrix::from_fn(|i, j| a[i][j])
-            }
+                #[inline]
+                fn drift_costate_gradient(
+                    &self,
+                    q: &#vec_d,
+                    v: &#vec_d,
+                    lam: &#vec_d,
+                ) -> (#vec_d, #vec_d) {
+                    let f = #drift_dual(self, #p::seed_dual::<#d, #jet_n>(q, 0), #seed_v1);
+                    #p::drift_costate_gradient::<#d, #jet_n>(&f, lam)
+                }
 
-            #metric
+                #[inline]
+                fn anchor(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #d, #m> {
+                    let a = #anchor_f64(self, #q_array);
+                    #p::SMatrix::from_fn(|i, j| a[i][j])
+                }
 
-            #[inline]
-            fn control_jet(
-                &self,
-                q: &#vec_d,
-                lam: &#vec_d,
-            ) -> ::core::result::Result<#p::ControlJet<#d, #m>, ::ocp::ModelError> {
-                let qd = #p::seed_dual2::<#d, #d>(q, 0);
-                let a = <#self_ty>::#anchor_ident::<#p::Dual2SVec64<#d>>(self, qd);
-                #p::control_jet::<#d, #m>(&a, #metric_dual, lam)
-            }
+                #metric
 
-            #terminal
+                #[inline]
+                fn control_jet(
+                    &self,
+                    q: &#vec_d,
+                    lam: &#vec_d,
+                ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
+                    let qd = #p::seed_dual2::<#d, #d>(q, 0);
+                    let a = #anchor_dual2(self, qd);
+                    #p::control_jet::<#d, #m>(&a, #metric_dual, lam)
+                }
 
-            #constraint
+                #terminal
 
-            fn symmetry_generator(
-                &self,
-                index: usize,
-                q: &#vec_d,
-            ) -> ::core::option::Option<(#vec_d, #mat_d)> {
-                match index {
-                    #(#symmetry_arms)*
-                    _ => {
-                        let _ = q;
-                        ::core::option::Option::None
+                #constraint
+
+                fn symmetry_generator(
+                    &self,
+                    index: #usize_,
+                    q: &#vec_d,
+                ) -> ::core::option::Option<(#vec_d, #mat_d)> {
+                    match index {
+                        #(#symmetry_arms)*
+                        _ => {
+                            let _ = q;
+                            ::core::option::Option::None
+                        }
                     }
                 }
+        },
+    );
+    system_body.set_span(self_ty.span());
+
+    quote! {
+        const _: () = {
+            trait #fns {
+                #(#declarations)*
             }
-        }
+
+            #(#impl_attrs)*
+            impl #impl_generics #fns for #self_ty #where_clause {
+                #(#bodies)*
+            }
+
+            #inherent
+
+            #system_header #system_body
+
+            #marker
+        };
     }
 }

@@ -17,16 +17,18 @@ pub fn model(model: &Model, dims: Dims, errors: &Errors) -> TokenStream {
     let (impl_generics, _, where_clause) = item.generics.split_for_impl();
     let self_ty = &item.self_ty;
     let (d, m) = (dims.dof, dims.controls);
-    let p = quote!(::ocp::__private);
-    let vec_d = quote!(#p::SVector<f64, #d>);
-    let mat_d = quote!(#p::SMatrix<f64, #d, #d>);
+    let krate = quote!(::ocp);
+    let p = quote!(#krate::__private);
+    let f64_ = quote!(::core::primitive::f64);
+    let vec_d = quote!(#p::SVector<#f64_, #d>);
+    let mat_d = quote!(#p::SMatrix<#f64_, #d, #d>);
     quote! {
         #errors
         #item
-        impl #impl_generics ::ocp::System<#d, #m> for #self_ty #where_clause {
-            const NAME: &'static str = "";
-            const SYMMETRIES: &'static [&'static str] = &[];
-            const TERMINAL_CONSTRAINTS: usize = 0;
+        impl #impl_generics #krate::System<#d, #m> for #self_ty #where_clause {
+            const NAME: &'static ::core::primitive::str = "";
+            const SYMMETRIES: &'static [&'static ::core::primitive::str] = &[];
+            const TERMINAL_CONSTRAINTS: ::core::primitive::usize = 0;
             fn drift(&self, _: &#vec_d, _: &#vec_d) -> #vec_d { ::core::unreachable!() }
             fn drift_jet(&self, _: &#vec_d, _: &#vec_d, _: &#vec_d) -> #p::DriftJet<#d> {
                 ::core::unreachable!()
@@ -34,13 +36,13 @@ pub fn model(model: &Model, dims: Dims, errors: &Errors) -> TokenStream {
             fn drift_costate_gradient(&self, _: &#vec_d, _: &#vec_d, _: &#vec_d) -> (#vec_d, #vec_d) {
                 ::core::unreachable!()
             }
-            fn anchor(&self, _: &#vec_d) -> #p::SMatrix<f64, #d, #m> { ::core::unreachable!() }
-            fn metric(&self, _: &#vec_d) -> #p::SMatrix<f64, #m, #m> { ::core::unreachable!() }
+            fn anchor(&self, _: &#vec_d) -> #p::SMatrix<#f64_, #d, #m> { ::core::unreachable!() }
+            fn metric(&self, _: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> { ::core::unreachable!() }
             fn control_jet(
                 &self,
                 _: &#vec_d,
                 _: &#vec_d,
-            ) -> ::core::result::Result<#p::ControlJet<#d, #m>, ::ocp::ModelError> {
+            ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
                 ::core::unreachable!()
             }
             fn terminal_jet(&self, _: &#vec_d, _: &#vec_d) -> #p::TerminalJet<#d> {
@@ -50,15 +52,15 @@ pub fn model(model: &Model, dims: Dims, errors: &Errors) -> TokenStream {
                 &self,
                 _: &#vec_d,
                 _: &#vec_d,
-                _: &[f64],
-                _: &mut [f64],
+                _: &[#f64_],
+                _: &mut [#f64_],
                 _: &mut [[#vec_d; 2]],
             ) -> [[#mat_d; 2]; 2] {
                 ::core::unreachable!()
             }
             fn symmetry_generator(
                 &self,
-                _: usize,
+                _: ::core::primitive::usize,
                 _: &#vec_d,
             ) -> ::core::option::Option<(#vec_d, #mat_d)> {
                 ::core::unreachable!()

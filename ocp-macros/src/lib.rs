@@ -8,7 +8,8 @@
 //!    that agree, `m ≤ d`, …), every problem a `syn::Error` at the user's span, all reported
 //!    at once;
 //! 3. `expand.rs`: the implementation of `ocp::System` for the model, plus the user's functions
-//!    with mixed `f64`/scalar arithmetic made to type-check (`rewrite.rs`).
+//!    with mixed `f64`/scalar arithmetic made to type-check (`rewrite.rs`), all in one
+//!    anonymous `const` block that calls the model functions through a private trait.
 //!
 //! After an error, `fallback.rs` emits the errors with a stub implementation so that the user
 //! sees one message per mistake, not a cascade.
