@@ -57,9 +57,9 @@ fn model_functions(model: &Model) -> Vec<&ModelFn> {
 }
 
 /// A function with its body's arithmetic rewritten for the scalar `scalar`.
-fn rewritten(f: &ImplItemFn, scalar: &Ident) -> ImplItemFn {
+fn rewritten(f: &ImplItemFn, scalar: &Ident, model: &Model) -> ImplItemFn {
     let mut func = f.clone();
-    rewrite::body(&mut func.block, scalar);
+    rewrite::body(&mut func.block, scalar, &model.krate);
     func
 }
 
@@ -69,7 +69,7 @@ pub fn helper_items(model: &Model) -> Vec<ImplItem> {
         .helpers
         .iter()
         .map(|(f, scalar)| match scalar {
-            Some(s) => ImplItem::Fn(rewritten(f, s)),
+            Some(s) => ImplItem::Fn(rewritten(f, s, model)),
             None => ImplItem::Fn(f.clone()),
         })
         .collect()
@@ -122,7 +122,7 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
     } = dims;
     let n2 = 2 * d;
     let item = &model.item;
-    let krate = quote!(::ocp);
+    let krate = &model.krate;
     let (impl_generics, _, where_clause) = item.generics.split_for_impl();
     let self_ty = &item.self_ty;
     let name = quote!(#self_ty).to_string().replace(' ', "");
@@ -144,7 +144,7 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
     let mut forwarders = Vec::new();
     for f in model_functions(model) {
         let (sig, names) = plain_arguments(&f.item);
-        let mut body = rewritten(&f.item, &f.scalar);
+        let mut body = rewritten(&f.item, &f.scalar, model);
         body.vis = syn::Visibility::Inherited;
         body.attrs.retain(|a| !is_interface_attribute(a));
         let attrs: Vec<&Attribute> = f
@@ -446,5 +446,67 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
 
             #marker
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use quote::quote;
+
+    fn model() -> proc_macro2::TokenStream {
+        quote! {
+            impl Model {
+                fn drift<S: Scalar>(&self, q: [S; 1], v: [S; 1]) -> [S; 1] {
+                    [2.0 * q[0] + v[0]]
+                }
+                fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+                    [[S::one()]]
+                }
+                fn metric<S: Scalar>(&self, q: [S; 1]) -> [[S; 1]; 1] {
+                    [[1.0 + q[0] * q[0]]]
+                }
+                fn terminal<S: Scalar>(&self, q: [S; 1], v: [S; 1]) -> S {
+                    q[0] * v[0]
+                }
+                fn terminal_constraint<S: Scalar>(&self, q: [S; 1], v: [S; 1]) -> [S; 1] {
+                    [q[0] - v[0]]
+                }
+                #[symmetry]
+                fn nothing<S: Scalar>(&self, _q: [S; 1]) -> [S; 1] {
+                    [S::zero()]
+                }
+                #[helper]
+                fn twice<S: Scalar>(&self, x: S) -> S {
+                    2.0 * x
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_generated_path_starts_at_the_named_crate() {
+        for args in [quote!(crate = ocp_renamed), quote!(crate = "ocp_renamed")] {
+            let out = super::ocp_system(args, model()).to_string();
+            assert!(out.contains("ocp_renamed :: __private :: lift"), "{out}");
+            assert!(out.contains("ocp_renamed :: System <"), "{out}");
+            assert!(!out.contains(":: ocp ::"), "{out}");
+        }
+        // Also the stub emitted after an error.
+        let broken = quote! {
+            impl Model {
+                fn drift<S: Scalar>(&self, q: [S; 1], v: [S; 2]) -> [S; 1] { [q[0]] }
+                fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] { [[S::one()]] }
+            }
+        };
+        let out = super::ocp_system(quote!(crate = ocp_renamed), broken).to_string();
+        assert!(out.contains("compile_error"), "{out}");
+        assert!(out.contains("ocp_renamed :: System <"), "{out}");
+        assert!(!out.contains(":: ocp ::"), "{out}");
+    }
+
+    #[test]
+    fn the_default_crate_path_is_absolute() {
+        let out = super::ocp_system(quote!(), model()).to_string();
+        assert!(out.contains(":: ocp :: System <"), "{out}");
     }
 }

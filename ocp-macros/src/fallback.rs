@@ -17,7 +17,7 @@ pub fn model(model: &Model, dims: Dims, errors: &Errors) -> TokenStream {
     let (impl_generics, _, where_clause) = item.generics.split_for_impl();
     let self_ty = &item.self_ty;
     let (d, m) = (dims.dof, dims.controls);
-    let krate = quote!(::ocp);
+    let krate = &model.krate;
     let p = quote!(#krate::__private);
     let f64_ = quote!(::core::primitive::f64);
     let vec_d = quote!(#p::SVector<#f64_, #d>);

@@ -96,6 +96,9 @@ pub struct ModelFn {
 
 /// The parsed model.
 pub struct Model {
+    /// The path of the `ocp` crate in generated code (`::ocp` unless the attribute says
+    /// `crate = …`).
+    pub krate: syn::Path,
     /// The impl block with the model attributes stripped (bodies not yet rewritten).
     pub item: ItemImpl,
     pub drift: Option<ModelFn>,

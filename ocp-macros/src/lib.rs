@@ -42,6 +42,9 @@ use proc_macro::TokenStream;
 /// Inside these bodies an `f64` (literal, parameter or local) may stand on either side of
 /// `+ - * /` next to a scalar: the macro lifts both operands of every arithmetic operator
 /// into `S`.
+///
+/// `#[ocp_system(crate = path::to::ocp)]` (or `crate = "…"`) names the `ocp` crate when it is
+/// a dependency under another name; the generated code's paths start there.
 #[proc_macro_attribute]
 pub fn ocp_system(args: TokenStream, input: TokenStream) -> TokenStream {
     let args = proc_macro2::TokenStream::from(args);

@@ -2,6 +2,7 @@
 
 use proc_macro2::{TokenStream, TokenTree};
 use quote::ToTokens;
+use syn::parse::Parser;
 use syn::{Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, Pat, ReturnType, Type};
 
 use crate::errors::Errors;
@@ -10,9 +11,7 @@ use crate::ir::{Model, ModelFn, Role, Shape, Spanned};
 /// Parses the attribute arguments and the item. Returns `None` when the item is not an
 /// inherent impl block at all (the error is recorded and the item is passed on untouched).
 pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Option<Model> {
-    if !args.is_empty() {
-        errors.error(&args, "`#[ocp_system]` takes no arguments");
-    }
+    let krate = arguments(args, errors);
     let item: Item = match syn::parse2(input) {
         Ok(item) => item,
         Err(e) => {
@@ -41,6 +40,7 @@ pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Opti
     }
 
     let mut model = Model {
+        krate,
         item: imp.clone(),
         drift: None,
         anchor: None,
@@ -60,6 +60,36 @@ pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Opti
     }
     model.item = imp;
     Some(model)
+}
+
+/// The attribute's arguments: nothing, or `crate = path::to::ocp` (also `crate = "…"`, as
+/// serde spells it) when the crate is a dependency under another name.
+pub fn arguments(args: TokenStream, errors: &mut Errors) -> syn::Path {
+    let mut krate: Option<syn::Path> = None;
+    let parser = syn::meta::parser(|meta| {
+        if !meta.path.is_ident("crate") {
+            let name = meta.path.to_token_stream().to_string().replace(' ', "");
+            return Err(meta.error(format!(
+                "unknown argument `{name}`: `#[ocp_system]` takes no arguments, or \
+                 `crate = path::to::ocp` when the crate is a dependency under another name"
+            )));
+        }
+        let value = meta.value()?;
+        let path = if value.peek(syn::LitStr) {
+            value.parse::<syn::LitStr>()?.parse()?
+        } else {
+            value.call(syn::Path::parse_mod_style)?
+        };
+        if krate.is_some() {
+            return Err(meta.error("`crate` is given twice"));
+        }
+        krate = Some(path);
+        Ok(())
+    });
+    if let Err(e) = parser.parse2(args) {
+        errors.push(e);
+    }
+    krate.unwrap_or_else(|| syn::parse_quote!(::ocp))
 }
 
 fn item_name_span(item: &Item) -> proc_macro2::Span {

@@ -12,13 +12,15 @@ use quote::quote;
 use syn::visit_mut::{self, VisitMut};
 use syn::{BinOp, Block, Expr, ExprBinary, Ident, Type};
 
-/// Rewrites the arithmetic in `block` for the scalar type parameter `scalar`.
-pub fn body(block: &mut Block, scalar: &Ident) {
-    Lift { scalar }.visit_block_mut(block);
+/// Rewrites the arithmetic in `block` for the scalar type parameter `scalar`; `krate` is the
+/// path of the `ocp` crate.
+pub fn body(block: &mut Block, scalar: &Ident, krate: &syn::Path) {
+    Lift { scalar, krate }.visit_block_mut(block);
 }
 
 struct Lift<'a> {
     scalar: &'a Ident,
+    krate: &'a syn::Path,
 }
 
 impl Lift<'_> {
@@ -27,8 +29,8 @@ impl Lift<'_> {
         while let Expr::Paren(p) = e {
             e = &p.expr;
         }
-        let s = self.scalar;
-        let tokens: TokenStream = quote!(::ocp::__private::lift::<#s, _>(#e));
+        let (s, krate) = (self.scalar, self.krate);
+        let tokens: TokenStream = quote!(#krate::__private::lift::<#s, _>(#e));
         Expr::Verbatim(tokens)
     }
 }
@@ -129,7 +131,8 @@ mod tests {
     fn rewritten(body: &str) -> String {
         let mut block: Block = syn::parse_str(body).unwrap();
         let s: Ident = syn::parse_str("S").unwrap();
-        super::body(&mut block, &s);
+        let krate: syn::Path = syn::parse_str("::ocp").unwrap();
+        super::body(&mut block, &s, &krate);
         block
             .to_token_stream()
             .to_string()
