@@ -576,6 +576,56 @@ fn arguments_named_with_a_leading_underscore_are_read_when_used() {
     check_continuous(&UnderscoreNames, &mut rng, |r| r.state(-1.0, 1.0));
 }
 
+/// The model of the trybuild case with integer arithmetic in its bodies.
+#[allow(dead_code)]
+#[path = "ui/pass/integer_arithmetic.rs"]
+mod integer_arithmetic;
+
+#[test]
+fn integer_arithmetic_in_bodies_stays_integer() {
+    use integer_arithmetic::{Ring, ring_drift};
+    let ring = Ring { k: 0.7, c: 0.2 };
+    let mut rng = Rng::new(12);
+    for _ in 0..50 {
+        let (y, yd) = (rng.state::<3>(-1.0, 1.0), rng.state::<3>(-1.0, 1.0));
+        let (q, v) = (y.q, yd.q);
+        let f = ring.drift(&q, &v);
+        let want = ring_drift(ring.k, ring.c, q.into(), v.into());
+        assert!((f - Vector::from(want)).amax() < 1e-15);
+        // ∂f/∂q and ∂f/∂q̇ written out.
+        let jet = ring.drift_jet(&q, &v, &y.lam);
+        for i in 0..3 {
+            let (next, prev) = ((i + 1) % 3, (i + 2) % 3);
+            for j in 0..3 {
+                let mut jq = if j == i { -2.0 * ring.k } else { ring.k };
+                let mut jv = if j == i {
+                    -((i + 1) as f64) * ring.c
+                } else {
+                    0.0
+                };
+                if j == next {
+                    jq += 0.5 * v[prev];
+                }
+                if j == prev {
+                    jv += 0.5 * q[next];
+                }
+                assert!((jet.jq[(i, j)] - jq).abs() < 1e-15, "jq {i}{j}");
+                assert!((jet.jv[(i, j)] - jv).abs() < 1e-15, "jv {i}{j}");
+            }
+        }
+        // φ = Σ (n + 1) v_n² + q_1 q_2.
+        let t = ring.terminal_jet(&q, &v);
+        let phi = v[0] * v[0] + 2.0 * v[1] * v[1] + 3.0 * v[2] * v[2] + q[1] * q[2];
+        assert!((t.value - phi).abs() < 1e-15);
+        assert_eq!(
+            t.grad[1],
+            Vector::from([2.0 * v[0], 4.0 * v[1], 6.0 * v[2]])
+        );
+    }
+    check_jacobians(&ring, &mut rng, |r| r.state(-1.0, 1.0));
+    check_continuous(&ring, &mut rng, |r| r.state(-1.0, 1.0));
+}
+
 #[test]
 fn terminal_constraints_write_only_what_fits() {
     let cart = OrbitCartesian {

@@ -19,11 +19,11 @@
 use proc_macro2::{Span, TokenStream};
 use quote::{format_ident, quote, quote_spanned};
 use syn::spanned::Spanned as _;
-use syn::{Attribute, FnArg, Ident, ImplItem, ImplItemFn, Pat, PatIdent};
+use syn::{Attribute, FnArg, Ident, ImplItem, ImplItemFn, Pat, PatIdent, Type};
 
 use crate::errors::Errors;
-use crate::ir::{Dims, Model, ModelFn};
-use crate::rewrite;
+use crate::ir::{Dims, Model, ModelFn, Shape};
+use crate::rewrite::{self, Functions, Kind};
 use crate::{fallback, parse, validate};
 
 /// Runs the three stages.
@@ -56,20 +56,52 @@ fn model_functions(model: &Model) -> Vec<&ModelFn> {
     .collect()
 }
 
+/// What the functions of the block return, for the arithmetic rewrite.
+fn functions(model: &Model) -> Functions {
+    let mut table = Functions::new();
+    for f in model_functions(model) {
+        let kind = match f.ret.value {
+            Shape::Scalar => Kind::Scalar,
+            Shape::Vector(_) => Kind::Array(Box::new(Kind::Scalar)),
+            Shape::Matrix(..) => Kind::Array(Box::new(Kind::Array(Box::new(Kind::Scalar)))),
+        };
+        table.insert(f.ident.to_string(), kind);
+    }
+    for (f, scalar) in &model.helpers {
+        if let syn::ReturnType::Type(_, ty) = &f.sig.output {
+            table.insert(
+                f.sig.ident.to_string(),
+                rewrite::type_kind(ty, scalar.as_ref()),
+            );
+        }
+    }
+    table
+}
+
 /// A function with its body's arithmetic rewritten for the scalar `scalar`.
-fn rewritten(f: &ImplItemFn, scalar: &Ident, model: &Model) -> ImplItemFn {
+fn rewritten(f: &ImplItemFn, scalar: &Ident, model: &Model, table: &Functions) -> ImplItemFn {
     let mut func = f.clone();
-    rewrite::body(&mut func.block, scalar, &model.krate);
+    let arguments: Vec<(&Pat, &Type)> = f
+        .sig
+        .inputs
+        .iter()
+        .filter_map(|a| match a {
+            FnArg::Typed(t) => Some((&*t.pat, &*t.ty)),
+            FnArg::Receiver(_) => None,
+        })
+        .collect();
+    rewrite::body(&mut func.block, scalar, &model.krate, &arguments, table);
     func
 }
 
 /// The `#[helper]` functions, rewritten where they are generic over a scalar.
 pub fn helper_items(model: &Model) -> Vec<ImplItem> {
+    let table = functions(model);
     model
         .helpers
         .iter()
         .map(|(f, scalar)| match scalar {
-            Some(s) => ImplItem::Fn(rewritten(f, s, model)),
+            Some(s) => ImplItem::Fn(rewritten(f, s, model, &table)),
             None => ImplItem::Fn(f.clone()),
         })
         .collect()
@@ -139,12 +171,13 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
         let ident = &f.ident;
         quote!(<#self_ty as #fns>::#ident::<#scalar>)
     };
+    let table = functions(model);
     let mut declarations = Vec::new();
     let mut bodies = Vec::new();
     let mut forwarders = Vec::new();
     for f in model_functions(model) {
         let (sig, names) = plain_arguments(&f.item);
-        let mut body = rewritten(&f.item, &f.scalar, model);
+        let mut body = rewritten(&f.item, &f.scalar, model, &table);
         body.vis = syn::Visibility::Inherited;
         body.attrs.retain(|a| !is_interface_attribute(a));
         let attrs: Vec<&Attribute> = f

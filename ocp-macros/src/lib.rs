@@ -40,8 +40,9 @@ use proc_macro::TokenStream;
 /// | `#[helper] fn any_name` | anything | a helper the model functions call |
 ///
 /// Inside these bodies an `f64` (literal, parameter or local) may stand on either side of
-/// `+ - * /` next to a scalar: the macro lifts both operands of every arithmetic operator
-/// into `S`.
+/// `+ - * /` next to a scalar: the macro lifts the operands of arithmetic operators into `S`.
+/// Integer arithmetic (loop counters, `(i + 1) % 3`, `j += 1`, indices, casts) is left as
+/// written.
 ///
 /// `#[ocp_system(crate = path::to::ocp)]` (or `crate = "…"`) names the `ocp` crate when it is
 /// a dependency under another name; the generated code's paths start there.
