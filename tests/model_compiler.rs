@@ -526,3 +526,154 @@ fn a_constant_metric_gives_the_same_control_terms() {
     }
     check_jacobians(&WeightedOscillator, &mut rng, |r| r.state(-1.0, 1.0));
 }
+
+/// A drift whose velocity argument is named `_v` but read: its q̇-derivatives count.
+struct UnderscoreNames;
+
+#[ocp::ocp_system]
+impl UnderscoreNames {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [-q[0] - 0.5 * _v[0]]
+    }
+    fn anchor<S: ocp::Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn metric<S: ocp::Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[2.0 + _q[0] * _q[0]]]
+    }
+}
+
+/// The same model with plain names.
+struct PlainNames;
+
+#[ocp::ocp_system]
+impl PlainNames {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 1], v: [S; 1]) -> [S; 1] {
+        [-q[0] - 0.5 * v[0]]
+    }
+    fn anchor<S: ocp::Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn metric<S: ocp::Scalar>(&self, q: [S; 1]) -> [[S; 1]; 1] {
+        [[2.0 + q[0] * q[0]]]
+    }
+}
+
+#[test]
+fn arguments_named_with_a_leading_underscore_are_read_when_used() {
+    let mut rng = Rng::new(11);
+    for _ in 0..20 {
+        let (y, yd) = (rng.state::<1>(-1.0, 1.0), rng.state::<1>(-1.0, 1.0));
+        let a = UnderscoreNames.drift_jet(&y.q, &yd.q, &y.lam);
+        assert_eq!(a.jv[(0, 0)], -0.5);
+        assert_eq!(a, PlainNames.drift_jet(&y.q, &yd.q, &y.lam));
+        assert_eq!(
+            UnderscoreNames.drift_costate_gradient(&y.q, &yd.q, &y.lam),
+            PlainNames.drift_costate_gradient(&y.q, &yd.q, &y.lam)
+        );
+        // The metric reads `_q`: its q-derivatives reach the control terms.
+        let (ca, cb) = (
+            UnderscoreNames.control_jet(&y.q, &y.lam).unwrap(),
+            PlainNames.control_jet(&y.q, &y.lam).unwrap(),
+        );
+        assert_eq!(ca, cb);
+        let (la, lb) = (
+            UnderscoreNames.lagrangian_jet(&y, &yd).unwrap(),
+            PlainNames.lagrangian_jet(&y, &yd).unwrap(),
+        );
+        assert_eq!(la, lb);
+        // L_λq̇ = −∂f/∂q̇ = ½, and p_q = −λ̇ − (∂f/∂q̇)ᵀλ = −λ̇ + ½ λ.
+        assert_eq!(la.hess[1][2][(0, 0)], 0.5);
+        let p = UnderscoreNames.momenta(&y, &yd);
+        assert!((p.q[0] - (-yd.lam[0] + 0.5 * y.lam[0])).abs() < 1e-15);
+    }
+    check_continuous(&UnderscoreNames, &mut rng, |r| r.state(-1.0, 1.0));
+}
+
+/// The model of the trybuild case with integer arithmetic in its bodies.
+#[allow(dead_code)]
+#[path = "ui/pass/integer_arithmetic.rs"]
+mod integer_arithmetic;
+
+#[test]
+fn integer_arithmetic_in_bodies_stays_integer() {
+    use integer_arithmetic::{Ring, ring_drift};
+    let ring = Ring { k: 0.7, c: 0.2 };
+    let mut rng = Rng::new(12);
+    for _ in 0..50 {
+        let (y, yd) = (rng.state::<3>(-1.0, 1.0), rng.state::<3>(-1.0, 1.0));
+        let (q, v) = (y.q, yd.q);
+        let f = ring.drift(&q, &v);
+        let want = ring_drift(ring.k, ring.c, q.into(), v.into());
+        assert!((f - Vector::from(want)).amax() < 1e-15);
+        // ∂f/∂q and ∂f/∂q̇ written out.
+        let jet = ring.drift_jet(&q, &v, &y.lam);
+        for i in 0..3 {
+            let (next, prev) = ((i + 1) % 3, (i + 2) % 3);
+            for j in 0..3 {
+                let mut jq = if j == i { -2.0 * ring.k } else { ring.k };
+                let mut jv = if j == i {
+                    -((i + 1) as f64) * ring.c
+                } else {
+                    0.0
+                };
+                if j == next {
+                    jq += 0.5 * v[prev];
+                }
+                if j == prev {
+                    jv += 0.5 * q[next];
+                }
+                assert!((jet.jq[(i, j)] - jq).abs() < 1e-15, "jq {i}{j}");
+                assert!((jet.jv[(i, j)] - jv).abs() < 1e-15, "jv {i}{j}");
+            }
+        }
+        // φ = Σ (n + 1) v_n² + q_1 q_2.
+        let t = ring.terminal_jet(&q, &v);
+        let phi = v[0] * v[0] + 2.0 * v[1] * v[1] + 3.0 * v[2] * v[2] + q[1] * q[2];
+        assert!((t.value - phi).abs() < 1e-15);
+        assert_eq!(
+            t.grad[1],
+            Vector::from([2.0 * v[0], 4.0 * v[1], 6.0 * v[2]])
+        );
+    }
+    check_jacobians(&ring, &mut rng, |r| r.state(-1.0, 1.0));
+    check_continuous(&ring, &mut rng, |r| r.state(-1.0, 1.0));
+}
+
+#[test]
+fn terminal_constraints_write_only_what_fits() {
+    let cart = OrbitCartesian {
+        mu: 1.0,
+        r_target: 2.0,
+    };
+    assert_eq!(OrbitCartesian::TERMINAL_CONSTRAINTS, 3);
+    let (q, v) = (Vector::from([1.5, 0.5]), Vector::from([-0.2, 0.8]));
+    let nu = [0.3, -0.7, 1.1];
+    let mut value = [0.0; 3];
+    let mut grad = [[Vector::zeros(); 2]; 3];
+    let full = cart.terminal_constraint_jet(&q, &v, &nu, &mut value, &mut grad);
+    // Short (and empty) slices: no panic, the entries that fit are the same, a missing
+    // multiplier counts as zero.
+    for len in 0..3 {
+        let mut short_value = vec![0.0; len];
+        let mut short_grad = vec![[Vector::zeros(); 2]; len];
+        let h = cart.terminal_constraint_jet(&q, &v, &nu, &mut short_value, &mut short_grad);
+        assert_eq!(h, full);
+        assert_eq!(short_value[..], value[..len]);
+        assert_eq!(short_grad[..], grad[..len]);
+        let partial = cart.terminal_constraint_jet(&q, &v, &nu[..len], &mut [], &mut []);
+        let mut nu_padded = [0.0; 3];
+        nu_padded[..len].copy_from_slice(&nu[..len]);
+        let want = cart.terminal_constraint_jet(&q, &v, &nu_padded, &mut value, &mut grad);
+        assert_eq!(partial, want);
+    }
+    // Longer slices: the rest is left as it was.
+    let mut long_value = [9.0; 5];
+    let mut long_grad = [[Vector::from([9.0, 9.0]); 2]; 5];
+    let nu_long = [0.3, -0.7, 1.1, 5.0, 5.0];
+    let h = cart.terminal_constraint_jet(&q, &v, &nu_long, &mut long_value, &mut long_grad);
+    assert_eq!(h, full);
+    assert_eq!(long_value[..3], value[..]);
+    assert_eq!(long_value[3..], [9.0, 9.0]);
+    assert_eq!(long_grad[4], [Vector::from([9.0, 9.0]); 2]);
+}

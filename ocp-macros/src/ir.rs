@@ -30,6 +30,8 @@ impl Shape {
 pub struct Spanned<T> {
     pub value: T,
     pub span: Span,
+    /// The span of the outermost array length (the type's span for a scalar).
+    pub len_span: Span,
 }
 
 /// The role a function of the impl block plays in the model.
@@ -94,6 +96,9 @@ pub struct ModelFn {
 
 /// The parsed model.
 pub struct Model {
+    /// The path of the `ocp` crate in generated code (`::ocp` unless the attribute says
+    /// `crate = …`).
+    pub krate: syn::Path,
     /// The impl block with the model attributes stripped (bodies not yet rewritten).
     pub item: ItemImpl,
     pub drift: Option<ModelFn>,

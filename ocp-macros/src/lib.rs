@@ -8,7 +8,8 @@
 //!    that agree, `m ≤ d`, …), every problem a `syn::Error` at the user's span, all reported
 //!    at once;
 //! 3. `expand.rs`: the implementation of `ocp::System` for the model, plus the user's functions
-//!    with mixed `f64`/scalar arithmetic made to type-check (`rewrite.rs`).
+//!    with mixed `f64`/scalar arithmetic made to type-check (`rewrite.rs`), all in one
+//!    anonymous `const` block that calls the model functions through a private trait.
 //!
 //! After an error, `fallback.rs` emits the errors with a stub implementation so that the user
 //! sees one message per mistake, not a cascade.
@@ -39,8 +40,12 @@ use proc_macro::TokenStream;
 /// | `#[helper] fn any_name` | anything | a helper the model functions call |
 ///
 /// Inside these bodies an `f64` (literal, parameter or local) may stand on either side of
-/// `+ - * /` next to a scalar: the macro lifts both operands of every arithmetic operator
-/// into `S`.
+/// `+ - * /` next to a scalar: the macro lifts the operands of arithmetic operators into `S`.
+/// Integer arithmetic (loop counters, `(i + 1) % 3`, `j += 1`, indices, casts) is left as
+/// written.
+///
+/// `#[ocp_system(crate = path::to::ocp)]` (or `crate = "…"`) names the `ocp` crate when it is
+/// a dependency under another name; the generated code's paths start there.
 #[proc_macro_attribute]
 pub fn ocp_system(args: TokenStream, input: TokenStream) -> TokenStream {
     let args = proc_macro2::TokenStream::from(args);

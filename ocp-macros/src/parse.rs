@@ -2,6 +2,7 @@
 
 use proc_macro2::{TokenStream, TokenTree};
 use quote::ToTokens;
+use syn::parse::Parser;
 use syn::{Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, Pat, ReturnType, Type};
 
 use crate::errors::Errors;
@@ -10,9 +11,7 @@ use crate::ir::{Model, ModelFn, Role, Shape, Spanned};
 /// Parses the attribute arguments and the item. Returns `None` when the item is not an
 /// inherent impl block at all (the error is recorded and the item is passed on untouched).
 pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Option<Model> {
-    if !args.is_empty() {
-        errors.error(&args, "`#[ocp_system]` takes no arguments");
-    }
+    let krate = arguments(args, errors);
     let item: Item = match syn::parse2(input) {
         Ok(item) => item,
         Err(e) => {
@@ -41,6 +40,7 @@ pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Opti
     }
 
     let mut model = Model {
+        krate,
         item: imp.clone(),
         drift: None,
         anchor: None,
@@ -60,6 +60,36 @@ pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Opti
     }
     model.item = imp;
     Some(model)
+}
+
+/// The attribute's arguments: nothing, or `crate = path::to::ocp` (also `crate = "…"`, as
+/// serde spells it) when the crate is a dependency under another name.
+pub fn arguments(args: TokenStream, errors: &mut Errors) -> syn::Path {
+    let mut krate: Option<syn::Path> = None;
+    let parser = syn::meta::parser(|meta| {
+        if !meta.path.is_ident("crate") {
+            let name = meta.path.to_token_stream().to_string().replace(' ', "");
+            return Err(meta.error(format!(
+                "unknown argument `{name}`: `#[ocp_system]` takes no arguments, or \
+                 `crate = path::to::ocp` when the crate is a dependency under another name"
+            )));
+        }
+        let value = meta.value()?;
+        let path = if value.peek(syn::LitStr) {
+            value.parse::<syn::LitStr>()?.parse()?
+        } else {
+            value.call(syn::Path::parse_mod_style)?
+        };
+        if krate.is_some() {
+            return Err(meta.error("`crate` is given twice"));
+        }
+        krate = Some(path);
+        Ok(())
+    });
+    if let Err(e) = parser.parse2(args) {
+        errors.push(e);
+    }
+    krate.unwrap_or_else(|| syn::parse_quote!(::ocp))
 }
 
 fn item_name_span(item: &Item) -> proc_macro2::Span {
@@ -139,6 +169,14 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
         }
     };
     model.declared.push(role);
+    if let Some(cfg) = f.attrs.iter().find(|a| a.path().is_ident("cfg")) {
+        errors.error(
+            cfg,
+            "model functions cannot be conditionally compiled; gate the whole impl block \
+             (`#[cfg(…)]` next to `#[ocp_system]`), with another block for the other case",
+        );
+        return;
+    }
     let Some(parsed) = signature(f, role, errors) else {
         return;
     };
@@ -206,6 +244,41 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
     let sig = &f.sig;
     let name = sig.ident.to_string();
     let mut errs = Errors::default();
+
+    // Qualifiers: the generated code calls model functions as plain functions.
+    if let Some(c) = &sig.constness {
+        errs.error(
+            c,
+            format!("`{name}` cannot be a `const fn`: `{}`", role.signature()),
+        );
+    }
+    if let Some(a) = &sig.asyncness {
+        errs.error(
+            a,
+            format!(
+                "`{name}` cannot be `async`: the generated derivative code calls model \
+                 functions synchronously, on `f64` and on dual numbers"
+            ),
+        );
+    }
+    if let Some(u) = &sig.unsafety {
+        errs.error(
+            u,
+            format!(
+                "`{name}` cannot be an `unsafe fn`: the generated code calls it from safe code; \
+                 put an `unsafe` block inside the body instead"
+            ),
+        );
+    }
+    if let Some(abi) = &sig.abi {
+        errs.error(abi, format!("`{name}` uses the Rust ABI: remove `extern`"));
+    }
+    if let Some(d) = &f.defaultness {
+        errs.error(d, format!("`{name}` cannot be a `default fn`"));
+    }
+    if let Some(v) = &sig.variadic {
+        errs.error(v, format!("`{name}` cannot be variadic"));
+    }
 
     // Receiver.
     match sig.inputs.first() {
@@ -330,9 +403,11 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
     let reads = |arg: Option<&&syn::PatType>| match arg {
         Some(arg) => {
             let body = f.block.to_token_stream();
+            // Only `_` discards the argument; a named binding that the body mentions is
+            // read, whatever its name (`_v` included).
             pattern_idents(&arg.pat)
                 .iter()
-                .any(|n| !n.starts_with('_') && mentions(body.clone(), n))
+                .any(|n| mentions(body.clone(), n))
         }
         None => true,
     };
@@ -381,6 +456,7 @@ fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<
         Type::Path(p) if p.qself.is_none() && p.path.is_ident(scalar) => Some(Spanned {
             value: Shape::Scalar,
             span,
+            len_span: span,
         }),
         Type::Path(p) if p.path.is_ident("f64") || p.path.is_ident("f32") => {
             errors.error(
@@ -396,14 +472,17 @@ fn shape(ty: &Type, scalar: &syn::Ident, errors: &mut Errors) -> Option<Spanned<
         Type::Array(a) => {
             let inner = shape(&a.elem, scalar, errors)?;
             let n = array_len(&a.len, errors)?;
+            let len_span = a.len.span();
             match inner.value {
                 Shape::Scalar => Some(Spanned {
                     value: Shape::Vector(n),
                     span,
+                    len_span,
                 }),
                 Shape::Vector(c) => Some(Spanned {
                     value: Shape::Matrix(n, c),
                     span,
+                    len_span,
                 }),
                 Shape::Matrix(..) => {
                     errors.error(ty, "model functions take scalars, vectors `[S; n]` and matrices `[[S; m]; n]`, not deeper arrays");
