@@ -22,6 +22,8 @@ pub struct BandMatrix {
     multipliers: Vec<f64>,
     pivots: Vec<usize>,
     factored: bool,
+    /// Largest `|A_ij|` of the matrix last factorised.
+    max_abs: f64,
 }
 
 /// [`BandMatrix::solve_in_place`] was called without a successful factorisation (or with a
@@ -49,6 +51,7 @@ impl BandMatrix {
             multipliers: vec![0.0; n * kl],
             pivots: vec![0; n],
             factored: false,
+            max_abs: 0.0,
         }
     }
 
@@ -88,6 +91,36 @@ impl BandMatrix {
         true
     }
 
+    /// `A[row + i][col + j] += sign · m[(i, j)]` for a `d × d` block that lies inside the band;
+    /// returns `false` (and changes nothing) for a block that does not.
+    #[inline]
+    pub fn add_matrix<const D: usize>(
+        &mut self,
+        row: usize,
+        col: usize,
+        m: &nalgebra::SMatrix<f64, D, D>,
+        sign: f64,
+    ) -> bool {
+        let (last_row, last_col) = (row + D - 1, col + D - 1);
+        // The block's corners far from the diagonal decide whether all of it is inside.
+        if D == 0 || !(self.in_band(row, last_col) && self.in_band(last_row, col)) {
+            return D == 0;
+        }
+        for i in 0..D {
+            let start = self.index(row + i, col);
+            for (a, j) in self.data[start..start + D].iter_mut().zip(0..D) {
+                *a += sign * m[(i, j)];
+            }
+        }
+        self.factored = false;
+        true
+    }
+
+    /// Largest `|A_ij|` of the matrix when it was last factorised.
+    pub fn max_abs(&self) -> f64 {
+        self.max_abs
+    }
+
     /// `A[i][j]` of the (unfactored) matrix; zero outside the band.
     pub fn get(&self, i: usize, j: usize) -> f64 {
         if self.in_band(i, j) {
@@ -118,6 +151,7 @@ impl BandMatrix {
     pub fn factor(&mut self) -> Result<(), SingularPivot> {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
         let scale = self.data.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        self.max_abs = scale;
         let tiny = 1e-14 * scale;
         for j in 0..n {
             let last_row = (j + kl).min(n - 1);

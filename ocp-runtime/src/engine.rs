@@ -158,7 +158,8 @@ pub(crate) struct Direction {
     pub step_norm: f64,
     /// `max_i |F_i| / (tol + ε_i)`: at most [`FLOOR_FACTOR`] when every row is at its floor.
     pub floor_ratio: f64,
-    /// `max_j |Δ_j| / (tol + 10³ ε |x_j|)`: at most 1 when the correction is at round-off.
+    /// `max_j |Δ_j| / (tol + 10³ ε |x_j|)`: at most 1 when the correction is at round-off
+    /// (∞ when the residual is not at its floor, where it is not needed).
     pub step_ratio: f64,
 }
 
@@ -178,10 +179,17 @@ impl Direction {
                 node: 0,
             });
         }
+        let floor_ratio = floor_ratio(residual, floor, tolerance);
+        // The step only matters once the residual is at its floor.
+        let step_ratio = if floor_ratio <= FLOOR_FACTOR {
+            step_ratio(delta.iter().copied().zip(unknowns), tolerance)
+        } else {
+            f64::INFINITY
+        };
         Ok(Self {
             step_norm,
-            floor_ratio: floor_ratio(residual, floor, tolerance),
-            step_ratio: step_ratio(delta.iter().copied().zip(unknowns), tolerance),
+            floor_ratio,
+            step_ratio,
         })
     }
 }
@@ -334,6 +342,11 @@ fn backtracking(
 /// `max |x|` over a slice.
 pub(crate) fn amax(x: &[f64]) -> f64 {
     x.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+}
+
+/// `(‖x‖₂, ‖x‖∞)`, what a trial point reports to the line search.
+pub(crate) fn norms(x: &[f64]) -> (f64, f64) {
+    (norm2(x), amax(x))
 }
 
 /// `‖x‖₂`.

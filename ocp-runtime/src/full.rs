@@ -9,7 +9,7 @@ use crate::discretisation::{Discretisation, StepJet};
 use crate::engine::{self, Direction, Driver, History, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
-use crate::kkt::{BandLu, Kkt, KktSolver};
+use crate::kkt::{BandLu, Kkt, KktSolver, Part};
 use crate::problem::{Problem, Solve};
 use crate::solution::{Solution, Trajectory};
 use crate::state::State;
@@ -30,7 +30,9 @@ pub struct Workspace<const D: usize> {
     residual: Vec<f64>,
     trial_residual: Vec<f64>,
     delta: Vec<f64>,
+    /// `|x|`, flat, and the round-off floor `Σ_j |J_ij||x_j|` of every row.
     floor: Vec<f64>,
+    row_floor: Vec<f64>,
     jets: Vec<StepJet<D>>,
     solver: BandLu,
     pub(crate) history: History,
@@ -53,6 +55,7 @@ impl<const D: usize> Workspace<D> {
             trial_residual: vec![0.0; n],
             delta: vec![0.0; n],
             floor: vec![0.0; n],
+            row_floor: vec![0.0; n],
             jets: vec![StepJet::zeros(); steps],
             solver: BandLu::new::<D>(steps, multipliers),
             history: History::default(),
@@ -194,6 +197,39 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     Ok(rows)
 }
 
+/// The round-off floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs_buf` receives
+/// `|x|`, flat).
+fn row_floors<const D: usize>(
+    kkt: &Kkt<'_, D>,
+    (x, nu): (&[State<D>], &[f64]),
+    xabs_buf: &mut [f64],
+    floor: &mut [f64],
+) {
+    for (a, y) in xabs_buf.chunks_exact_mut(2 * D).zip(x.iter()) {
+        for (a, v) in a.iter_mut().zip(y.q.iter().chain(y.lam.iter())) {
+            *a = v.abs();
+        }
+    }
+    let nu_col = 2 * D * x.len();
+    for (a, v) in xabs_buf[nu_col..].iter_mut().zip(nu) {
+        *a = v.abs();
+    }
+    let xabs = &*xabs_buf;
+    floor.fill(0.0);
+    kkt.visit(|part| match part {
+        Part::Block { row, col, m, .. } => {
+            for i in 0..D {
+                let mut sum = 0.0;
+                for j in 0..D {
+                    sum += (m[(i, j)] * xabs[col + j]).abs();
+                }
+                floor[row + i] += sum;
+            }
+        }
+        Part::Entry { row, col, value } => floor[row] += (value * xabs[col]).abs(),
+    });
+}
+
 impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, '_, S, D, M> {
     fn history(&mut self) -> &mut History {
         &mut self.ws.history
@@ -232,20 +268,6 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             jets: &ws.jets,
             fin: &fin,
         };
-        // Round-off floor Σ_j |J_ij||x_j| of every row.
-        ws.floor.fill(0.0);
-        let nu_col = 2 * D * (ws.x.len());
-        let (x, nu, floor) = (&ws.x, &ws.nu, &mut ws.floor);
-        kkt.entries(|i, j, v| {
-            let xj = if j < nu_col {
-                let y = &x[j / (2 * D)];
-                let part = j % (2 * D);
-                if part < D { y.q[part] } else { y.lam[part - D] }
-            } else {
-                nu[j - nu_col]
-            };
-            floor[i] += (v * xj).abs();
-        });
         let steps = ws.jets.len();
         ws.solver
             .factor(&kkt)
@@ -262,10 +284,25 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
                 node: 0,
             });
         }
+        // The round-off floors matter only near convergence: skip them while the residual is
+        // above 64·10³ (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
+        let x_max = ws.x.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
+        let x_max = ws.nu.iter().fold(x_max, |m, v| m.max(v.abs()));
+        let bound = ws.solver.max_abs() * (6 * D + ws.nu.len()) as f64 * x_max;
+        let far = engine::amax(&ws.residual) > 64e3 * (tolerance + f64::EPSILON * bound);
+        if far {
+            ws.row_floor.fill(0.0);
+        } else {
+            row_floors(&kkt, (&ws.x, &ws.nu), &mut ws.floor, &mut ws.row_floor);
+        }
         let unknowns = ws.x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
-        let rows = (ws.residual.as_slice(), ws.floor.as_slice());
+        let rows = (ws.residual.as_slice(), ws.row_floor.as_slice());
         let unknowns = unknowns.chain(ws.nu.iter()).copied();
-        Direction::new(&ws.delta, rows, unknowns, tolerance)
+        let mut direction = Direction::new(&ws.delta, rows, unknowns, tolerance)?;
+        if far {
+            direction.floor_ratio = f64::INFINITY;
+        }
+        Ok(direction)
     }
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
@@ -285,10 +322,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             &mut ws.trial_momenta,
             None,
         )?;
-        Ok((
-            engine::norm2(&ws.trial_residual),
-            engine::amax(&ws.trial_residual),
-        ))
+        Ok(engine::norms(&ws.trial_residual))
     }
 
     fn accept(&mut self) {

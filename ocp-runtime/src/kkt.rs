@@ -19,6 +19,19 @@ use crate::dense::Square;
 use crate::discretisation::StepJet;
 use crate::state::Matrix;
 
+/// A part of the Newton matrix, as [`Kkt::visit`] reports it.
+pub(crate) enum Part<'m, const D: usize> {
+    /// `sign · m` at rows `row ..`, columns `col ..`.
+    Block {
+        row: usize,
+        col: usize,
+        m: &'m Matrix<D>,
+        sign: f64,
+    },
+    /// One entry.
+    Entry { row: usize, col: usize, value: f64 },
+}
+
 /// The Jacobian of the full discretisation at one iterate, by blocks.
 pub(crate) struct Kkt<'s, const D: usize> {
     /// The step jets `(y_k, y_{k+1})`, `k = 0 … N−1`.
@@ -33,51 +46,39 @@ impl<const D: usize> Kkt<'_, D> {
         4 * D - 1 + multipliers
     }
 
-    /// Calls `f(row, column, value)` for every structurally nonzero entry: the one place the
-    /// layout of the system is written.
-    pub fn entries(&self, mut f: impl FnMut(usize, usize, f64)) {
+    /// Calls `f` with every `d × d` block of the initial and DEL rows and every nonzero entry
+    /// of the final rows: the one place the layout of the system is written.
+    pub fn visit(&self, mut f: impl FnMut(Part<'_, D>)) {
+        let mut blocks =
+            |row: usize, col: usize, m: &Matrix<D>, sign: f64| f(Part::Block { row, col, m, sign });
         let n = self.jets.len();
         let d2 = 2 * D;
-        let mut matrix = |row: usize, col: usize, m: &Matrix<D>, sign: f64| {
-            for i in 0..D {
-                for j in 0..D {
-                    let v = m[(i, j)];
-                    if v != 0.0 {
-                        f(row + i, col + j, sign * v);
-                    }
-                }
-            }
-        };
         // q_0 − q0.
-        matrix(0, 0, &Matrix::identity(), 1.0);
+        blocks(0, 0, &Matrix::identity(), 1.0);
         // p⁻_{λ,0} = −D1_λ L_d(y_0, y_1): the λ rows of −jac[0][b].
         for b in 0..2 {
             for c in 0..2 {
-                matrix(D, d2 * b + c * D, &self.jets[0].jac[0][b].0[1][c], -1.0);
+                blocks(D, d2 * b + c * D, &self.jets[0].jac[0][b].0[1][c], -1.0);
             }
         }
         // DEL rows.
         for k in 1..n {
             let (before, after) = (&self.jets[k - 1], &self.jets[k]);
-            let blocks = [
+            let row_blocks = [
                 before.jac[1][0],
                 before.jac[1][1] + after.jac[0][0],
                 after.jac[0][1],
             ];
-            for (b, block) in blocks.iter().enumerate() {
+            for (b, block) in row_blocks.iter().enumerate() {
                 for r in 0..2 {
                     for c in 0..2 {
-                        matrix(
-                            d2 * k + r * D,
-                            d2 * (k - 1 + b) + c * D,
-                            &block.0[r][c],
-                            1.0,
-                        );
+                        let (row, col) = (d2 * k + r * D, d2 * (k - 1 + b) + c * D);
+                        blocks(row, col, &block.0[r][c], 1.0);
                     }
                 }
             }
         }
-        self.final_entries(&mut f);
+        self.final_entries(&mut |row, col, value| f(Part::Entry { row, col, value }));
     }
 
     /// The final rows through `∂(y_N, p⁺_N)/∂(y_{N−1}, y_N) = [[0, I], [jac[1][0], jac[1][1]]]`,
@@ -123,6 +124,8 @@ pub(crate) struct SingularRow {
 pub(crate) trait KktSolver {
     /// Factorises the system.
     fn factor<const D: usize>(&mut self, kkt: &Kkt<'_, D>) -> Result<(), SingularRow>;
+    /// Largest `|entry|` of the last matrix factorised.
+    fn max_abs(&self) -> f64;
     /// Overwrites `rhs` with the solution of the factorised system.
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored>;
 }
@@ -148,13 +151,22 @@ impl KktSolver for BandLu {
     fn factor<const D: usize>(&mut self, kkt: &Kkt<'_, D>) -> Result<(), SingularRow> {
         self.band.clear();
         let band = &mut self.band;
-        kkt.entries(|i, j, v| {
-            band.add(i, j, v);
+        let mut inside = true;
+        kkt.visit(|part| {
+            inside &= match part {
+                Part::Block { row, col, m, sign } => band.add_matrix(row, col, m, sign),
+                Part::Entry { row, col, value } => band.add(row, col, value),
+            }
         });
+        debug_assert!(inside, "the layout fits the band");
         self.band.factor().map_err(|p| SingularRow { row: p.row })
     }
 
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored> {
         self.band.solve_in_place(rhs)
+    }
+
+    fn max_abs(&self) -> f64 {
+        self.band.max_abs()
     }
 }

@@ -351,10 +351,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
         }
         // The full step, usually accepted, is integrated with sensitivities right away.
         shoot((&self.flow, &self.fin), &ws.bounds, trial, alpha == 1.0)?;
-        Ok((
-            engine::norm2(&trial.residual),
-            engine::amax(&trial.residual),
-        ))
+        Ok(engine::norms(&trial.residual))
     }
 
     fn accept(&mut self) {

@@ -273,7 +273,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for SingleDriver<'_
         self.shoot(&mut trial, alpha == 1.0)?;
         self.trial = trial;
         let rows = Self::rows(&self.trial);
-        Ok((engine::norm2(rows), engine::amax(rows)))
+        Ok(engine::norms(rows))
     }
 
     fn accept(&mut self) {
