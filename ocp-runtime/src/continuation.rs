@@ -158,27 +158,12 @@ pub fn continuation<const D: usize, const M: usize>(
         .check()
         .map_err(|reason| ContinuationError::InvalidOptions { reason })?;
     let mut stages = 1;
-    let mut current = match solve(from, None) {
-        Ok(sol) => {
-            observe(&Stage {
-                parameter: from,
-                step: 0.0,
-                outcome: Ok((sol.iterations(), sol.cost())),
-            });
-            sol
+    let mut current = attempt(&mut solve, &mut observe, (from, 0.0), None).map_err(|source| {
+        ContinuationError::Start {
+            parameter: from,
+            source,
         }
-        Err(source) => {
-            observe(&Stage {
-                parameter: from,
-                step: 0.0,
-                outcome: Err(source.clone()),
-            });
-            return Err(ContinuationError::Start {
-                parameter: from,
-                source,
-            });
-        }
-    };
+    })?;
     let direction = if to >= from { 1.0 } else { -1.0 };
     let mut s = from;
     let mut step = options.initial_step.abs().min(options.max_step);
@@ -199,23 +184,13 @@ pub fn continuation<const D: usize, const M: usize>(
             });
         }
         stages += 1;
-        match solve(next, Some(&current)) {
+        match attempt(&mut solve, &mut observe, (next, taken), Some(&current)) {
             Ok(sol) => {
-                observe(&Stage {
-                    parameter: next,
-                    step: taken,
-                    outcome: Ok((sol.iterations(), sol.cost())),
-                });
                 current = sol;
                 s = next;
                 step = (step * options.growth).min(options.max_step);
             }
             Err(source) => {
-                observe(&Stage {
-                    parameter: next,
-                    step: taken,
-                    outcome: Err(source.clone()),
-                });
                 step = taken * options.shrink;
                 if step < options.min_step {
                     return Err(ContinuationError::Stalled {
@@ -228,4 +203,23 @@ pub fn continuation<const D: usize, const M: usize>(
         }
     }
     Ok(current)
+}
+
+/// One solve at `parameter`, reported to the observer as a stage that took `step`.
+fn attempt<const D: usize, const M: usize>(
+    solve: &mut impl FnMut(f64, Option<&Solution<D, M>>) -> Result<Solution<D, M>, SolveError>,
+    observe: &mut impl FnMut(&Stage),
+    (parameter, step): (f64, f64),
+    previous: Option<&Solution<D, M>>,
+) -> Result<Solution<D, M>, SolveError> {
+    let outcome = solve(parameter, previous);
+    observe(&Stage {
+        parameter,
+        step,
+        outcome: match &outcome {
+            Ok(sol) => Ok((sol.iterations(), sol.cost())),
+            Err(e) => Err(e.clone()),
+        },
+    });
+    outcome
 }

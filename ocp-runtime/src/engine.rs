@@ -20,7 +20,7 @@
 //!   unknown by more than `tol + 10³ ε |x_j|` ([`Termination::RoundOff`]: the residual is as
 //!   small as the arithmetic allows, and so is the step; also when a step from such a point no
 //!   longer halves `‖F‖₂`), or
-//! - a step no longer decreases `‖F‖₂` while every row satisfies `r_i ≤ tol + 10³ κ ε_i`
+//! - a step no longer decreases `‖F‖₂` while every row satisfies `r_i ≤ tol + 16 κ ε_i`
 //!   ([`Termination::Stagnation`]).
 //!
 //! The residual rows are momenta and positions in the model's own units and do not depend on
@@ -31,7 +31,7 @@ use crate::error::{Iterate, SolveError};
 /// Multiple of the round-off floor within which a row counts as converged.
 pub(crate) const FLOOR_FACTOR: f64 = 64.0;
 /// The same for a step that no longer decreases the residual.
-const STAGNATION_FACTOR: f64 = 1e3 * FLOOR_FACTOR;
+pub(crate) const STAGNATION_FACTOR: f64 = 16.0 * FLOOR_FACTOR;
 /// Residual-history entries a solve keeps (later iterations are counted, not stored).
 pub const HISTORY: usize = 64;
 

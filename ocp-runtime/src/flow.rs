@@ -238,18 +238,14 @@ fn at_round_off<const D: usize>(
     scale: f64,
 ) -> bool {
     let mut worst_floor = 0.0_f64;
+    let part = |s: &State<D>, i: usize| if i < D { s.q[i] } else { s.lam[i - D] };
     for i in 0..2 * D {
-        let mut floor =
-            p.q.iter()
-                .chain(p.lam.iter())
-                .nth(i)
-                .map_or(0.0, |v| v.abs());
+        let mut floor = part(p, i).abs();
         for j in 0..2 * D {
-            let yj = if j < D { y1.q[j] } else { y1.lam[j - D] };
-            floor += (jac.get(i, j) * yj).abs();
+            floor += (jac.get(i, j) * part(y1, j)).abs();
         }
         let floor = f64::EPSILON * floor;
-        let gi = if i < D { g.q[i] } else { g.lam[i - D] };
+        let gi = part(g, i);
         if gi.abs() > 64.0 * floor {
             return false;
         }

@@ -6,7 +6,7 @@ use alloc::{vec, vec::Vec};
 
 use crate::boundary::{FinalRows, Initial};
 use crate::discretisation::{Discretisation, StepJet};
-use crate::engine::{self, Direction, Driver, History, SolveReport};
+use crate::engine::{self, Direction, Driver, History, STAGNATION_FACTOR, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
 use crate::kkt::{BandLu, Kkt, KktSolver, Part};
@@ -285,11 +285,12 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             });
         }
         // The round-off floors matter only near convergence: skip them while the residual is
-        // above 64·10³ (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
+        // above STAGNATION_FACTOR · (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
         let x_max = ws.x.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
         let x_max = ws.nu.iter().fold(x_max, |m, v| m.max(v.abs()));
         let bound = ws.solver.max_abs() * (6 * D + ws.nu.len()) as f64 * x_max;
-        let far = engine::amax(&ws.residual) > 64e3 * (tolerance + f64::EPSILON * bound);
+        let far =
+            engine::amax(&ws.residual) > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound);
         if far {
             ws.row_floor.fill(0.0);
         } else {

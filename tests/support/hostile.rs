@@ -5,7 +5,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};
 
-use ocp::models::{DoubleIntegrator, OrbitPolar};
+use ocp::models::{DoubleIntegrator, OrbitCartesian, OrbitPolar};
 use ocp::{
     ContinuationOptions, Discretisation, Final, Flow, Guess, Problem, Scheme, Solution, State,
     System, Vector, continuation,
@@ -118,7 +118,7 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
     let Ok(pn) = disc.legendre_plus(&y[n - 1], &y[n]) else {
         return f64::INFINITY;
     };
-    final_violation(problem, &y[n], &pn, &mut |r, terms| {
+    final_violation(problem, (&y[n], &pn, &sol.multipliers), &mut |r, terms| {
         let b = bound(scale + terms, h);
         worst = worst.max(if r.is_finite() {
             r.abs() / b
@@ -132,15 +132,32 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
 /// The per-component final conditions at `(y_N, p_N)` (the harness uses no manifold).
 fn final_violation<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
-    y: &State<D>,
-    p: &State<D>,
+    (y, p, nu): (&State<D>, &State<D>, &[f64]),
     check: &mut impl FnMut(f64, f64),
 ) {
-    let Some((qc, vc)) = problem.final_state().conditions() else {
-        return;
-    };
     let v = -p.lam;
     let phi = problem.model().terminal_jet(&y.q, &v);
+    let Some((qc, vc)) = problem.final_state().conditions() else {
+        // On the terminal manifold: ψ = 0 and the transversality rows with ν.
+        let k = S::TERMINAL_CONSTRAINTS;
+        if nu.len() != k {
+            return check(f64::INFINITY, 0.0);
+        }
+        let (mut psi, mut grad) = (vec![0.0; k], vec![[Vector::zeros(); 2]; k]);
+        problem
+            .model()
+            .terminal_constraint_jet(&y.q, &v, nu, &mut psi, &mut grad);
+        for value in &psi {
+            check(*value, y.q.amax() + v.amax());
+        }
+        for i in 0..D {
+            let tq: f64 = (0..k).map(|j| grad[j][0][i] * nu[j]).sum();
+            let tv: f64 = (0..k).map(|j| grad[j][1][i] * nu[j]).sum();
+            check(p.q[i] + phi.grad[0][i] + tq, p.q[i].abs() + tq.abs());
+            check(y.lam[i] + phi.grad[1][i] + tv, y.lam[i].abs() + tv.abs());
+        }
+        return;
+    };
     // The size of the terms of a transversality row: the gradient of φ and what one ulp of
     // the end point does to it.
     let hess = phi
@@ -213,13 +230,18 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
     model: &S,
     long: bool,
 ) -> Option<bool> {
+    let fin = if S::TERMINAL_CONSTRAINTS > 0 && rng.below(4) != 0 {
+        Final::manifold()
+    } else {
+        final_conditions(rng, 2.0)
+    };
     let problem = Problem::new(model, horizon(rng), grid(rng, long))
         .scheme([Scheme::Midpoint, Scheme::Trapezoidal][rng.below(2)])
         .initial(
-            core::array::from_fn(|_| rng.value(1.0)),
+            core::array::from_fn(|_| 1.0 + rng.value(0.2)),
             core::array::from_fn(|_| rng.value(1.0)),
         )
-        .final_conditions(final_conditions(rng, 2.0));
+        .final_conditions(fin);
     let n = problem.steps();
     let guess = match rng.below(4) {
         0 => Guess::States(vec![
@@ -331,7 +353,11 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
     let mut tally = Tally::default();
     let polar = OrbitPolar { mu: 1.0 };
     for _ in 0..cases {
-        let kind = rng.below(8);
+        let kind = rng.below(9);
+        let cartesian = OrbitCartesian {
+            mu: 1.0,
+            r_target: [1.5, 2.0, 0.0, f64::NAN, 1e300][rng.below(5)],
+        };
         let weight = [0.0, 1.0, 1.0, 0.0, 1e300, f64::NAN][rng.below(6)];
         let di1 = DoubleIntegrator {
             weight,
@@ -350,6 +376,7 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
             3 | 4 => solve_case(&mut rng, &polar, long),
             5 => flow_case(&mut rng, &polar),
             6 => flow_case(&mut rng, &di2),
+            7 => solve_case(&mut rng, &cartesian, long),
             _ => continuation_case(&mut rng),
         }));
         tally.cases += 1;
