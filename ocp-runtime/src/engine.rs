@@ -23,6 +23,9 @@
 //! - a step no longer decreases `‖F‖₂` while every row satisfies `r_i ≤ tol + 16 κ ε_i`
 //!   ([`Termination::Stagnation`]).
 //!
+//! A solve also gives up (`NotConverged`) after three consecutive line searches that end at
+//! the smallest step without decreasing `‖F‖₂`.
+//!
 //! The residual rows are momenta and positions in the model's own units and do not depend on
 //! an offset of a cyclic or decoupled coordinate, so neither does the test.
 
@@ -32,6 +35,8 @@ use crate::error::{Iterate, SolveError};
 pub(crate) const FLOOR_FACTOR: f64 = 64.0;
 /// The same for a step that no longer decreases the residual.
 pub(crate) const STAGNATION_FACTOR: f64 = 16.0 * FLOOR_FACTOR;
+/// Consecutive line searches without any decrease after which a solve gives up.
+const FAILED_SEARCHES: usize = 3;
 /// Residual-history entries a solve keeps (later iterations are counted, not stored).
 pub const HISTORY: usize = 64;
 
@@ -232,6 +237,7 @@ pub(crate) fn run<'o>(
     };
     let mut iteration = 0;
     let mut previous = f64::INFINITY;
+    let mut failed_searches = 0;
     loop {
         let res = driver.residual();
         driver.history().record(res);
@@ -274,6 +280,17 @@ pub(crate) fn run<'o>(
         if f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
             return Ok(done(iteration, Termination::Stagnation, driver.history()));
         }
+        // A line search that ends at the smallest step without any decrease, several times
+        // in a row, means the linearisation no longer describes F: more iterations of the
+        // same kind cannot help, and each one costs a full line search.
+        failed_searches = if f1 >= f0 { failed_searches + 1 } else { 0 };
+        if failed_searches >= FAILED_SEARCHES {
+            return Err(SolveError::NotConverged {
+                iterations: iteration + 1,
+                residual: res,
+                last_iterate: driver.iterate(),
+            });
+        }
         if direction.floor_ratio <= FLOOR_FACTOR && f1 > 0.5 * f0 {
             // At the floor, a step that no longer halves the residual is round-off noise:
             // keep it if it helped, and stop.
@@ -315,7 +332,8 @@ fn polish(
     })
 }
 
-/// Backtracking line search on `‖F‖₂`: tries `α = 1, ½, ¼, …` and accepts the first `α`
+/// Backtracking line search on `‖F‖₂`: tries `α = 1` and then shorter steps (see
+/// [`shorter_step`]), and accepts the first `α`
 /// with `‖F(x + αΔ)‖ ≤ (1 − 10⁻⁴ α) ‖F(x)‖` (Armijo), or the first `α ≤ min_step` at all.
 /// `trial(α)` puts `x + αΔ` in place and returns its `(‖F‖₂, ‖F‖∞)`, or the error of an
 /// evaluation outside the model's domain (a trial that is then retried shorter; at
@@ -335,7 +353,23 @@ fn backtracking(
         if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= min_step {
             return outcome.map(|(f1, _)| (alpha, f1));
         }
-        alpha *= 0.5;
+        alpha = shorter_step(alpha, f0, f1).max(min_step);
+    }
+}
+
+/// The next trial step after `α` failed: the minimiser of the quadratic through
+/// `½‖F‖²` at 0 (value `½f0²`, slope `−f0²` along the Newton direction) and at `α` (value
+/// `½f1²`), kept in `[α/10, α/2]`; `α/2` when the trial could not be evaluated.
+fn shorter_step(alpha: f64, f0: f64, f1: f64) -> f64 {
+    if !f1.is_finite() {
+        return 0.5 * alpha;
+    }
+    let (a, b) = (f0 * f0, f1 * f1);
+    let minimiser = a * alpha * alpha / (b - a + 2.0 * a * alpha);
+    if minimiser.is_finite() {
+        minimiser.clamp(0.1 * alpha, 0.5 * alpha)
+    } else {
+        0.5 * alpha
     }
 }
 

@@ -34,7 +34,7 @@ pub enum SolveError {
         reason: &'static str,
     },
     /// Newton's method did not reach the tolerance within the iteration limit.
-    #[error("Newton did not converge in {iterations} iterations (scaled residual {residual:e})")]
+    #[error("Newton did not converge in {iterations} iterations (residual ‖F‖∞ {residual:e})")]
     NotConverged {
         /// Iterations performed.
         iterations: usize,

@@ -251,11 +251,24 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         _ => Guess::Interpolate,
     };
     let mut solve = problem.initial_guess(guess).max_iterations(30);
-    let outcome = match rng.below(3) {
+    let driver = rng.below(3);
+    let start = Instant::now();
+    let outcome = match driver {
         0 => solve.solve(),
         1 => solve.solve_single_shooting(),
         _ => solve.solve_multiple_shooting(1 + rng.below(6)),
     };
+    if start.elapsed() > RUNAWAY {
+        eprintln!(
+            "slow: driver {driver}, N = {n}, T = {}, {:?} {:?} {}, {:.1} s, {:?}",
+            problem.horizon(),
+            problem.initial_state(),
+            problem.final_state(),
+            S::NAME,
+            start.elapsed().as_secs_f64(),
+            outcome.as_ref().map(|s| (s.iterations(), s.termination())).map_err(|e| e.to_string())
+        );
+    }
     outcome.ok().map(|sol| {
         let v = violation(&problem, &sol);
         if v > 1.0 && std::env::var_os("HOSTILE_VERBOSE").is_some() {
@@ -381,6 +394,7 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
         }));
         tally.cases += 1;
         if start.elapsed() > RUNAWAY {
+            eprintln!("runaway: case kind {kind}, {:.1} s", start.elapsed().as_secs_f64());
             tally.runaways += 1;
         }
         match outcome {
