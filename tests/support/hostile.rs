@@ -65,8 +65,12 @@ pub struct Tally {
     pub wrong_ok: usize,
 }
 
-/// Largest time a case may take.
-const RUNAWAY: Duration = Duration::from_secs(5);
+/// Largest time a case may take: 5 s, plus 0.25 ms per grid step for the fine grids (a solve
+/// is bounded by its iteration limit times its line-search trials, each linear in `N`; 30
+/// iterations of multiple shooting at N = 20 000 take about 5 s here).
+fn runaway(steps: usize) -> Duration {
+    Duration::from_secs(5) + Duration::from_micros(250 * steps as u64)
+}
 
 /// The attainable accuracy of a residual row whose terms are of size `scale` on a grid of
 /// step `h`: the tolerance plus a generous multiple of `ε·scale/h`.
@@ -243,6 +247,7 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         )
         .final_conditions(fin);
     let n = problem.steps();
+    STEPS.with(|s| s.set(n));
     let guess = match rng.below(4) {
         0 => Guess::States(vec![
             State::zeros();
@@ -258,7 +263,7 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         1 => solve.solve_single_shooting(),
         _ => solve.solve_multiple_shooting(1 + rng.below(6)),
     };
-    if start.elapsed() > RUNAWAY {
+    if start.elapsed() > runaway(n) {
         eprintln!(
             "slow: driver {driver}, N = {n}, T = {}, {:?} {:?} {}, {:.1} s, {:?}",
             problem.horizon(),
@@ -266,7 +271,10 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
             problem.final_state(),
             S::NAME,
             start.elapsed().as_secs_f64(),
-            outcome.as_ref().map(|s| (s.iterations(), s.termination())).map_err(|e| e.to_string())
+            outcome
+                .as_ref()
+                .map(|s| (s.iterations(), s.termination()))
+                .map_err(|e| e.to_string())
         );
     }
     outcome.ok().map(|sol| {
@@ -360,6 +368,11 @@ fn continuation_case(rng: &mut Rng) -> Option<bool> {
     Some(sol.q(10)[0].is_finite() && (sol.q(10)[0] - to).abs() <= 1e-9)
 }
 
+std::thread_local! {
+    /// The grid of the case being run (for its time limit).
+    static STEPS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
 /// Runs `cases` seeded cases; `long` adds fine grids.
 pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
     let mut rng = Rng::new(seed);
@@ -383,6 +396,7 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
             v_target: [rng.value(1.0), 0.0],
         };
         let start = Instant::now();
+        STEPS.with(|s| s.set(0));
         let outcome = catch_unwind(AssertUnwindSafe(|| match kind {
             0 | 1 => solve_case(&mut rng, &di1, long),
             2 => solve_case(&mut rng, &di2, long),
@@ -393,8 +407,11 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
             _ => continuation_case(&mut rng),
         }));
         tally.cases += 1;
-        if start.elapsed() > RUNAWAY {
-            eprintln!("runaway: case kind {kind}, {:.1} s", start.elapsed().as_secs_f64());
+        if start.elapsed() > runaway(STEPS.with(|s| s.get())) {
+            eprintln!(
+                "runaway: case kind {kind}, {:.1} s",
+                start.elapsed().as_secs_f64()
+            );
             tally.runaways += 1;
         }
         match outcome {
