@@ -196,9 +196,10 @@ fn main() {
     println!("  scheme {}, N = {} steps", sol.scheme.name(), sol.steps());
     println!("  cost J = {:.12}", sol.cost());
     println!(
-        "  Newton iterations {}, final scaled residual {:.2e}",
+        "  Newton iterations {}, final residual ‖F‖∞ {:.2e} ({:?})",
         sol.iterations(),
-        sol.residual()
+        sol.residual(),
+        sol.termination()
     );
     println!("  solve time {:.3} ms", seconds * 1e3);
     println!("  final-condition error {final_error:.2e} (r, ṙ, φ̇ at T)");

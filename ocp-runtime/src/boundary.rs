@@ -207,14 +207,14 @@ impl<const D: usize> Final<D> {
         }
     }
 
-    /// The complete final rows at `(y_N, p_N, ν)`; see [`FinalRows`]. `nu` must have the
-    /// model's number of terminal constraints for a manifold (≤ 2d) and be empty otherwise.
+    /// The complete final rows at `(y_N, p_N, ν)`; see [`FinalRows`] (its Jacobians only
+    /// `with_jacobian`, zero otherwise). `nu` must have the model's number of terminal
+    /// constraints for a manifold (≤ 2d) and be empty otherwise.
     pub(crate) fn rows<S: System<D, M>, const M: usize>(
         &self,
         sys: &S,
-        y: &State<D>,
-        p: &State<D>,
-        nu: &[f64],
+        (y, p, nu): (&State<D>, &State<D>, &[f64]),
+        with_jacobian: bool,
     ) -> FinalRows<D> {
         let mut out = FinalRows::empty(nu.len().min(2 * D));
         let nu = &nu[..out.multipliers];
@@ -266,7 +266,9 @@ impl<const D: usize> Final<D> {
                 ([true; D], [true; D])
             }
         };
-        out.fill_jacobian(&hess, &q_free, &v_free, &psi_grad);
+        if with_jacobian {
+            out.fill_jacobian(&hess, &q_free, &v_free, &psi_grad);
+        }
         out
     }
 }

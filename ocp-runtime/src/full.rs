@@ -186,7 +186,7 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         prev_d2 = d2_;
     }
     momenta[n] = prev_d2;
-    let rows = fin.rows(disc.model(), &x[n], &prev_d2, nu);
+    let rows = fin.rows(disc.model(), (&x[n], &prev_d2, nu), jets.is_some());
     out[d2 * n..].copy_from_slice(rows.residual());
     if !rows.residual().iter().all(|r| r.is_finite()) {
         return Err(SolveError::NonFiniteResidual {

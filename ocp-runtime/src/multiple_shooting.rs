@@ -184,7 +184,7 @@ fn shoot<S: System<D, M>, const D: usize, const M: usize>(
     }
     point.with_sens = with_sens;
     let (y, p) = point.ends[kseg - 1];
-    let fin = fin_conditions.rows(flow.model(), &y, &p, &point.nu);
+    let fin = fin_conditions.rows(flow.model(), (&y, &p, &point.nu), with_sens);
     let row = 4 * D * (kseg - 1);
     point.residual[row..].copy_from_slice(fin.residual());
     point.fin = Some(fin);

@@ -140,9 +140,11 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, '
             }
         }
         let k = self.ws.multipliers;
-        let rows = self
-            .fin
-            .rows(self.flow.model(), &y, &p, &point.nu.as_flattened()[..k]);
+        let rows = self.fin.rows(
+            self.flow.model(),
+            (&y, &p, &point.nu.as_flattened()[..k]),
+            with_sens,
+        );
         if !rows.residual().iter().all(|v| v.is_finite()) {
             return Err(SolveError::NonFiniteResidual {
                 iteration: 0,
