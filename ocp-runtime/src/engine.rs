@@ -203,6 +203,12 @@ impl Direction {
 pub(crate) trait Driver {
     /// Where the residual history of the solve is kept.
     fn history(&mut self) -> &mut History;
+    /// Whether one more full step after convergence pays: when the residual of the interior
+    /// equations is the drift of the discrete momenta (full discretisation), not when the
+    /// discrete flow satisfies them step by step (shooting).
+    fn polishes(&self) -> bool {
+        false
+    }
     /// Evaluates `F` at the current iterate.
     fn evaluate(&mut self) -> Result<(), SolveError>;
     /// `‖F‖∞` at the current iterate.
@@ -251,7 +257,7 @@ pub(crate) fn run<'o>(
             // that is converged already) one more full step
             // brings the iterate to round-off, and with it the discrete Noether momenta, whose
             // drift is the accumulated residual. Kept only if it helps; never an error.
-            if iteration > 0 && previous > 100.0 * res {
+            if driver.polishes() && iteration > 0 && previous > 100.0 * res {
                 if let Some(report) = polish(driver, options, iteration, res) {
                     let r = driver.residual();
                     driver.history().record(r);

@@ -235,6 +235,10 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         &mut self.ws.history
     }
 
+    fn polishes(&self) -> bool {
+        true
+    }
+
     fn evaluate(&mut self) -> Result<(), SolveError> {
         let ws = &mut *self.ws;
         evaluate(
