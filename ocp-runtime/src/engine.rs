@@ -247,25 +247,13 @@ pub(crate) fn run<'o>(
     loop {
         let res = driver.residual();
         driver.history().record(res);
-        let done = |iterations, termination, history: &History| SolveReport {
-            iterations,
-            residual: history.last(),
-            termination,
-        };
         if res <= options.tolerance {
-            // In the quadratic phase (the last step gained more than 100×; never on a warm start
-            // that is converged already) one more full step
-            // brings the iterate to round-off, and with it the discrete Noether momenta, whose
-            // drift is the accumulated residual. Kept only if it helps; never an error.
-            if driver.polishes() && iteration > 0 && previous > 100.0 * res {
-                if let Some(report) = polish(driver, options, iteration, res) {
-                    let r = driver.residual();
-                    driver.history().record(r);
-                    notify(report);
-                    iteration += 1;
-                }
-            }
-            return Ok(done(iteration, Termination::Tolerance, driver.history()));
+            return Ok(converged(
+                driver,
+                options,
+                (iteration, previous, res),
+                &mut notify,
+            ));
         }
         if iteration >= options.max_iterations {
             return Err(SolveError::NotConverged {
@@ -278,13 +266,13 @@ pub(crate) fn run<'o>(
             .direction(options.tolerance)
             .map_err(|e| e.at_iteration(iteration))?;
         if direction.floor_ratio <= FLOOR_FACTOR && direction.step_ratio <= 1.0 {
-            return Ok(done(iteration, Termination::RoundOff, driver.history()));
+            return Ok(report(iteration, Termination::RoundOff, driver.history()));
         }
         let f0 = driver.residual_norm();
         let (alpha, f1) = backtracking(f0, options.min_step, |alpha| driver.trial(alpha))
             .map_err(|e| e.at_iteration(iteration))?;
         if f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
-            return Ok(done(iteration, Termination::Stagnation, driver.history()));
+            return Ok(report(iteration, Termination::Stagnation, driver.history()));
         }
         // A line search that ends at the smallest step without any decrease, several times
         // in a row, means the linearisation no longer describes F: more iterations of the
@@ -303,7 +291,11 @@ pub(crate) fn run<'o>(
             driver.accept();
             let r = driver.residual();
             driver.history().record(r);
-            return Ok(done(iteration + 1, Termination::RoundOff, driver.history()));
+            return Ok(report(
+                iteration + 1,
+                Termination::RoundOff,
+                driver.history(),
+            ));
         }
         driver.accept();
         notify(IterationReport {
@@ -315,6 +307,38 @@ pub(crate) fn run<'o>(
         previous = res;
         iteration += 1;
     }
+}
+
+/// The report of a solve that stopped after `iterations` iterations.
+fn report(iterations: usize, termination: Termination, history: &History) -> SolveReport {
+    SolveReport {
+        iterations,
+        residual: history.last(),
+        termination,
+    }
+}
+
+/// The end of a solve whose residual `res` met the tolerance at `iteration`.
+///
+/// In the quadratic phase (the last step gained more than 100×; never on a warm start that is
+/// converged already) one more full step brings the iterate to round-off, and with it the
+/// discrete Noether momenta, whose drift is the accumulated residual. Kept only if it helps;
+/// never an error.
+fn converged(
+    driver: &mut impl Driver,
+    options: &NewtonOptions,
+    (mut iteration, previous, res): (usize, f64, f64),
+    notify: &mut impl FnMut(IterationReport),
+) -> SolveReport {
+    if driver.polishes() && iteration > 0 && previous > 100.0 * res {
+        if let Some(step) = polish(driver, options, iteration, res) {
+            let r = driver.residual();
+            driver.history().record(r);
+            notify(step);
+            iteration += 1;
+        }
+    }
+    report(iteration, Termination::Tolerance, driver.history())
 }
 
 /// One full Newton step from a converged iterate, accepted if it lowers `‖F‖∞`.
