@@ -82,7 +82,6 @@ impl BandMatrix {
     #[inline]
     pub fn add(&mut self, i: usize, j: usize, value: f64) -> bool {
         if !self.in_band(i, j) {
-            debug_assert!(false, "({i}, {j}) outside the band");
             return false;
         }
         let k = self.index(i, j);
@@ -101,10 +100,13 @@ impl BandMatrix {
         m: &nalgebra::SMatrix<f64, D, D>,
         sign: f64,
     ) -> bool {
+        if D == 0 {
+            return true;
+        }
         let (last_row, last_col) = (row + D - 1, col + D - 1);
         // The block's corners far from the diagonal decide whether all of it is inside.
-        if D == 0 || !(self.in_band(row, last_col) && self.in_band(last_row, col)) {
-            return D == 0;
+        if !(self.in_band(row, last_col) && self.in_band(last_row, col)) {
+            return false;
         }
         for i in 0..D {
             let start = self.index(row + i, col);
@@ -337,5 +339,19 @@ mod tests {
         b2.add(3, 3, 1.0);
         assert!(band.factor().is_ok());
         assert_eq!(b2.factor(), Err(SingularPivot { row: 2 }));
+    }
+
+    #[test]
+    fn entries_outside_the_band_are_refused_not_written() {
+        let mut band = BandMatrix::zeros(6, 1, 1);
+        assert!(band.add(1, 2, 1.0));
+        assert!(!band.add(0, 4, 1.0));
+        assert!(!band.add(9, 9, 1.0));
+        assert_eq!(band.get(0, 4), 0.0);
+        let m = nalgebra::SMatrix::<f64, 2, 2>::new(1.0, 2.0, 3.0, 4.0);
+        assert!(band.add_matrix(2, 2, &m, -1.0));
+        assert_eq!(band.get(3, 2), -3.0);
+        assert!(!band.add_matrix(0, 3, &m, 1.0));
+        assert_eq!(band.get(0, 3), 0.0);
     }
 }
