@@ -3,8 +3,9 @@
 //! flow and continuation. Every case must end in a typed error or in an `Ok` that satisfies
 //! its own equations, without a panic and within 5 s.
 //!
-//! `cargo test --test hostile` runs the quick form (2 000 cases); `cargo test --release --test
-//! hostile -- --ignored` the long ones (12 000 cases; 2 000 with grids up to N = 20 000).
+//! `cargo test --test hostile` runs the quick form (10 000 cases, grids up to N = 200);
+//! `cargo test --release --test hostile -- --ignored` the long ones (12 000 more cases with
+//! another seed; 2 000 with grids up to N = 20 000).
 
 #[path = "support/hostile.rs"]
 mod hostile;
@@ -26,7 +27,7 @@ fn check(seed: u64, cases: usize, long: bool) {
 
 #[test]
 fn hostile_inputs_quick() {
-    check(1, 2_000, false);
+    check(1, 10_000, false);
 }
 
 #[test]

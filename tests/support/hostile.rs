@@ -319,11 +319,18 @@ fn flow_case<S: System<D, M>, const D: usize, const M: usize>(
     };
     let g = p + d1;
     let scale = 1.0 + y.amax().max(step.y.amax()) + p.amax();
-    let ok = g.amax() <= bound(scale, h)
-        && (d2 - step.p).amax() <= bound(scale, h)
-        && step.y.is_finite();
+    // p_{k+1} = D2 L_d(y_k, y_{k+1}): the step's value and a first-order re-evaluation differ by
+    // rounding only, which the model's terms (e.g. 1/r³ near r = 0) can amplify.
+    let consistent = (d2 - step.p).amax() <= 1e-6 * (1.0 + d2.amax());
+    let ok = g.amax() <= bound(scale, h) && consistent && step.y.is_finite();
     if !ok && std::env::var_os("HOSTILE_VERBOSE").is_some() {
-        eprintln!("flow h = {h:e}: |g| = {:e}, y = {y:?}, p = {p:?}", g.amax());
+        eprintln!(
+            "flow h = {h:e}: |g| = {:e}, |Δp| = {:e}, bound {:e}, y = {y:?}, p = {p:?}, y1 = {:?}",
+            g.amax(),
+            (d2 - step.p).amax(),
+            bound(scale, h),
+            step.y
+        );
     }
     Some(ok)
 }
