@@ -221,3 +221,41 @@ fn momentum_maps_are_conserved_along_the_flow() {
         .unwrap();
     assert!(worst < 1e-12, "SO(3): {worst:e}");
 }
+
+#[test]
+fn a_chained_sensitivity_is_the_product_with_the_step_jacobian() {
+    let model = OrbitPolar { mu: 1.0 };
+    let flow = Flow::new(&model, Scheme::Trapezoidal, 0.05);
+    let y = State::new(Vector::from([1.1, 0.3]), Vector::from([0.2, -0.1]));
+    let p = State::new(Vector::from([0.05, 0.02]), Vector::from([-0.1, -0.9]));
+    // Any earlier sensitivity: here a full-rank pattern.
+    let mut sens = Sensitivity::<2>::zeros();
+    for i in 0..8 {
+        for j in 0..8 {
+            sens.set(
+                i,
+                j,
+                ((i * 7 + j * 3) % 5) as f64 - 2.0 + if i == j { 3.0 } else { 0.0 },
+            );
+        }
+    }
+    let (step, phi) = flow.step_with_sensitivity(0, &y, &p).unwrap();
+    let expected = phi.mul(&sens);
+    let mut chained = sens;
+    let chained_step = flow.step_chained(0, (&y, &p), &mut chained, 8).unwrap();
+    assert_eq!((chained_step.y, chained_step.p), (step.y, step.p));
+    let mut worst: f64 = 0.0;
+    for i in 0..8 {
+        for j in 0..8 {
+            worst = worst.max((chained.get(i, j) - expected.get(i, j)).abs());
+        }
+    }
+    assert!(worst < 1e-11, "{worst:e}");
+    // Only the first columns asked for change.
+    let mut partial = sens;
+    flow.step_chained(0, (&y, &p), &mut partial, 4).unwrap();
+    for i in 0..8 {
+        assert_eq!(partial.get(i, 5), sens.get(i, 5));
+        assert!((partial.get(i, 2) - expected.get(i, 2)).abs() < 1e-11);
+    }
+}

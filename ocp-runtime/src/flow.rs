@@ -174,6 +174,49 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         })
     }
 
+    /// One step, chaining a sensitivity through it: the first `cols` columns of `sens`
+    /// (`∂(y_k, p_k)/∂(parameters)`) become `Φ sens`, without forming `Φ`: with
+    /// `sens = [S_y; S_p]`, `S_y ← −J⁻¹(A S_y + S_p)` and `S_p ← B S_y_old + C S_y_new`.
+    ///
+    /// # Errors
+    /// As [`Self::step`], and a singular `J = ∂D1/∂y1`.
+    pub fn step_chained(
+        &self,
+        k: usize,
+        (y, p): (&State<D>, &State<D>),
+        sens: &mut Sensitivity<D>,
+        cols: usize,
+    ) -> Result<FlowStep<D>, SolveError> {
+        let (y1, iterations, jet) = self.implicit(k, y, p)?;
+        let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
+            iteration: 0,
+            node: k,
+        })?;
+        let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
+        let column = |sens: &Sensitivity<D>, col: usize, offset: usize| {
+            State::new(
+                crate::state::Vector::from_fn(|i, _| sens.get(offset + i, col)),
+                crate::state::Vector::from_fn(|i, _| sens.get(offset + D + i, col)),
+            )
+        };
+        for col in 0..cols.min(4 * D) {
+            let (sy, sp) = (column(sens, col, 0), column(sens, col, 2 * D));
+            let ny = -lu.solve(&(a.mul_state(&sy) + sp));
+            let np = b.mul_state(&sy) + c.mul_state(&ny);
+            for i in 0..D {
+                sens.set(i, col, ny.q[i]);
+                sens.set(D + i, col, ny.lam[i]);
+                sens.set(2 * D + i, col, np.q[i]);
+                sens.set(3 * D + i, col, np.lam[i]);
+            }
+        }
+        Ok(FlowStep {
+            y: y1,
+            p: jet.d2,
+            iterations,
+        })
+    }
+
     /// One step with its sensitivity `Φ = ∂(y_{k+1}, p_{k+1})/∂(y_k, p_k)`.
     pub fn step_with_sensitivity(
         &self,

@@ -165,8 +165,7 @@ fn shoot<S: System<D, M>, const D: usize, const M: usize>(
         let mut phi = Sensitivity::<D>::identity();
         for k in bounds[j]..bounds[j + 1] {
             if with_sens {
-                let (step, step_phi) = flow.step_with_sensitivity(k, &y, &p)?;
-                phi = step_phi.mul(&phi);
+                let step = flow.step_chained(k, (&y, &p), &mut phi, 4 * D)?;
                 (y, p) = (step.y, step.p);
             } else {
                 let step = flow.step(k, &y, &p)?;

@@ -131,8 +131,7 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, '
         }
         for k in 0..self.steps {
             if with_sens {
-                let (step, phi) = self.flow.step_with_sensitivity(k, &y, &p)?;
-                sens = phi.mul_columns(&sens, 2 * D);
+                let step = self.flow.step_chained(k, (&y, &p), &mut sens, 2 * D)?;
                 (y, p) = (step.y, step.p);
             } else {
                 let step = self.flow.step(k, &y, &p)?;
