@@ -164,6 +164,22 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         }
     }
 
+    /// The implicit step with the LU factors of `J = ∂D1/∂y1` at its solution (what the
+    /// sensitivities need).
+    fn linearised(
+        &self,
+        k: usize,
+        y: &State<D>,
+        p: &State<D>,
+    ) -> Result<(State<D>, usize, StepJet<D>, BlockLu<D>), SolveError> {
+        let (y1, iterations, jet) = self.implicit(k, y, p)?;
+        let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
+            iteration: 0,
+            node: k,
+        })?;
+        Ok((y1, iterations, jet, lu))
+    }
+
     /// One step `(y_k, p_k) ↦ (y_{k+1}, p_{k+1})`; `k` only labels errors.
     pub fn step(&self, k: usize, y: &State<D>, p: &State<D>) -> Result<FlowStep<D>, SolveError> {
         let (y1, iterations, jet) = self.implicit(k, y, p)?;
@@ -187,11 +203,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         sens: &mut Sensitivity<D>,
         cols: usize,
     ) -> Result<FlowStep<D>, SolveError> {
-        let (y1, iterations, jet) = self.implicit(k, y, p)?;
-        let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
-            iteration: 0,
-            node: k,
-        })?;
+        let (y1, iterations, jet, lu) = self.linearised(k, y, p)?;
         let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
         let column = |sens: &Sensitivity<D>, col: usize, offset: usize| {
             State::new(
@@ -224,11 +236,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         y: &State<D>,
         p: &State<D>,
     ) -> Result<(FlowStep<D>, Sensitivity<D>), SolveError> {
-        let (y1, iterations, jet) = self.implicit(k, y, p)?;
-        let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
-            iteration: 0,
-            node: k,
-        })?;
+        let (y1, iterations, jet, lu) = self.linearised(k, y, p)?;
         let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
         let jinv_a = lu.solve_block(a);
         let mut id = Block::<D>::zeros();

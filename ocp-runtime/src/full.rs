@@ -375,11 +375,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
     pub fn solve_in(&mut self, ws: &mut Workspace<D>) -> Result<SolveReport, SolveError> {
         self.validate()?;
         let problem = self.problem;
-        if ws.steps() != problem.steps || ws.multipliers() != problem.multipliers() {
-            return Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for another grid",
-            });
-        }
+        problem.check_workspace(ws.steps(), ws.multipliers())?;
         if !matches!(self.guess, Guess::Current) {
             for k in 0..=problem.steps {
                 ws.x[k] = self.guess.state(&problem, k);

@@ -421,11 +421,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
     ) -> Result<SolveReport, SolveError> {
         self.validate()?;
         let problem = self.problem;
-        if ws.steps() != problem.steps || ws.multipliers() != problem.multipliers() {
-            return Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for another grid",
-            });
-        }
+        problem.check_workspace(ws.steps(), ws.multipliers())?;
         if !matches!(self.guess, Guess::Current) {
             let (bounds, starts, nu) = ws.starts_mut();
             for (start, &node) in starts.iter_mut().zip(bounds) {

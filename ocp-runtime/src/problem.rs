@@ -135,6 +135,23 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         Ok(())
     }
 
+    /// Whether a workspace made for `steps` steps and `multipliers` terminal multipliers
+    /// fits this problem.
+    #[cfg(feature = "alloc")]
+    pub(crate) fn check_workspace(
+        &self,
+        steps: usize,
+        multipliers: usize,
+    ) -> Result<(), SolveError> {
+        if steps == self.steps && multipliers == self.multipliers() {
+            Ok(())
+        } else {
+            Err(SolveError::InvalidProblem {
+                reason: "the workspace was made for another grid",
+            })
+        }
+    }
+
     /// A solve of this problem with default settings, to configure.
     pub fn solver(&self) -> Solve<'a, S, D, M> {
         Solve {
