@@ -33,12 +33,13 @@ pub enum SolveError {
         /// What is wrong.
         reason: &'static str,
     },
-    /// Newton's method did not reach the tolerance within the iteration limit.
+    /// Newton did not reach the tolerance within the iteration limit, or gave up after line
+    /// searches that no longer decreased the residual.
     #[error("Newton did not converge in {iterations} iterations (residual ‖F‖∞ {residual:e})")]
     NotConverged {
         /// Iterations performed.
         iterations: usize,
-        /// Scaled residual norm of the last iterate.
+        /// Residual `‖F‖∞` of the last iterate.
         residual: f64,
         /// The last iterate, flat: `[q_0, λ_0, q_1, λ_1, …, q_N, λ_N, ν]` for the full
         /// discretisation, `[λ_0, p_{q,0}, ν]` for single shooting, the segment starts
@@ -71,7 +72,7 @@ pub enum SolveError {
         iteration: usize,
         /// Node the failing step starts from.
         node: usize,
-        /// Scaled residual of the implicit equation when it gave up.
+        /// `‖p + D1 L_d‖∞ / (1 + ‖p‖∞)` of the implicit equation when it gave up.
         residual: f64,
     },
     /// The solve converged, but the cost of the solution is not finite (e.g. a terminal cost
