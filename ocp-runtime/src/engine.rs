@@ -362,8 +362,7 @@ fn polish(
     })
 }
 
-/// Backtracking line search on `‖F‖₂`: tries `α = 1` and then shorter steps (see
-/// [`shorter_step`]), and accepts the first `α`
+/// Backtracking line search on `‖F‖₂`: tries `α = 1, ½, ¼, …` and accepts the first `α`
 /// with `‖F(x + αΔ)‖ ≤ (1 − 10⁻⁴ α) ‖F(x)‖` (Armijo), or the first `α ≤ min_step` at all.
 /// `trial(α)` puts `x + αΔ` in place and returns its `(‖F‖₂, ‖F‖∞)`, or the error of an
 /// evaluation outside the model's domain (a trial that is then retried shorter; at
@@ -383,23 +382,7 @@ fn backtracking(
         if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= min_step {
             return outcome.map(|(f1, _)| (alpha, f1));
         }
-        alpha = shorter_step(alpha, f0, f1).max(min_step);
-    }
-}
-
-/// The next trial step after `α` failed: the minimiser of the quadratic through
-/// `½‖F‖²` at 0 (value `½f0²`, slope `−f0²` along the Newton direction) and at `α` (value
-/// `½f1²`), kept in `[α/10, α/2]`; `α/2` when the trial could not be evaluated.
-fn shorter_step(alpha: f64, f0: f64, f1: f64) -> f64 {
-    if !f1.is_finite() {
-        return 0.5 * alpha;
-    }
-    let (a, b) = (f0 * f0, f1 * f1);
-    let minimiser = a * alpha * alpha / (b - a + 2.0 * a * alpha);
-    if minimiser.is_finite() {
-        minimiser.clamp(0.1 * alpha, 0.5 * alpha)
-    } else {
-        0.5 * alpha
+        alpha *= 0.5;
     }
 }
 
