@@ -1,28 +1,50 @@
 //! The discretisation of a model: `{ model, scheme, h }`, the only route to the discrete
-//! Lagrangian and everything derived from it (MATH.md §4).
+//! Lagrangian and everything derived from it (MATH.md §4 and §8).
 //!
-//! For a quadrature `(c_i, w_i)` on the linear interpolant of one step,
+//! A step is the polynomial through the control points `Y_0 = y0, Y_1 … Y_{s−1}, Y_s = y1`
+//! (see [`crate::scheme`]); with `α_j = ℓ_j(c_i)` and `β_j = ℓ'_j(c_i)/h` at quadrature node
+//! `(c_i, w_i)`, the step action and its derivatives are
 //!
 //! ```text
-//! L_d(y0, y1) = h Σ_i w_i L(y(c_i), ẏ),   y(c) = (1 − c) y0 + c y1,   ẏ = (y1 − y0)/h
-//! D_a L_d = h Σ_i w_i (α_a L_y + β_a L_ẏ),          α = (1 − c, c),  β = (−1/h, 1/h)
-//! ∂(D_a L_d)/∂y_b = h Σ_i w_i (α_a α_b L_yy + α_a β_b L_yẏ + β_a α_b L_ẏy + β_a β_b L_ẏẏ)
+//! A = h Σ_i w_i L(Σ_j α_j Y_j, Σ_j β_j Y_j)
+//! ∂A/∂Y_a = h Σ_i w_i (α_a L_y + β_a L_ẏ)
+//! ∂²A/∂Y_a∂Y_b = h Σ_i w_i (α_a α_b L_yy + α_a β_b L_yẏ + β_a α_b L_ẏy + β_a β_b L_ẏẏ)
 //! ```
+//!
+//! For the two-point schemes (`s = 1`) `L_d = A` and `D_a L_d = ∂A/∂Y_a`. For `s > 1` the
+//! interior points are eliminated inside the step (static condensation): Newton on
+//! `g_i = ∂A/∂Y_i = 0` from a warm start ([`StageValues`]) and, with `Δ = −H_ii⁻¹ g_i` of
+//! the last linearisation,
+//!
+//! ```text
+//! D_a L_d = g_a + H_ai Δ,      ∂(D_a L_d)/∂y_b = H_ab − H_ai H_ii⁻¹ H_ib,      a, b ∈ {0, s}
+//! ```
+//!
+//! (the envelope theorem and the implicit-function theorem at the stationary point).
 //!
 //! The discrete Legendre transforms are `p⁻_k = −D1 L_d(y_k, y_{k+1})`,
 //! `p⁺_{k+1} = D2 L_d(y_k, y_{k+1})`, and the discrete Euler–Lagrange (DEL) equations
 //! `D2 L_d(y_{k−1}, y_k) + D1 L_d(y_k, y_{k+1}) = 0` say `p⁺_k = p⁻_k`.
 //!
 //! The step interface is two slots `(y_k, y_{k+1})` with their four Jacobian blocks
-//! ([`StepJet`]): a scheme with interior stage values eliminates them inside the step (static
-//! condensation), so the solvers see the same shape for every scheme.
+//! ([`StepJet`]) for every scheme, so the solvers see the same shape whatever the degree.
 
 use nalgebra::SVector;
 
+use crate::dense::{Square, factor_in_place, substitute_in_place};
 use crate::error::ModelError;
-use crate::scheme::Scheme;
+use crate::scheme::{MAX_INTERIOR, Scheme};
 use crate::state::{Block, State};
 use crate::system::System;
+
+/// Newton iterations allowed on the interior stage equations of one step.
+const STAGE_ITERATIONS: usize = 16;
+/// Stop when the stage correction is below this, relative to `1 + max |Y|`: the Hessian of
+/// the last linearisation is then the one at the stationary point to round-off, so the
+/// condensed blocks (and the flow's sensitivities built from them) are exact too.
+const STAGE_TOLERANCE: f64 = 1e-14;
+/// Or when a correction below this no longer shrinks by half: the round-off floor.
+const STAGE_FLOOR: f64 = 1e-9;
 
 /// The discrete Lagrangian of one step with its slot derivatives and their Jacobians.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +69,76 @@ impl<const D: usize> StepJet<D> {
             jac: [[Block::zeros(); 2]; 2],
         }
     }
+}
+
+/// The interior control points `Y_1 … Y_{s−1}` of one step, kept between evaluations as a
+/// warm start (unused by the two-point schemes). Stored as offsets from the chord
+/// `(1 − d_j) y0 + d_j y1`, so that a start for moved ends is already first-order right.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StageValues<const D: usize> {
+    offsets: [State<D>; MAX_INTERIOR],
+}
+
+impl<const D: usize> Default for StageValues<D> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const D: usize> StageValues<D> {
+    /// The chord: interior points on the straight line between the ends.
+    pub fn new() -> Self {
+        Self {
+            offsets: [State::zeros(); MAX_INTERIOR],
+        }
+    }
+
+    /// All `s + 1` control points of the step `(y0, y1)` (only the first `N` are meaningful).
+    fn control_points<const N: usize>(
+        &self,
+        scheme: Scheme,
+        y0: &State<D>,
+        y1: &State<D>,
+    ) -> [State<D>; N] {
+        let d = scheme.control_points();
+        core::array::from_fn(|j| match j {
+            0 => *y0,
+            j if j + 1 == N => *y1,
+            j => (1.0 - d[j]) * *y0 + d[j] * *y1 + self.offsets[j - 1],
+        })
+    }
+
+    fn store<const N: usize>(&mut self, scheme: Scheme, points: &[State<D>; N]) {
+        let d = scheme.control_points();
+        let (y0, y1) = (points[0], points[N - 1]);
+        for j in 1..N - 1 {
+            self.offsets[j - 1] = points[j] - ((1.0 - d[j]) * y0 + d[j] * y1);
+        }
+    }
+
+    /// The control points `Y_0 … Y_s` of the step `(y0, y1)` of `scheme` in the first
+    /// `s + 1` entries, zeros after them.
+    pub(crate) fn points(
+        &self,
+        scheme: Scheme,
+        y0: &State<D>,
+        y1: &State<D>,
+    ) -> [State<D>; MAX_INTERIOR + 2] {
+        let d = scheme.control_points();
+        core::array::from_fn(|j| match j {
+            0 => *y0,
+            j if j + 1 == d.len() => *y1,
+            j if j < d.len() => (1.0 - d[j]) * *y0 + d[j] * *y1 + self.offsets[j - 1],
+            _ => State::zeros(),
+        })
+    }
+}
+
+/// The step action `A` of `N` control points with its gradient and Hessian.
+struct ActionJet<const D: usize, const N: usize> {
+    value: f64,
+    grad: [State<D>; N],
+    hess: [[Block<D>; N]; N],
 }
 
 /// A model discretised by a scheme with step `h`.
@@ -85,95 +177,51 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         self.h
     }
 
-    /// The quadrature points of the step `(y0, y1)`: `(c_i, w_i, y(c_i))` and the step
-    /// velocity `ẏ = (y1 − y0)/h` shared by all of them.
-    fn points(
+    /// The quadrature points of the step through `points`: `(c_i, w_i, α, β, y(c_i),
+    /// ẏ(c_i))` with `α_j = ℓ_j(c_i)`, `β_j = ℓ'_j(c_i)` (not yet divided by `h`).
+    fn quadrature<'p, const N: usize>(
         &self,
-        y0: &State<D>,
-        y1: &State<D>,
-    ) -> (
-        impl Iterator<Item = (f64, f64, State<D>)> + use<'_, S, D, M>,
-        State<D>,
-    ) {
-        let (y0, y1) = (*y0, *y1);
-        let velocity = (1.0 / self.h) * (y1 - y0);
-        let points =
-            (self.scheme.nodes().iter()).map(move |&(c, w)| (c, w, (1.0 - c) * y0 + c * y1));
-        (points, velocity)
+        points: &'p [State<D>; N],
+    ) -> impl Iterator<Item = (f64, f64, [f64; N], [f64; N], State<D>, State<D>)> + use<'p, S, D, M, N>
+    {
+        let tableau = self.scheme.tableau();
+        let inv_h = 1.0 / self.h;
+        tableau.nodes.iter().enumerate().map(move |(i, &(c, w))| {
+            let alpha: [f64; N] = core::array::from_fn(|j| tableau.basis[i][j]);
+            let beta: [f64; N] = core::array::from_fn(|j| tableau.slope[i][j]);
+            let (mut y, mut v) = (State::zeros(), State::zeros());
+            for j in 0..N {
+                y += alpha[j] * points[j];
+                v += beta[j] * points[j];
+            }
+            (c, w, alpha, beta, y, inv_h * v)
+        })
     }
 
-    /// `L_d(y0, y1)`.
-    ///
-    /// # Errors
-    /// A model error at a quadrature point (e.g. a metric that is not positive definite).
-    pub fn discrete_lagrangian(&self, y0: &State<D>, y1: &State<D>) -> Result<f64, ModelError> {
-        let (points, velocity) = self.points(y0, y1);
-        let mut sum = 0.0;
-        for (_, w, y) in points {
-            sum += w * self.model.lagrangian(&y, &velocity)?;
-        }
-        Ok(self.h * sum)
-    }
-
-    /// `(D1 L_d(y0, y1), D2 L_d(y0, y1))`, first derivatives only.
-    ///
-    /// # Errors
-    /// A model error at a quadrature point.
-    pub fn slot_derivatives(
+    /// `A`, its gradient and Hessian in the control points.
+    fn action_jet<const N: usize>(
         &self,
-        y0: &State<D>,
-        y1: &State<D>,
-    ) -> Result<(State<D>, State<D>), ModelError> {
-        let (points, velocity) = self.points(y0, y1);
-        let (mut d1, mut d2) = (State::zeros(), State::zeros());
-        for (c, w, y) in points {
-            let (_, ly, lw) = self.model.lagrangian_gradient(&y, &velocity)?;
-            d1 += (self.h * w * (1.0 - c)) * ly + (-w) * lw;
-            d2 += (self.h * w * c) * ly + w * lw;
-        }
-        Ok((d1, d2))
-    }
-
-    /// The discrete Legendre transform `p⁻_0 = −D1 L_d(y0, y1)`.
-    ///
-    /// # Errors
-    /// A model error at a quadrature point.
-    pub fn legendre_minus(&self, y0: &State<D>, y1: &State<D>) -> Result<State<D>, ModelError> {
-        Ok(-self.slot_derivatives(y0, y1)?.0)
-    }
-
-    /// The discrete Legendre transform `p⁺_1 = D2 L_d(y0, y1)`.
-    ///
-    /// # Errors
-    /// A model error at a quadrature point.
-    pub fn legendre_plus(&self, y0: &State<D>, y1: &State<D>) -> Result<State<D>, ModelError> {
-        Ok(self.slot_derivatives(y0, y1)?.1)
-    }
-
-    /// `L_d`, `D1 L_d`, `D2 L_d` and the four Jacobian blocks `∂(D_a L_d)/∂y_b` of one step.
-    ///
-    /// The Jacobians of the Legendre transforms follow: `∂p⁻_0/∂y_b = −jac[0][b]`,
-    /// `∂p⁺_1/∂y_b = jac[1][b]`.
-    ///
-    /// # Errors
-    /// A model error at a quadrature point.
-    pub fn step_jet(&self, y0: &State<D>, y1: &State<D>) -> Result<StepJet<D>, ModelError> {
-        let (points, velocity) = self.points(y0, y1);
+        points: &[State<D>; N],
+    ) -> Result<ActionJet<D, N>, ModelError> {
         let h = self.h;
-        let beta = [-1.0 / h, 1.0 / h];
-        let mut out = StepJet::zeros();
-        for (c, w, y) in points {
+        let mut out = ActionJet {
+            value: 0.0,
+            grad: [State::zeros(); N],
+            hess: [[Block::zeros(); N]; N],
+        };
+        for (_, w, alpha, slope, y, velocity) in self.quadrature(points) {
             let jet = self.model.lagrangian_jet(&y, &velocity)?;
             let (g, hs) = (&jet.grad, &jet.hess);
-            let alpha = [1.0 - c, c];
+            let beta = slope.map(|s| s / h);
             let hw = h * w;
             out.value += hw * jet.value;
             let ly = State::new(g[0], g[1]);
             let lw = State::new(g[2], g[3]);
-            out.d1 += hw * (alpha[0] * ly + beta[0] * lw);
-            out.d2 += hw * (alpha[1] * ly + beta[1] * lw);
-            // jac[a][b] += hw (α_a T_b + β_a U_b) with T_b = L_yy α_b + L_yẏ β_b and
-            // U_b = L_ẏy α_b + L_ẏẏ β_b: 16 block operations instead of 64.
+            for a in 0..N {
+                out.grad[a] += (hw * alpha[a]) * ly + (w * slope[a]) * lw;
+            }
+            // hess[a][b] += hw (α_a T_b + β_a U_b) with T_b = L_yy α_b + L_yẏ β_b and
+            // U_b = L_ẏy α_b + L_ẏẏ β_b: 2N + N² block operations instead of 4N².
             let quadrant = |r0: usize, c0: usize| {
                 Block([
                     [hs[r0][c0], hs[r0][c0 + 1]],
@@ -186,15 +234,182 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
                 quadrant(2, 0),
                 quadrant(2, 2),
             );
-            for b in 0..2 {
+            for b in 0..N {
                 let t = Block::combine(alpha[b], &lyy, beta[b], &lyw);
                 let u = Block::combine(alpha[b], &lwy, beta[b], &lww);
-                for a in 0..2 {
-                    out.jac[a][b] += Block::combine(hw * alpha[a], &t, hw * beta[a], &u);
+                for a in 0..N {
+                    out.hess[a][b] += Block::combine(hw * alpha[a], &t, hw * beta[a], &u);
                 }
             }
         }
         Ok(out)
+    }
+
+    /// The step jet of a two-point scheme: `L_d = A`.
+    fn two_point_jet(&self, y0: &State<D>, y1: &State<D>) -> Result<StepJet<D>, ModelError> {
+        let jet = self.action_jet::<2>(&[*y0, *y1])?;
+        Ok(StepJet {
+            value: jet.value,
+            d1: jet.grad[0],
+            d2: jet.grad[1],
+            jac: jet.hess,
+        })
+    }
+
+    /// The step jet of a scheme with `N − 2` interior points (`P = 2(N − 2)` parts of `D`):
+    /// Newton on the stage equations from `stages`, then the condensed rows and blocks.
+    fn condensed_jet<const N: usize, const P: usize>(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+        stages: &mut StageValues<D>,
+    ) -> Result<StepJet<D>, ModelError> {
+        let interior = (N - 2) * 2 * D;
+        let mut points = stages.control_points::<N>(self.scheme, y0, y1);
+        let mut previous = f64::INFINITY;
+        for _ in 0..STAGE_ITERATIONS {
+            let jet = self.action_jet::<N>(&points)?;
+            let mut lu = Square::<D, P>::zeros();
+            for a in 1..N - 1 {
+                for b in 1..N - 1 {
+                    lu.set_block(a - 1, b - 1, &jet.hess[a][b]);
+                }
+            }
+            let mut pivots = [[0usize; D]; P];
+            let pivots = pivots.as_flattened_mut();
+            factor_in_place(lu.as_mut_slice(), P * D, interior, pivots)
+                .map_err(|_| ModelError::StageEquations)?;
+            let solve = |column: &dyn Fn(usize) -> State<D>| {
+                let mut x = [[0.0; D]; P];
+                let flat = x.as_flattened_mut();
+                for j in 1..N - 1 {
+                    column(j).write_to(&mut flat[(j - 1) * 2 * D..j * 2 * D]);
+                }
+                substitute_in_place(lu.as_slice(), P * D, interior, pivots, flat);
+                let x: [State<D>; N] = core::array::from_fn(|j| match j {
+                    j if j == 0 || j == N - 1 => State::zeros(),
+                    j => State::from_slice(&flat[(j - 1) * 2 * D..j * 2 * D]),
+                });
+                x
+            };
+            let delta = solve(&|j| -jet.grad[j]);
+            if !delta.iter().all(State::is_finite) {
+                return Err(ModelError::StageEquations);
+            }
+            let size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
+            let scale = 1.0 + points.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
+            for j in 1..N - 1 {
+                points[j] += delta[j];
+            }
+            let stalled = size <= STAGE_FLOOR * scale && size > 0.5 * previous;
+            previous = size;
+            if size <= STAGE_TOLERANCE * scale || stalled {
+                stages.store(self.scheme, &points);
+                return Ok(condense(&jet, &delta, |b, m| {
+                    solve(&|j| jet.hess[j][b].column(m))
+                }));
+            }
+        }
+        Err(ModelError::StageEquations)
+    }
+
+    /// `L_d(y0, y1)`.
+    ///
+    /// # Errors
+    /// A model error at a quadrature point (e.g. a metric that is not positive definite), or
+    /// interior stage equations without a solution.
+    pub fn discrete_lagrangian(&self, y0: &State<D>, y1: &State<D>) -> Result<f64, ModelError> {
+        if self.scheme.interior_points() > 0 {
+            return Ok(self.step_jet(y0, y1)?.value);
+        }
+        let mut sum = 0.0;
+        for (_, w, _, _, y, velocity) in self.quadrature(&[*y0, *y1]) {
+            sum += w * self.model.lagrangian(&y, &velocity)?;
+        }
+        Ok(self.h * sum)
+    }
+
+    /// `(D1 L_d(y0, y1), D2 L_d(y0, y1))` (first derivatives only for the two-point schemes).
+    ///
+    /// # Errors
+    /// As [`Self::discrete_lagrangian`].
+    pub fn slot_derivatives(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+    ) -> Result<(State<D>, State<D>), ModelError> {
+        self.slot_derivatives_from(y0, y1, &mut StageValues::new())
+    }
+
+    /// [`Self::slot_derivatives`] with the interior stages warm-started from (and updated in)
+    /// `stages`.
+    ///
+    /// # Errors
+    /// As [`Self::discrete_lagrangian`].
+    pub fn slot_derivatives_from(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+        stages: &mut StageValues<D>,
+    ) -> Result<(State<D>, State<D>), ModelError> {
+        if self.scheme.interior_points() > 0 {
+            let jet = self.step_jet_from(y0, y1, stages)?;
+            return Ok((jet.d1, jet.d2));
+        }
+        let (mut d1, mut d2) = (State::zeros(), State::zeros());
+        for (_, w, alpha, slope, y, velocity) in self.quadrature(&[*y0, *y1]) {
+            let (_, ly, lw) = self.model.lagrangian_gradient(&y, &velocity)?;
+            d1 += (self.h * w * alpha[0]) * ly + (w * slope[0]) * lw;
+            d2 += (self.h * w * alpha[1]) * ly + (w * slope[1]) * lw;
+        }
+        Ok((d1, d2))
+    }
+
+    /// The discrete Legendre transform `p⁻_0 = −D1 L_d(y0, y1)`.
+    ///
+    /// # Errors
+    /// As [`Self::discrete_lagrangian`].
+    pub fn legendre_minus(&self, y0: &State<D>, y1: &State<D>) -> Result<State<D>, ModelError> {
+        Ok(-self.slot_derivatives(y0, y1)?.0)
+    }
+
+    /// The discrete Legendre transform `p⁺_1 = D2 L_d(y0, y1)`.
+    ///
+    /// # Errors
+    /// As [`Self::discrete_lagrangian`].
+    pub fn legendre_plus(&self, y0: &State<D>, y1: &State<D>) -> Result<State<D>, ModelError> {
+        Ok(self.slot_derivatives(y0, y1)?.1)
+    }
+
+    /// `L_d`, `D1 L_d`, `D2 L_d` and the four Jacobian blocks `∂(D_a L_d)/∂y_b` of one step.
+    ///
+    /// The Jacobians of the Legendre transforms follow: `∂p⁻_0/∂y_b = −jac[0][b]`,
+    /// `∂p⁺_1/∂y_b = jac[1][b]`.
+    ///
+    /// # Errors
+    /// As [`Self::discrete_lagrangian`].
+    pub fn step_jet(&self, y0: &State<D>, y1: &State<D>) -> Result<StepJet<D>, ModelError> {
+        self.step_jet_from(y0, y1, &mut StageValues::new())
+    }
+
+    /// [`Self::step_jet`] with the interior stages warm-started from (and updated in)
+    /// `stages`: what a solver that keeps one [`StageValues`] per step calls.
+    ///
+    /// # Errors
+    /// As [`Self::discrete_lagrangian`].
+    pub fn step_jet_from(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+        stages: &mut StageValues<D>,
+    ) -> Result<StepJet<D>, ModelError> {
+        // One monomorphised condensation per interior count.
+        match self.scheme.interior_points() {
+            0 => self.two_point_jet(y0, y1),
+            1 => self.condensed_jet::<3, 2>(y0, y1, stages),
+            2 => self.condensed_jet::<4, 4>(y0, y1, stages),
+            _ => self.condensed_jet::<5, 6>(y0, y1, stages),
+        }
     }
 
     /// The DEL residual at an interior node, `D2 L_d(y_{k−1}, y_k) + D1 L_d(y_k, y_{k+1})`.
@@ -239,7 +454,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     }
 
     /// The discrete running cost of one step, `h Σ_i w_i ½ λ(c_i)ᵀ b(q(c_i)) λ(c_i)`, and the
-    /// controls `u(c_i) = g⁻¹ρᵀλ` at its quadrature nodes, passed to `control(c_i, u)`.
+    /// controls `u(c_i) = g⁻¹ρᵀλ` at its quadrature nodes, passed to `control(c_i, u)`;
+    /// `stages` holds the step's interior points at their stationary values (as left by
+    /// [`Self::step_jet_from`]).
     ///
     /// # Errors
     /// A model error at a quadrature point.
@@ -247,11 +464,12 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         &self,
         y0: &State<D>,
         y1: &State<D>,
+        stages: &StageValues<D>,
         mut control: impl FnMut(f64, SVector<f64, M>),
     ) -> Result<f64, ModelError> {
-        let (points, _) = self.points(y0, y1);
+        let points = stages.points(self.scheme, y0, y1);
         let mut cost = 0.0;
-        for (c, w, y) in points {
+        for (c, w, _, _, y, _) in self.quadrature(&points) {
             let jet = self.model.control_jet(&y.q, &y.lam)?;
             cost += self.h * w * jet.cost;
             control(c, jet.u);
@@ -266,4 +484,50 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     pub fn momentum_map(&self, index: usize, y: &State<D>, p: &State<D>) -> Option<f64> {
         self.model.momentum_map(index, y, p)
     }
+}
+
+/// The condensed step jet from the action jet at the last linearisation: `Δ = −H_ii⁻¹ g_i`
+/// and `solve(b, m)` = `H_ii⁻¹` times column `m` of `H_ib` (interior entries only).
+fn condense<const D: usize, const N: usize>(
+    jet: &ActionJet<D, N>,
+    delta: &[State<D>; N],
+    solve: impl Fn(usize, usize) -> [State<D>; N],
+) -> StepJet<D> {
+    let ends = [0, N - 1];
+    let mut out = StepJet::zeros();
+    out.value = jet.value;
+    for j in 1..N - 1 {
+        out.value += 0.5 * jet.grad[j].dot(&delta[j]);
+    }
+    for (a, &ea) in ends.iter().enumerate() {
+        let mut row = jet.grad[ea];
+        for j in 1..N - 1 {
+            row += jet.hess[ea][j].mul_state(&delta[j]);
+        }
+        if a == 0 {
+            out.d1 = row;
+        } else {
+            out.d2 = row;
+        }
+        for (b, &eb) in ends.iter().enumerate() {
+            out.jac[a][b] = jet.hess[ea][eb];
+        }
+    }
+    for (b, &eb) in ends.iter().enumerate() {
+        for m in 0..2 * D {
+            // Column m of H_ii⁻¹ H_ib, then H_ab −= H_ai (that column).
+            let z = solve(eb, m);
+            for (a, &ea) in ends.iter().enumerate() {
+                let mut column = State::zeros();
+                for j in 1..N - 1 {
+                    column += jet.hess[ea][j].mul_state(&z[j]);
+                }
+                for i in 0..D {
+                    out.jac[a][b].0[0][m / D][(i, m % D)] -= column.q[i];
+                    out.jac[a][b].0[1][m / D][(i, m % D)] -= column.lam[i];
+                }
+            }
+        }
+    }
+    out
 }

@@ -21,6 +21,10 @@ pub enum ModelError {
         /// Column of the offending entry.
         col: usize,
     },
+    /// The interior stage equations `∂A/∂Y_j = 0` of a higher-order step have no solution
+    /// near the guess: their Jacobian is singular, or Newton on them did not converge.
+    #[error("the interior stage equations of a step did not converge")]
+    StageEquations,
 }
 
 /// Why a solve failed. Every variant carries the data to act on; none is a panic.

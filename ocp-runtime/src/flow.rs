@@ -14,7 +14,7 @@
 //! ```
 
 use crate::dense::{BlockLu, Square};
-use crate::discretisation::{Discretisation, StepJet};
+use crate::discretisation::{Discretisation, StageValues, StepJet};
 use crate::error::SolveError;
 use crate::scheme::Scheme;
 use crate::state::{Block, State};
@@ -132,8 +132,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         let scale = 1.0 + p.amax();
         let mut iterations = 0;
         let mut stalled = false;
+        // The interior stages (higher-order schemes) are solved together with y1: their
+        // values from the last Newton iterate warm-start the next.
+        let mut stages = StageValues::new();
         loop {
-            let jet = self.disc.step_jet(y, &y1).map_err(model)?;
+            let jet = (self.disc.step_jet_from(y, &y1, &mut stages)).map_err(model)?;
             let g = *p + jet.d1;
             if !g.is_finite() {
                 return Err(SolveError::NonFiniteResidual {

@@ -5,7 +5,7 @@
 use alloc::{vec, vec::Vec};
 
 use crate::boundary::{FinalRows, Initial};
-use crate::discretisation::{Discretisation, StepJet};
+use crate::discretisation::{Discretisation, StageValues, StepJet};
 use crate::engine::{self, Direction, Driver, History, STAGNATION_FACTOR, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
@@ -34,6 +34,9 @@ pub struct Workspace<const D: usize> {
     floor: Vec<f64>,
     row_floor: Vec<f64>,
     jets: Vec<StepJet<D>>,
+    /// Interior stage values of every step (higher-order schemes), kept as warm starts.
+    pub(crate) stages: Vec<StageValues<D>>,
+    trial_stages: Vec<StageValues<D>>,
     solver: BandLu,
     pub(crate) history: History,
 }
@@ -57,6 +60,8 @@ impl<const D: usize> Workspace<D> {
             floor: vec![0.0; n],
             row_floor: vec![0.0; n],
             jets: vec![StepJet::zeros(); steps],
+            stages: vec![StageValues::new(); steps],
+            trial_stages: vec![StageValues::new(); steps],
             solver: BandLu::new::<D>(steps, multipliers),
             history: History::default(),
         }
@@ -107,7 +112,9 @@ impl<const D: usize> Workspace<D> {
             return;
         }
         self.x.copy_within(shift.., 0);
+        self.stages.copy_within(shift.., 0);
         let kept = n + 1 - shift;
+        self.stages[kept.saturating_sub(1)..].fill(StageValues::new());
         for k in kept..=n {
             self.x[k] = if k >= 2 && kept >= 2 {
                 2.0 * self.x[k - 1] - self.x[k - 2]
@@ -145,7 +152,7 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         &Initial<D>,
         &crate::boundary::Final<D>,
     ),
-    (x, nu): (&[State<D>], &[f64]),
+    (x, nu, stages): (&[State<D>], &[f64], &mut [StageValues<D>]),
     out: &mut [f64],
     momenta: &mut [State<D>],
     mut jets: Option<&mut [StepJet<D>]>,
@@ -165,10 +172,13 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     for k in 0..n {
         let (d1, d2_) = match jets.as_deref_mut() {
             Some(jets) => {
-                jets[k] = disc.step_jet(&x[k], &x[k + 1]).map_err(model(k))?;
+                jets[k] =
+                    (disc.step_jet_from(&x[k], &x[k + 1], &mut stages[k])).map_err(model(k))?;
                 (jets[k].d1, jets[k].d2)
             }
-            None => disc.slot_derivatives(&x[k], &x[k + 1]).map_err(model(k))?,
+            None => {
+                (disc.slot_derivatives_from(&x[k], &x[k + 1], &mut stages[k])).map_err(model(k))?
+            }
         };
         if !(d1.is_finite() && d2_.is_finite()) {
             return Err(SolveError::NonFiniteResidual {
@@ -243,7 +253,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         let ws = &mut *self.ws;
         evaluate(
             (&self.disc, &self.initial, &self.fin),
-            (&ws.x, &ws.nu),
+            (&ws.x, &ws.nu, &mut ws.stages),
             &mut ws.residual,
             &mut ws.momenta,
             None,
@@ -263,7 +273,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         let ws = &mut *self.ws;
         let fin = evaluate(
             (&self.disc, &self.initial, &self.fin),
-            (&ws.x, &ws.nu),
+            (&ws.x, &ws.nu, &mut ws.stages),
             &mut ws.residual,
             &mut ws.momenta,
             Some(&mut ws.jets),
@@ -320,9 +330,10 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         for (j, (t, v)) in ws.trial_nu.iter_mut().zip(&ws.nu).enumerate() {
             *t = v + alpha * ws.delta[off + j];
         }
+        ws.trial_stages.copy_from_slice(&ws.stages);
         evaluate(
             (&self.disc, &self.initial, &self.fin),
-            (&ws.trial_x, &ws.trial_nu),
+            (&ws.trial_x, &ws.trial_nu, &mut ws.trial_stages),
             &mut ws.trial_residual,
             &mut ws.trial_momenta,
             None,
@@ -336,6 +347,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
         core::mem::swap(&mut ws.momenta, &mut ws.trial_momenta);
         core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
+        core::mem::swap(&mut ws.stages, &mut ws.trial_stages);
     }
 
     fn iterate(&self) -> Iterate {
@@ -362,6 +374,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             states: &ws.x,
             momenta: &ws.momenta,
             nu: &ws.nu,
+            stages: &ws.stages,
         };
         Solution::new(&self.problem, trajectory, &report, &ws.history)
     }
@@ -381,6 +394,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
                 ws.x[k] = self.guess.state(&problem, k);
             }
             self.guess.multipliers(&mut ws.nu);
+            ws.stages.fill(StageValues::new());
         }
         let mut driver = FullDriver::new(&problem, ws);
         engine::run(&mut driver, &self.options, self.observer.as_deref_mut())

@@ -49,7 +49,7 @@ pub use boundary::{Condition, Final, Initial};
 #[cfg(feature = "alloc")]
 pub use continuation::{ContinuationError, ContinuationOptions, Stage, continuation};
 pub use dense::Square;
-pub use discretisation::{Discretisation, StepJet};
+pub use discretisation::{Discretisation, StageValues, StepJet};
 pub use engine::{
     HISTORY, History, IterationReport, NewtonOptions, Observer, SolveReport, Termination,
 };
@@ -63,7 +63,7 @@ pub use jet::{ControlJet, DriftJet, LagrangianJet, TerminalJet};
 pub use multiple_shooting::MultipleShooting;
 pub use problem::{Problem, Solve};
 pub use scalar::{Elementary, IntoScalar, Scalar};
-pub use scheme::Scheme;
+pub use scheme::{Scheme, UnknownScheme};
 pub use single_shooting::SingleShooting;
 #[cfg(feature = "alloc")]
 pub use solution::Solution;

@@ -406,6 +406,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             states: &ws.states,
             momenta: &ws.momenta,
             nu: ws.nu(),
+            stages: &[],
         };
         Solution::new(&self.problem, trajectory, &report, &ws.history)
     }

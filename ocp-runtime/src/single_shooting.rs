@@ -311,6 +311,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             states: &states,
             momenta: &momenta,
             nu: ws.nu(),
+            stages: &[],
         };
         Solution::new(&problem, trajectory, &report, &ws.history)
     }

@@ -6,6 +6,7 @@ use std::io::{self, Write};
 
 use nalgebra::SVector;
 
+use crate::discretisation::StageValues;
 use crate::engine::{History, SolveReport, Termination};
 use crate::error::SolveError;
 use crate::problem::Problem;
@@ -19,6 +20,8 @@ pub(crate) struct Trajectory<'s, const D: usize> {
     pub states: &'s [State<D>],
     pub momenta: &'s [State<D>],
     pub nu: &'s [f64],
+    /// Interior stage values of every step, or empty (then recomputed from the nodes).
+    pub stages: &'s [StageValues<D>],
 }
 
 /// A converged discrete trajectory with everything derived from it.
@@ -66,6 +69,10 @@ pub struct Solution<const D: usize, const M: usize> {
     pub final_residual: f64,
     /// Which convergence test stopped the solve.
     pub termination: Termination,
+    /// Interior control points of every step (empty for the two-point schemes).
+    stages: Vec<StageValues<D>>,
+    /// Controls at the `s + 1` control points of every step (dense output).
+    knot_controls: Vec<SVector<f64, M>>,
 }
 
 impl<const D: usize, const M: usize> Solution<D, M> {
@@ -82,6 +89,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             states,
             momenta,
             nu,
+            stages,
         } = trajectory;
         let (h, n) = (problem.step(), problem.steps);
         let model = |node| {
@@ -91,16 +99,36 @@ impl<const D: usize, const M: usize> Solution<D, M> {
                 source,
             }
         };
-        let mut controls = Vec::with_capacity(n * problem.scheme.nodes().len());
+        let scheme = problem.scheme;
+        let stages = match (scheme.interior_points(), stages.len() == n) {
+            (0, _) => Vec::new(),
+            (_, true) => stages.to_vec(),
+            (_, false) => (0..n)
+                .map(|k| {
+                    let mut st = StageValues::new();
+                    (disc.step_jet_from(&states[k], &states[k + 1], &mut st))
+                        .map_err(model(k))
+                        .map(|_| st)
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        let stages_of = |k: usize| stages.get(k).copied().unwrap_or_default();
+        let mut controls = Vec::with_capacity(n * scheme.nodes().len());
         let mut control_times = Vec::with_capacity(controls.capacity());
+        let mut knot_controls = Vec::with_capacity(n * (scheme.degree() + 1));
         let mut running_cost = 0.0;
         for k in 0..n {
+            let (y0, y1) = (&states[k], &states[k + 1]);
             running_cost += disc
-                .step_cost_and_controls(&states[k], &states[k + 1], |c, u| {
+                .step_cost_and_controls(y0, y1, &stages_of(k), |c, u| {
                     controls.push(u);
                     control_times.push((k as f64 + c) * h);
                 })
                 .map_err(model(k))?;
+            let points = stages_of(k).points(scheme, y0, y1);
+            for y in &points[..=scheme.degree()] {
+                knot_controls.push(sys.control(&y.q, &y.lam).map_err(model(k))?);
+            }
         }
         let (last, p_last) = (&states[n], &momenta[n]);
         let terminal_cost = sys.terminal_cost(&last.q, &(-p_last.lam));
@@ -140,7 +168,71 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             residual_history: history.entries().to_vec(),
             final_residual: report.residual,
             termination: report.termination,
+            stages,
+            knot_controls,
         })
+    }
+
+    /// The step containing time `t` (clamped to `[0, T]`) and the fraction `τ ∈ [0, 1]` of it,
+    /// or `None` for a solution without steps.
+    fn locate(&self, t: f64) -> Option<(usize, f64)> {
+        let n = self.steps();
+        if n == 0 {
+            return None;
+        }
+        let s = (t / self.horizon * n as f64).clamp(0.0, n as f64);
+        let s = if s.is_nan() { 0.0 } else { s };
+        let k = (libm::floor(s) as usize).min(n - 1);
+        Some((k, s - k as f64))
+    }
+
+    /// `y(t) = Σ_j ℓ_j(τ) Y_j` and `ẏ(t)` on the step polynomial of the scheme (degree `s`:
+    /// dense output accurate to `O(h^{s+1})`), clamped to `[0, T]`.
+    pub fn polynomial_at(&self, t: f64) -> (State<D>, State<D>) {
+        let Some((k, tau)) = self.locate(t) else {
+            return (
+                self.states.first().copied().unwrap_or_else(State::zeros),
+                State::zeros(),
+            );
+        };
+        let stages = self.stages.get(k).copied().unwrap_or_default();
+        let points = stages.points(self.scheme, &self.states[k], &self.states[k + 1]);
+        let (value, slope) = self.scheme.basis_at(tau);
+        let h = self.horizon / self.steps() as f64;
+        let (mut y, mut ydot) = (State::zeros(), State::zeros());
+        for j in 0..=self.scheme.degree() {
+            y += value[j] * points[j];
+            ydot += (slope[j] / h) * points[j];
+        }
+        (y, ydot)
+    }
+
+    /// `q(t)` on the step polynomial (see [`Self::polynomial_at`]).
+    pub fn q_at(&self, t: f64) -> Vector<D> {
+        self.polynomial_at(t).0.q
+    }
+
+    /// `q̇(t)`, the derivative of the step polynomial.
+    pub fn v_at(&self, t: f64) -> Vector<D> {
+        self.polynomial_at(t).1.q
+    }
+
+    /// `λ(t)` on the step polynomial.
+    pub fn lam_at(&self, t: f64) -> Vector<D> {
+        self.polynomial_at(t).0.lam
+    }
+
+    /// `u(t)`: the polynomial of degree `s` through the controls `g⁻¹ρᵀλ` at the step's
+    /// control points (the same order as [`Self::q_at`]); zero without steps.
+    pub fn u_at(&self, t: f64) -> SVector<f64, M> {
+        let Some((k, tau)) = self.locate(t) else {
+            return SVector::zeros();
+        };
+        let knots = self.scheme.degree() + 1;
+        let (value, _) = self.scheme.basis_at(tau);
+        (self.knot_controls.iter().skip(k * knots).take(knots))
+            .zip(value)
+            .fold(SVector::zeros(), |u, (uj, l)| u + l * uj)
     }
 
     /// Number of steps `N` (0 for a solution without nodes).

@@ -140,6 +140,30 @@ impl<const D: usize> Block<D> {
         out
     }
 
+    /// `A B`.
+    pub fn mul(&self, other: &Self) -> Self {
+        let (a, b) = (&self.0, &other.0);
+        Self([
+            [
+                a[0][0] * b[0][0] + a[0][1] * b[1][0],
+                a[0][0] * b[0][1] + a[0][1] * b[1][1],
+            ],
+            [
+                a[1][0] * b[0][0] + a[1][1] * b[1][0],
+                a[1][0] * b[0][1] + a[1][1] * b[1][1],
+            ],
+        ])
+    }
+
+    /// Column `j` of the full `2d × 2d` matrix.
+    pub fn column(&self, j: usize) -> State<D> {
+        let (part, c) = (j / D, j % D);
+        State::new(
+            self.0[0][part].column(c).into(),
+            self.0[1][part].column(c).into(),
+        )
+    }
+
     /// `Aᵀ`.
     pub fn transpose(&self) -> Self {
         let b = &self.0;
