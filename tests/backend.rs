@@ -48,7 +48,7 @@ fn generated_del_equals_the_hand_written_baseline() {
 fn jacobians_of_a_model_with_metric_and_velocity_dependent_drift() {
     let model = CoupledPendulums { k: 0.7, c: 0.3 };
     let mut rng = Rng::new(22);
-    for scheme in [Scheme::Midpoint, Scheme::Trapezoidal] {
+    for scheme in Scheme::ALL {
         for _ in 0..10 {
             let h = 0.1;
             let y0 = rng.state::<3>(-1.0, 1.0);

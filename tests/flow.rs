@@ -44,7 +44,7 @@ fn check_symplectic<S: System<D, M>, const D: usize, const M: usize>(
     rng: &mut Rng,
     point: impl Fn(&mut Rng) -> State<D>,
 ) {
-    for scheme in [Scheme::Midpoint, Scheme::Trapezoidal] {
+    for scheme in Scheme::ALL {
         for _ in 0..20 {
             let h = rng.uniform(0.01, 0.1);
             let y = point(rng);
@@ -181,7 +181,7 @@ fn momentum_maps_are_conserved_along_the_flow() {
     let polar = OrbitPolar { mu: 1.0 };
     let y0 = State::new(Vector::from([1.0, 0.0]), Vector::from([0.001, 0.001]));
     let p0 = polar.momenta(&y0, &State::new(Vector::from([0.05, 1.0]), Vector::zeros()));
-    for scheme in [Scheme::Midpoint, Scheme::Trapezoidal] {
+    for scheme in Scheme::ALL {
         let i0 = polar.momentum_map(0, &y0, &p0).unwrap();
         let mut worst: f64 = 0.0;
         Flow::new(&polar, scheme, 0.01)
@@ -211,15 +211,17 @@ fn momentum_maps_are_conserved_along_the_flow() {
     let i0: Vec<f64> = (0..3)
         .map(|i| kepler.momentum_map(i, &y0, &p0).unwrap())
         .collect();
-    let mut worst: f64 = 0.0;
-    Flow::new(&kepler, Scheme::Midpoint, 0.01)
-        .integrate(y0, p0, 2000, |_, y, p| {
-            for i in 0..3 {
-                worst = worst.max((kepler.momentum_map(i, y, p).unwrap() - i0[i]).abs());
-            }
-        })
-        .unwrap();
-    assert!(worst < 1e-12, "SO(3): {worst:e}");
+    for scheme in Scheme::ALL {
+        let mut worst: f64 = 0.0;
+        Flow::new(&kepler, scheme, 0.01)
+            .integrate(y0, p0, 2000, |_, y, p| {
+                for i in 0..3 {
+                    worst = worst.max((kepler.momentum_map(i, y, p).unwrap() - i0[i]).abs());
+                }
+            })
+            .unwrap();
+        assert!(worst < 1e-12, "SO(3) {scheme}: {worst:e}");
+    }
 }
 
 #[test]

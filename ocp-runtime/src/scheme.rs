@@ -236,8 +236,12 @@ impl Scheme {
         self.degree() - 1
     }
 
-    /// Order of accuracy of the discrete trajectory and cost (measured in the tests on
-    /// models with velocity-dependent drift as well).
+    /// Order of accuracy of the discrete trajectory and cost: `2s` for `gauss(s)`, `2n − 2` for
+    /// `lobatto(n)`. Measured (tests/schemes.rs, least-squares fits over four grids) on the
+    /// coupled pendulums, whose drift depends on the velocity, within 0.15 of these for J and
+    /// `q_N` for every member. On the polar transfer the order-8 members approach 8 from above
+    /// on coarse grids and meet the problem's round-off floor (J ≈ 1e-14, final angle ≈ 1e-13)
+    /// past N ≈ 28: fits of 7.6 … 8.3 on N = 16 … 28.
     pub fn order(self) -> u32 {
         match self {
             Scheme::Midpoint | Scheme::Trapezoidal => 2,
