@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! cargo run --release --example orbit_transfer -- [--steps N] [--rt R] [--d D]
-//!     [--cartesian] [--scheme midpoint|trapezoidal] [--json] [--out DIR]
+//!     [--cartesian] [--scheme midpoint|trapezoidal|lobatto3..5|gauss2..4] [--json] [--out DIR]
 //! ```
 //!
 //! Prints a summary, writes the trajectory as CSV and a picture (SVG) to `DIR` (default
@@ -53,16 +53,13 @@ fn parse_args() -> Result<Args, String> {
             "--json" => args.json = true,
             "--out" => args.out = value("--out")?.into(),
             "--scheme" => {
-                args.scheme = match value("--scheme")?.as_str() {
-                    "midpoint" => Scheme::Midpoint,
-                    "trapezoidal" => Scheme::Trapezoidal,
-                    other => return Err(format!("unknown scheme `{other}`")),
-                }
+                let name = value("--scheme")?;
+                args.scheme = name.parse().map_err(|e| format!("--scheme {name}: {e}"))?
             }
             "--help" | "-h" => {
                 return Err(
                     "usage: orbit_transfer [--steps N] [--rt R] [--d D] [--cartesian] \
-                            [--scheme midpoint|trapezoidal] [--json] [--out DIR]"
+                            [--scheme midpoint|trapezoidal|lobatto3..5|gauss2..4] [--json] [--out DIR]"
                         .into(),
                 );
             }

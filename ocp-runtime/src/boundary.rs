@@ -288,7 +288,7 @@ pub(crate) struct FinalRows<const D: usize> {
 }
 
 impl<const D: usize> FinalRows<D> {
-    fn empty(multipliers: usize) -> Self {
+    pub(crate) fn empty(multipliers: usize) -> Self {
         Self {
             multipliers,
             residual: [[0.0; D]; 4],

@@ -122,6 +122,7 @@ pub struct Singular {
 /// the leading `n × n` block of the row-major `a` (row stride `stride`), in place: `U` on and
 /// above the diagonal, the multipliers of `L` below, the interchange of step `c` in
 /// `pivots[c]`. A pivot at most `1e-14 · max |A|` (or not finite) counts as singular.
+#[inline]
 pub fn factor_in_place(
     a: &mut [f64],
     stride: usize,
@@ -167,6 +168,7 @@ pub fn factor_in_place(
 }
 
 /// Solves `A x = b` with the factors of [`factor_in_place`]; `b[..n]` becomes `x`.
+#[inline]
 pub fn substitute_in_place(a: &[f64], stride: usize, n: usize, pivots: &[usize], b: &mut [f64]) {
     // Rows were interchanged whole during the factorisation: P first, then L, then U.
     for c in 0..n {

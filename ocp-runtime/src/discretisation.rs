@@ -43,8 +43,10 @@ const STAGE_ITERATIONS: usize = 16;
 /// the last linearisation is then the one at the stationary point to round-off, so the
 /// condensed blocks (and the flow's sensitivities built from them) are exact too.
 const STAGE_TOLERANCE: f64 = 1e-14;
+/// The stage tolerance of a Newton iteration on the nodes (see [`Discretisation::step_jet_to`]).
+pub(crate) const NEWTON_STAGE_TOLERANCE: f64 = 1e-8;
 /// Or when a correction below this no longer shrinks by half: the round-off floor.
-const STAGE_FLOOR: f64 = 1e-9;
+pub(crate) const STAGE_FLOOR: f64 = 1e-9;
 
 /// The discrete Lagrangian of one step with its slot derivatives and their Jacobians.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,6 +133,43 @@ impl<const D: usize> StageValues<D> {
             j if j < d.len() => (1.0 - d[j]) * *y0 + d[j] * *y1 + self.offsets[j - 1],
             _ => State::zeros(),
         })
+    }
+}
+
+/// How the interior stages of a linearised step move: `Y_j += Δ_j − Z_j,0 δy0 − Z_j,1 δy1`
+/// for moves `δy0, δy1` of the ends (`Δ = −H_ii⁻¹ g_i`, `Z = H_ii⁻¹ H_ie`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StageUpdate<const D: usize> {
+    delta: [State<D>; MAX_INTERIOR],
+    response: [[Block<D>; 2]; MAX_INTERIOR],
+    /// `max |Δ|`: how far the stages were from their equations.
+    pub size: f64,
+}
+
+impl<const D: usize> StageUpdate<D> {
+    fn none() -> Self {
+        Self {
+            delta: [State::zeros(); MAX_INTERIOR],
+            response: [[Block::zeros(); 2]; MAX_INTERIOR],
+            size: 0.0,
+        }
+    }
+}
+
+impl<const D: usize> StageValues<D> {
+    /// Applies `update` for moves `dy0, dy1` of the ends (the chord moves with them).
+    pub(crate) fn apply(
+        &mut self,
+        scheme: Scheme,
+        update: &StageUpdate<D>,
+        (dy0, dy1): (&State<D>, &State<D>),
+    ) {
+        let d = scheme.control_points();
+        for j in 0..scheme.interior_points() {
+            let [z0, z1] = &update.response[j];
+            let chord = (1.0 - d[j + 1]) * *dy0 + d[j + 1] * *dy1;
+            self.offsets[j] += update.delta[j] - z0.mul_state(dy0) - z1.mul_state(dy1) - chord;
+        }
     }
 }
 
@@ -257,57 +296,51 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     }
 
     /// The step jet of a scheme with `N − 2` interior points (`P = 2(N − 2)` parts of `D`):
-    /// Newton on the stage equations from `stages`, then the condensed rows and blocks.
+    /// Newton on the stage equations from `stages`, backtracking on `‖g_i‖` (the step action
+    /// is a saddle, so its value cannot serve), then the condensed rows and blocks.
     fn condensed_jet<const N: usize, const P: usize>(
         &self,
-        y0: &State<D>,
-        y1: &State<D>,
+        (y0, y1): (&State<D>, &State<D>),
         stages: &mut StageValues<D>,
+        tolerance: f64,
     ) -> Result<StepJet<D>, ModelError> {
-        let interior = (N - 2) * 2 * D;
         let mut points = stages.control_points::<N>(self.scheme, y0, y1);
-        let mut previous = f64::INFINITY;
+        let (mut step, mut step_size) = ([State::zeros(); N], 0.0);
+        let (mut previous, mut last_norm) = (f64::INFINITY, f64::INFINITY);
+        let scale = 1.0 + points.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
         for _ in 0..STAGE_ITERATIONS {
-            let jet = self.action_jet::<N>(&points)?;
-            let mut lu = Square::<D, P>::zeros();
-            for a in 1..N - 1 {
-                for b in 1..N - 1 {
-                    lu.set_block(a - 1, b - 1, &jet.hess[a][b]);
-                }
-            }
-            let mut pivots = [[0usize; D]; P];
-            let pivots = pivots.as_flattened_mut();
-            factor_in_place(lu.as_mut_slice(), P * D, interior, pivots)
-                .map_err(|_| ModelError::StageEquations)?;
-            let solve = |column: &dyn Fn(usize) -> State<D>| {
-                let mut x = [[0.0; D]; P];
-                let flat = x.as_flattened_mut();
+            let jet = self.action_jet::<N>(&points);
+            let norm = jet.as_ref().map_or(f64::NAN, |jet| {
+                (jet.grad[1..N - 1].iter()).fold(0.0, |m, g| m + g.dot(g))
+            });
+            // A correction that did not decrease ‖g_i‖ (or left the model's domain) is halved,
+            // unless it was already at the round-off floor.
+            let decreased = norm <= last_norm;
+            if !decreased && step_size > STAGE_FLOOR * scale {
+                step = step.map(|s| 0.5 * s);
+                step_size *= 0.5;
                 for j in 1..N - 1 {
-                    column(j).write_to(&mut flat[(j - 1) * 2 * D..j * 2 * D]);
+                    points[j] = points[j] - step[j];
                 }
-                substitute_in_place(lu.as_slice(), P * D, interior, pivots, flat);
-                let x: [State<D>; N] = core::array::from_fn(|j| match j {
-                    j if j == 0 || j == N - 1 => State::zeros(),
-                    j => State::from_slice(&flat[(j - 1) * 2 * D..j * 2 * D]),
-                });
-                x
-            };
-            let delta = solve(&|j| -jet.grad[j]);
+                continue;
+            }
+            let jet = jet?;
+            last_norm = norm;
+            let system = StageSystem::<D, N, P>::new(&jet)?;
+            let delta = system.solve(|j| -jet.grad[j]);
             if !delta.iter().all(State::is_finite) {
                 return Err(ModelError::StageEquations);
             }
             let size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
-            let scale = 1.0 + points.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
             for j in 1..N - 1 {
                 points[j] += delta[j];
             }
             let stalled = size <= STAGE_FLOOR * scale && size > 0.5 * previous;
-            previous = size;
-            if size <= STAGE_TOLERANCE * scale || stalled {
+            (previous, step, step_size) = (size, delta, size);
+            if size <= tolerance * scale || stalled {
                 stages.store(self.scheme, &points);
-                return Ok(condense(&jet, &delta, |b, m| {
-                    solve(&|j| jet.hess[j][b].column(m))
-                }));
+                let solve = |b: usize, m| system.solve(|j: usize| jet.hess[j][b].column(m));
+                return Ok(condense(&jet, &delta, solve).0);
             }
         }
         Err(ModelError::StageEquations)
@@ -352,8 +385,19 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y1: &State<D>,
         stages: &mut StageValues<D>,
     ) -> Result<(State<D>, State<D>), ModelError> {
+        self.slot_derivatives_to(y0, y1, stages, STAGE_TOLERANCE)
+    }
+
+    /// [`Self::slot_derivatives_from`] with the stage tolerance of [`Self::step_jet_to`].
+    pub(crate) fn slot_derivatives_to(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+        stages: &mut StageValues<D>,
+        tolerance: f64,
+    ) -> Result<(State<D>, State<D>), ModelError> {
         if self.scheme.interior_points() > 0 {
-            let jet = self.step_jet_from(y0, y1, stages)?;
+            let jet = self.step_jet_to(y0, y1, stages, tolerance)?;
             return Ok((jet.d1, jet.d2));
         }
         let (mut d1, mut d2) = (State::zeros(), State::zeros());
@@ -403,13 +447,67 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y1: &State<D>,
         stages: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError> {
+        self.step_jet_to(y0, y1, stages, STAGE_TOLERANCE)
+    }
+
+    /// [`Self::step_jet_from`] with the stage equations solved only until their correction is
+    /// below `tolerance` relative to the stage values: the rows `D_a L_d` are still exact (to
+    /// `O(|Δ|²)`), the blocks only to `O(|Δ|)`, which a Newton iteration on the nodes
+    /// tolerates (the full discretisation uses 1e-8, one linearisation fewer per step).
+    pub(crate) fn step_jet_to(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+        stages: &mut StageValues<D>,
+        tolerance: f64,
+    ) -> Result<StepJet<D>, ModelError> {
         // One monomorphised condensation per interior count.
         match self.scheme.interior_points() {
             0 => self.two_point_jet(y0, y1),
-            1 => self.condensed_jet::<3, 2>(y0, y1, stages),
-            2 => self.condensed_jet::<4, 4>(y0, y1, stages),
-            _ => self.condensed_jet::<5, 6>(y0, y1, stages),
+            1 => self.condensed_jet::<3, 2>((y0, y1), stages, tolerance),
+            2 => self.condensed_jet::<4, 4>((y0, y1), stages, tolerance),
+            _ => self.condensed_jet::<5, 6>((y0, y1), stages, tolerance),
         }
+    }
+
+    /// One linearisation of the step at the current stage values, without iterating on the
+    /// stage equations: the condensed jet (its rows exact to first order in the stage
+    /// residual) and the [`StageUpdate`] that moves the stages with the ends. A Newton
+    /// iteration that solves for the ends and the stages together (the discrete flow) calls
+    /// this once per iteration.
+    pub(crate) fn linearised_step(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+        stages: &StageValues<D>,
+    ) -> Result<(StepJet<D>, StageUpdate<D>), ModelError> {
+        match self.scheme.interior_points() {
+            0 => Ok((self.two_point_jet(y0, y1)?, StageUpdate::none())),
+            1 => self.linearised::<3, 2>((y0, y1), stages),
+            2 => self.linearised::<4, 4>((y0, y1), stages),
+            _ => self.linearised::<5, 6>((y0, y1), stages),
+        }
+    }
+
+    fn linearised<const N: usize, const P: usize>(
+        &self,
+        (y0, y1): (&State<D>, &State<D>),
+        stages: &StageValues<D>,
+    ) -> Result<(StepJet<D>, StageUpdate<D>), ModelError> {
+        let points = stages.control_points::<N>(self.scheme, y0, y1);
+        let jet = self.action_jet::<N>(&points)?;
+        let system = StageSystem::<D, N, P>::new(&jet)?;
+        let delta = system.solve(|j| -jet.grad[j]);
+        if !delta.iter().all(State::is_finite) {
+            return Err(ModelError::StageEquations);
+        }
+        let solve = |b: usize, m| system.solve(|j: usize| jet.hess[j][b].column(m));
+        let (step, response) = condense(&jet, &delta, solve);
+        let mut update = StageUpdate::none();
+        update.delta[..N - 2].copy_from_slice(&delta[1..N - 1]);
+        update.response = response;
+        update.size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
+        Ok((step, update))
     }
 
     /// The DEL residual at an interior node, `D2 L_d(y_{k−1}, y_k) + D1 L_d(y_k, y_{k+1})`.
@@ -486,15 +584,61 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     }
 }
 
-/// The condensed step jet from the action jet at the last linearisation: `Δ = −H_ii⁻¹ g_i`
-/// and `solve(b, m)` = `H_ii⁻¹` times column `m` of `H_ib` (interior entries only).
+/// The LU factors of the interior Hessian `H_ii` of a step action (`N − 2` interior points,
+/// `P = 2(N − 2)` parts of `D`).
+struct StageSystem<const D: usize, const N: usize, const P: usize> {
+    lu: Square<D, P>,
+    pivots: [[usize; D]; P],
+}
+
+impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
+    const ORDER: usize = (N - 2) * 2 * D;
+
+    fn new(jet: &ActionJet<D, N>) -> Result<Self, ModelError> {
+        let mut lu = Square::<D, P>::zeros();
+        for a in 1..N - 1 {
+            for b in 1..N - 1 {
+                lu.set_block(a - 1, b - 1, &jet.hess[a][b]);
+            }
+        }
+        let mut pivots = [[0usize; D]; P];
+        factor_in_place(
+            lu.as_mut_slice(),
+            P * D,
+            Self::ORDER,
+            pivots.as_flattened_mut(),
+        )
+        .map_err(|_| ModelError::StageEquations)?;
+        Ok(Self { lu, pivots })
+    }
+
+    /// `H_ii⁻¹ r` for the interior entries `r(j)`, `j = 1 … N − 2` (the ends are zero).
+    fn solve(&self, rhs: impl Fn(usize) -> State<D>) -> [State<D>; N] {
+        let mut x = [[0.0; D]; P];
+        let flat = x.as_flattened_mut();
+        for j in 1..N - 1 {
+            rhs(j).write_to(&mut flat[(j - 1) * 2 * D..j * 2 * D]);
+        }
+        let pivots = self.pivots.as_flattened();
+        substitute_in_place(self.lu.as_slice(), P * D, Self::ORDER, pivots, flat);
+        core::array::from_fn(|j| match j {
+            j if j == 0 || j == N - 1 => State::zeros(),
+            j => State::from_slice(&flat[(j - 1) * 2 * D..j * 2 * D]),
+        })
+    }
+}
+
+/// The condensed step jet from the action jet at the last linearisation, with `Δ = −H_ii⁻¹ g_i`
+/// and `solve(b, m)` = `H_ii⁻¹` times column `m` of `H_ib` (interior entries only); also
+/// returns the interior response `Z_j,b = (H_ii⁻¹ H_ib)_j` to a move of end `b`.
 fn condense<const D: usize, const N: usize>(
     jet: &ActionJet<D, N>,
     delta: &[State<D>; N],
     solve: impl Fn(usize, usize) -> [State<D>; N],
-) -> StepJet<D> {
+) -> (StepJet<D>, [[Block<D>; 2]; MAX_INTERIOR]) {
     let ends = [0, N - 1];
     let mut out = StepJet::zeros();
+    let mut response = [[Block::zeros(); 2]; MAX_INTERIOR];
     out.value = jet.value;
     for j in 1..N - 1 {
         out.value += 0.5 * jet.grad[j].dot(&delta[j]);
@@ -517,17 +661,18 @@ fn condense<const D: usize, const N: usize>(
         for m in 0..2 * D {
             // Column m of H_ii⁻¹ H_ib, then H_ab −= H_ai (that column).
             let z = solve(eb, m);
+            for j in 1..N - 1 {
+                response[j - 1][b].set_column(m, &z[j]);
+            }
             for (a, &ea) in ends.iter().enumerate() {
                 let mut column = State::zeros();
                 for j in 1..N - 1 {
                     column += jet.hess[ea][j].mul_state(&z[j]);
                 }
-                for i in 0..D {
-                    out.jac[a][b].0[0][m / D][(i, m % D)] -= column.q[i];
-                    out.jac[a][b].0[1][m / D][(i, m % D)] -= column.lam[i];
-                }
+                let updated = out.jac[a][b].column(m) - column;
+                out.jac[a][b].set_column(m, &updated);
             }
         }
     }
-    out
+    (out, response)
 }

@@ -14,7 +14,7 @@
 //! ```
 
 use crate::dense::{BlockLu, Square};
-use crate::discretisation::{Discretisation, StageValues, StepJet};
+use crate::discretisation::{Discretisation, STAGE_FLOOR, StageValues, StepJet};
 use crate::error::SolveError;
 use crate::scheme::Scheme;
 use crate::state::{Block, State};
@@ -59,6 +59,10 @@ pub struct FlowStep<const D: usize> {
     pub p: State<D>,
     /// Newton iterations of the implicit equation.
     pub iterations: usize,
+    /// The step's interior stages (higher-order schemes): with `y_k` and `y_{k+1}` the
+    /// complete step, for re-evaluating it with
+    /// [`Discretisation::step_jet_from`](crate::Discretisation::step_jet_from).
+    pub stages: StageValues<D>,
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
@@ -109,7 +113,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         k: usize,
         y: &State<D>,
         p: &State<D>,
-    ) -> Result<(State<D>, usize, StepJet<D>), SolveError> {
+    ) -> Result<(State<D>, usize, StepJet<D>, StageValues<D>), SolveError> {
         let h = self.disc.step_size();
         if !(h > 0.0 && h.is_finite()) {
             return Err(SolveError::InvalidProblem {
@@ -132,11 +136,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         let scale = 1.0 + p.amax();
         let mut iterations = 0;
         let mut stalled = false;
-        // The interior stages (higher-order schemes) are solved together with y1: their
-        // values from the last Newton iterate warm-start the next.
+        // The interior stages (higher-order schemes) are solved together with y1: one
+        // linearisation per iteration, the stages moved with y1 by the condensed Newton step.
         let mut stages = StageValues::new();
         loop {
-            let jet = (self.disc.step_jet_from(y, &y1, &mut stages)).map_err(model)?;
+            let (jet, update) = (self.disc.linearised_step(y, &y1, &stages)).map_err(model)?;
             let g = *p + jet.d1;
             if !g.is_finite() {
                 return Err(SolveError::NonFiniteResidual {
@@ -144,10 +148,13 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                     node: k,
                 });
             }
-            if g.amax() <= 8.0 * f64::EPSILON * scale
-                || (stalled && at_round_off(&g, &jet.jac[0][1], &y1, p, scale))
+            // Stages at their round-off floor too: the returned blocks are those of L_d.
+            let stages_done = update.size <= STAGE_FLOOR * (1.0 + y1.amax().max(y.amax()));
+            if stages_done
+                && (g.amax() <= 8.0 * f64::EPSILON * scale
+                    || (stalled && at_round_off(&g, &jet.jac[0][1], &y1, p, scale)))
             {
-                return Ok((y1, iterations, jet));
+                return Ok((y1, iterations, jet, stages));
             }
             if iterations >= self.options.max_iterations {
                 return Err(SolveError::FlowStepFailed {
@@ -162,6 +169,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
             })?;
             let delta = lu.solve(&g);
             y1 = y1 - delta;
+            stages.apply(self.disc.scheme(), &update, (&State::zeros(), &(-delta)));
             iterations += 1;
             stalled = delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax());
         }
@@ -174,22 +182,23 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         k: usize,
         y: &State<D>,
         p: &State<D>,
-    ) -> Result<(State<D>, usize, StepJet<D>, BlockLu<D>), SolveError> {
-        let (y1, iterations, jet) = self.implicit(k, y, p)?;
+    ) -> Result<(State<D>, usize, StepJet<D>, BlockLu<D>, StageValues<D>), SolveError> {
+        let (y1, iterations, jet, stages) = self.implicit(k, y, p)?;
         let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
             iteration: 0,
             node: k,
         })?;
-        Ok((y1, iterations, jet, lu))
+        Ok((y1, iterations, jet, lu, stages))
     }
 
     /// One step `(y_k, p_k) ↦ (y_{k+1}, p_{k+1})`; `k` only labels errors.
     pub fn step(&self, k: usize, y: &State<D>, p: &State<D>) -> Result<FlowStep<D>, SolveError> {
-        let (y1, iterations, jet) = self.implicit(k, y, p)?;
+        let (y1, iterations, jet, stages) = self.implicit(k, y, p)?;
         Ok(FlowStep {
             y: y1,
             p: jet.d2,
             iterations,
+            stages,
         })
     }
 
@@ -206,7 +215,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         sens: &mut Sensitivity<D>,
         cols: usize,
     ) -> Result<FlowStep<D>, SolveError> {
-        let (y1, iterations, jet, lu) = self.linearised(k, y, p)?;
+        let (y1, iterations, jet, lu, stages) = self.linearised(k, y, p)?;
         let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
         let column = |sens: &Sensitivity<D>, col: usize, offset: usize| {
             State::new(
@@ -229,6 +238,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
             y: y1,
             p: jet.d2,
             iterations,
+            stages,
         })
     }
 
@@ -239,7 +249,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         y: &State<D>,
         p: &State<D>,
     ) -> Result<(FlowStep<D>, Sensitivity<D>), SolveError> {
-        let (y1, iterations, jet, lu) = self.linearised(k, y, p)?;
+        let (y1, iterations, jet, lu, stages) = self.linearised(k, y, p)?;
         let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
         let jinv_a = lu.solve_block(a);
         let mut id = Block::<D>::zeros();
@@ -257,6 +267,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                 y: y1,
                 p: jet.d2,
                 iterations,
+                stages,
             },
             phi,
         ))

@@ -5,7 +5,7 @@
 use alloc::{vec, vec::Vec};
 
 use crate::boundary::{FinalRows, Initial};
-use crate::discretisation::{Discretisation, StageValues, StepJet};
+use crate::discretisation::{Discretisation, NEWTON_STAGE_TOLERANCE, StageValues, StepJet};
 use crate::engine::{self, Direction, Driver, History, STAGNATION_FACTOR, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
@@ -33,7 +33,12 @@ pub struct Workspace<const D: usize> {
     /// `|x|`, flat, and the round-off floor `Σ_j |J_ij||x_j|` of every row.
     floor: Vec<f64>,
     row_floor: Vec<f64>,
+    /// The step jets and final rows at `x` (and at the trial point): every evaluation is a
+    /// linearisation, so an accepted trial point needs no second one.
     jets: Vec<StepJet<D>>,
+    trial_jets: Vec<StepJet<D>>,
+    fin_rows: FinalRows<D>,
+    trial_fin_rows: FinalRows<D>,
     /// Interior stage values of every step (higher-order schemes), kept as warm starts.
     pub(crate) stages: Vec<StageValues<D>>,
     trial_stages: Vec<StageValues<D>>,
@@ -60,6 +65,9 @@ impl<const D: usize> Workspace<D> {
             floor: vec![0.0; n],
             row_floor: vec![0.0; n],
             jets: vec![StepJet::zeros(); steps],
+            trial_jets: vec![StepJet::zeros(); steps],
+            fin_rows: FinalRows::empty(multipliers),
+            trial_fin_rows: FinalRows::empty(multipliers),
             stages: vec![StageValues::new(); steps],
             trial_stages: vec![StageValues::new(); steps],
             solver: BandLu::new::<D>(steps, multipliers),
@@ -160,6 +168,7 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     let (disc, initial, fin) = driver;
     let n = x.len() - 1;
     let d2 = 2 * D;
+    let tolerance = NEWTON_STAGE_TOLERANCE;
     let model = |node| {
         move |source| SolveError::Model {
             iteration: 0,
@@ -172,12 +181,13 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     for k in 0..n {
         let (d1, d2_) = match jets.as_deref_mut() {
             Some(jets) => {
-                jets[k] =
-                    (disc.step_jet_from(&x[k], &x[k + 1], &mut stages[k])).map_err(model(k))?;
+                let jet = disc.step_jet_to(&x[k], &x[k + 1], &mut stages[k], tolerance);
+                jets[k] = jet.map_err(model(k))?;
                 (jets[k].d1, jets[k].d2)
             }
             None => {
-                (disc.slot_derivatives_from(&x[k], &x[k + 1], &mut stages[k])).map_err(model(k))?
+                let slots = disc.slot_derivatives_to(&x[k], &x[k + 1], &mut stages[k], tolerance);
+                slots.map_err(model(k))?
             }
         };
         if !(d1.is_finite() && d2_.is_finite()) {
@@ -251,14 +261,14 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
 
     fn evaluate(&mut self) -> Result<(), SolveError> {
         let ws = &mut *self.ws;
-        evaluate(
+        ws.fin_rows = evaluate(
             (&self.disc, &self.initial, &self.fin),
             (&ws.x, &ws.nu, &mut ws.stages),
             &mut ws.residual,
             &mut ws.momenta,
-            None,
-        )
-        .map(|_| ())
+            Some(&mut ws.jets),
+        )?;
+        Ok(())
     }
 
     fn residual(&self) -> f64 {
@@ -271,16 +281,9 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
 
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
         let ws = &mut *self.ws;
-        let fin = evaluate(
-            (&self.disc, &self.initial, &self.fin),
-            (&ws.x, &ws.nu, &mut ws.stages),
-            &mut ws.residual,
-            &mut ws.momenta,
-            Some(&mut ws.jets),
-        )?;
         let kkt = Kkt {
             jets: &ws.jets,
-            fin: &fin,
+            fin: &ws.fin_rows,
         };
         let steps = ws.jets.len();
         ws.solver
@@ -331,12 +334,12 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             *t = v + alpha * ws.delta[off + j];
         }
         ws.trial_stages.copy_from_slice(&ws.stages);
-        evaluate(
+        ws.trial_fin_rows = evaluate(
             (&self.disc, &self.initial, &self.fin),
             (&ws.trial_x, &ws.trial_nu, &mut ws.trial_stages),
             &mut ws.trial_residual,
             &mut ws.trial_momenta,
-            None,
+            Some(&mut ws.trial_jets),
         )?;
         Ok(engine::norms(&ws.trial_residual))
     }
@@ -348,6 +351,8 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         core::mem::swap(&mut ws.momenta, &mut ws.trial_momenta);
         core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
         core::mem::swap(&mut ws.stages, &mut ws.trial_stages);
+        core::mem::swap(&mut ws.jets, &mut ws.trial_jets);
+        core::mem::swap(&mut ws.fin_rows, &mut ws.trial_fin_rows);
     }
 
     fn iterate(&self) -> Iterate {

@@ -10,6 +10,7 @@ use alloc::{vec, vec::Vec};
 
 use crate::band::BandMatrix;
 use crate::boundary::{Final, FinalRows, Initial};
+use crate::discretisation::StageValues;
 use crate::engine::{self, Direction, Driver, History, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::flow::{Flow, Sensitivity};
@@ -67,6 +68,8 @@ pub struct MultipleShooting<const D: usize> {
     /// The trajectory `y_0 … y_N` and momenta `p_0 … p_N` of the last solve.
     pub(crate) states: Vec<State<D>>,
     pub(crate) momenta: Vec<State<D>>,
+    /// The interior stages of every step of that trajectory (higher-order schemes).
+    pub(crate) stages: Vec<StageValues<D>>,
 }
 
 impl<const D: usize> MultipleShooting<D> {
@@ -89,6 +92,7 @@ impl<const D: usize> MultipleShooting<D> {
             history: History::default(),
             states: vec![State::zeros(); steps + 1],
             momenta: vec![State::zeros(); steps + 1],
+            stages: vec![StageValues::new(); steps],
         }
     }
 
@@ -382,6 +386,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> MultipleDriver<'_, '_, S, 
                 ws.momenta[k] = p;
                 let s = self.flow.step(k, &y, &p)?;
                 (y, p) = (s.y, s.p);
+                ws.stages[k] = s.stages;
             }
             ws.states[to] = y;
             ws.momenta[to] = p;
@@ -406,7 +411,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             states: &ws.states,
             momenta: &ws.momenta,
             nu: ws.nu(),
-            stages: &[],
+            stages: &ws.stages,
         };
         Solution::new(&self.problem, trajectory, &report, &ws.history)
     }

@@ -302,16 +302,21 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         let report = self.single_shooting_in(&mut ws)?;
         let problem = self.problem;
         let (y0, p0) = problem.initial.start(&ws.lam0, &ws.pq0);
-        let (mut states, mut momenta) = (alloc::vec::Vec::new(), alloc::vec::Vec::new());
-        Flow::of(problem.discretisation()).integrate(y0, p0, problem.steps, |_, y, p| {
-            states.push(*y);
-            momenta.push(*p);
-        })?;
+        let n = problem.steps;
+        let (mut states, mut momenta) = (vec![y0], vec![p0]);
+        let mut stages = alloc::vec::Vec::with_capacity(n);
+        let flow = Flow::of(problem.discretisation());
+        for k in 0..n {
+            let step = flow.step(k, &states[k], &momenta[k])?;
+            states.push(step.y);
+            momenta.push(step.p);
+            stages.push(step.stages);
+        }
         let trajectory = Trajectory {
             states: &states,
             momenta: &momenta,
             nu: ws.nu(),
-            stages: &[],
+            stages: &stages,
         };
         Solution::new(&problem, trajectory, &report, &ws.history)
     }

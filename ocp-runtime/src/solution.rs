@@ -207,6 +207,14 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         (y, ydot)
     }
 
+    /// The interior control points of every step at their stationary values (empty for the
+    /// two-point schemes): with the nodes, the complete discrete solution; pass a copy to
+    /// [`Discretisation::step_jet_from`](crate::Discretisation::step_jet_from) to re-evaluate a
+    /// step at this solution.
+    pub fn stage_values(&self) -> &[StageValues<D>] {
+        &self.stages
+    }
+
     /// `q(t)` on the step polynomial (see [`Self::polynomial_at`]).
     pub fn q_at(&self, t: f64) -> Vector<D> {
         self.polynomial_at(t).0.q

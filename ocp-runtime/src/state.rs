@@ -155,6 +155,13 @@ impl<const D: usize> Block<D> {
         ])
     }
 
+    /// Sets column `j` of the full `2d × 2d` matrix.
+    pub fn set_column(&mut self, j: usize, column: &State<D>) {
+        let (part, c) = (j / D, j % D);
+        self.0[0][part].set_column(c, &column.q);
+        self.0[1][part].set_column(c, &column.lam);
+    }
+
     /// Column `j` of the full `2d × 2d` matrix.
     pub fn column(&self, j: usize) -> State<D> {
         let (part, c) = (j / D, j % D);

@@ -104,24 +104,25 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
         })
     };
     let init = problem.initial_state();
-    match disc.legendre_minus(&y[0], &y[1]) {
-        Ok(p0) => {
-            for i in 0..D {
-                check(y[0].q[i] - init.q0[i]);
-                check(p0.lam[i] + init.v0[i]);
-            }
-        }
-        Err(_) => return f64::INFINITY,
-    }
-    for k in 1..n {
-        match disc.del_residual(&y[k - 1], &y[k], &y[k + 1]) {
-            Ok(r) => r.q.iter().chain(r.lam.iter()).for_each(|v| check(*v)),
+    // Re-evaluate every step at the solution's own interior stages (higher-order schemes).
+    let mut slots = Vec::with_capacity(n);
+    for k in 0..n {
+        let mut stages = sol.stage_values().get(k).copied().unwrap_or_default();
+        match disc.slot_derivatives_from(&y[k], &y[k + 1], &mut stages) {
+            Ok(d) => slots.push(d),
             Err(_) => return f64::INFINITY,
         }
     }
-    let Ok(pn) = disc.legendre_plus(&y[n - 1], &y[n]) else {
-        return f64::INFINITY;
-    };
+    let p0 = -slots[0].0;
+    for i in 0..D {
+        check(y[0].q[i] - init.q0[i]);
+        check(p0.lam[i] + init.v0[i]);
+    }
+    for k in 1..n {
+        let r = slots[k - 1].1 + slots[k].0;
+        r.q.iter().chain(r.lam.iter()).for_each(|v| check(*v));
+    }
+    let pn = slots[n - 1].1;
     final_violation(problem, (&y[n], &pn, &sol.multipliers), &mut |r, terms| {
         let b = bound(scale + terms, h);
         worst = worst.max(if r.is_finite() {
@@ -240,7 +241,7 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         final_conditions(rng, 2.0)
     };
     let problem = Problem::new(model, horizon(rng), grid(rng, long))
-        .scheme([Scheme::Midpoint, Scheme::Trapezoidal][rng.below(2)])
+        .scheme(Scheme::ALL[rng.below(Scheme::ALL.len())])
         .initial(
             core::array::from_fn(|_| 1.0 + rng.value(0.2)),
             core::array::from_fn(|_| rng.value(1.0)),
@@ -299,11 +300,7 @@ fn flow_case<S: System<D, M>, const D: usize, const M: usize>(
     model: &S,
 ) -> Option<bool> {
     let h = [1e-300, 1e-8, 1e-3, 0.1, 1.0, -0.1, 0.0, f64::NAN][rng.below(8)];
-    let flow = Flow::new(
-        model,
-        [Scheme::Midpoint, Scheme::Trapezoidal][rng.below(2)],
-        h,
-    );
+    let flow = Flow::new(model, Scheme::ALL[rng.below(Scheme::ALL.len())], h);
     let y = State::new(
         Vector::from_fn(|_, _| rng.value(2.0)),
         Vector::from_fn(|_, _| rng.value(2.0)),
@@ -314,7 +311,10 @@ fn flow_case<S: System<D, M>, const D: usize, const M: usize>(
     );
     let step = flow.step(0, &y, &p).ok()?;
     let disc = Discretisation::new(model, flow.discretisation().scheme(), h);
-    let Ok((d1, d2)) = disc.slot_derivatives(&y, &step.y) else {
+    // At the step's own interior stages (a long step of a higher-order scheme may have more
+    // than one stationary point of its stage equations).
+    let mut stages = step.stages;
+    let Ok((d1, d2)) = disc.slot_derivatives_from(&y, &step.y, &mut stages) else {
         return Some(false);
     };
     let g = p + d1;
