@@ -129,37 +129,32 @@ pub fn factor_in_place(
     n: usize,
     pivots: &mut [usize],
 ) -> Result<(), Singular> {
-    let mut scale = 0.0_f64;
-    for i in 0..n {
-        for j in 0..n {
-            scale = scale.max(a[i * stride + j].abs());
-        }
-    }
+    let scale = (a.chunks(stride).take(n))
+        .flat_map(|row| &row[..n])
+        .fold(0.0_f64, |m, x| m.max(x.abs()));
     let tiny = 1e-14 * scale;
     for c in 0..n {
-        let mut p = c;
-        for i in c + 1..n {
-            if a[i * stride + c].abs() > a[p * stride + c].abs() {
-                p = i;
-            }
-        }
+        let column = |i: usize| a[i * stride + c].abs();
+        let p = (c + 1..n).fold(c, |p, i| if column(i) > column(p) { i } else { p });
         pivots[c] = p;
         let pivot = a[p * stride + c];
         if !pivot.is_finite() || pivot.abs() <= tiny {
             return Err(Singular { row: c });
         }
         if p != c {
-            for k in 0..n {
-                a.swap(c * stride + k, p * stride + k);
-            }
+            let (upper, lower) = a.split_at_mut(p * stride);
+            upper[c * stride..c * stride + n].swap_with_slice(&mut lower[..n]);
         }
         let inv = 1.0 / pivot;
-        for i in c + 1..n {
-            let l = a[i * stride + c] * inv;
-            a[i * stride + c] = l;
+        // Rows below the pivot row, each minus its multiple of the pivot row.
+        let (upper, lower) = a.split_at_mut((c + 1) * stride);
+        let pivot_row = &upper[c * stride + c + 1..c * stride + n];
+        for row in lower.chunks_mut(stride).take(n - c - 1) {
+            let l = row[c] * inv;
+            row[c] = l;
             if l != 0.0 {
-                for k in c + 1..n {
-                    a[i * stride + k] -= l * a[c * stride + k];
+                for (x, u) in row[c + 1..n].iter_mut().zip(pivot_row) {
+                    *x -= l * u;
                 }
             }
         }
@@ -174,17 +169,57 @@ pub fn substitute_in_place(a: &[f64], stride: usize, n: usize, pivots: &[usize],
     for c in 0..n {
         b.swap(c, pivots[c]);
     }
-    for c in 0..n {
-        for i in c + 1..n {
-            b[i] -= a[i * stride + c] * b[c];
-        }
+    for i in 1..n {
+        let row = &a[i * stride..i * stride + i];
+        let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+        b[i] -= s;
     }
     for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= a[i * stride + k] * b[k];
+        let row = &a[i * stride + i + 1..i * stride + n];
+        let s: f64 = row.iter().zip(&b[i + 1..n]).map(|(u, x)| u * x).sum();
+        b[i] = (b[i] - s) / a[i * stride + i];
+    }
+}
+
+/// Solves `A X = B` for `cols` right-hand sides at once with the factors of
+/// [`factor_in_place`]: `b` is row-major `n × cols` (row stride `cols`) and becomes `X`.
+#[inline]
+pub fn substitute_columns(
+    a: &[f64],
+    stride: usize,
+    (n, pivots): (usize, &[usize]),
+    b: &mut [f64],
+    cols: usize,
+) {
+    let row = |i: usize| i * cols..(i + 1) * cols;
+    for c in 0..n {
+        let p = pivots[c];
+        if p != c {
+            let (upper, lower) = b.split_at_mut(p * cols);
+            upper[row(c)].swap_with_slice(&mut lower[..cols]);
         }
-        b[i] = s / a[i * stride + i];
+    }
+    for k in 0..n {
+        let (upper, lower) = b.split_at_mut((k + 1) * cols);
+        let xk = &upper[row(k)];
+        for (i, target) in (k + 1..n).zip(lower.chunks_mut(cols)) {
+            let l = a[i * stride + k];
+            if l != 0.0 {
+                target.iter_mut().zip(xk).for_each(|(t, x)| *t -= l * x);
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let (upper, lower) = b.split_at_mut(k * cols);
+        let xk = &mut lower[..cols];
+        let inv = 1.0 / a[k * stride + k];
+        xk.iter_mut().for_each(|x| *x *= inv);
+        for (i, target) in upper.chunks_mut(cols).enumerate() {
+            let u = a[i * stride + k];
+            if u != 0.0 {
+                target.iter_mut().zip(&*xk).for_each(|(t, x)| *t -= u * x);
+            }
+        }
     }
 }
 

@@ -31,10 +31,10 @@
 
 use nalgebra::SVector;
 
-use crate::dense::{Square, factor_in_place, substitute_in_place};
+use crate::dense::{Square, factor_in_place, substitute_columns, substitute_in_place};
 use crate::error::ModelError;
 use crate::scheme::{MAX_INTERIOR, Scheme};
-use crate::state::{Block, State};
+use crate::state::{Block, Matrix, State};
 use crate::system::System;
 
 /// Newton iterations allowed on the interior stage equations of one step.
@@ -136,12 +136,34 @@ impl<const D: usize> StageValues<D> {
     }
 }
 
+/// How the interior stages at their stationary values move with the ends, to first order:
+/// `δY_j = −(H_ii⁻¹ H_ie)_j δe` (the implicit-function theorem on `g_i = 0`).
+pub(crate) type StageResponse<const D: usize> = [[Block<D>; 2]; MAX_INTERIOR];
+
+impl<const D: usize> StageValues<D> {
+    /// Moves the stages with moves `dy0, dy1` of the ends along `response`, so that a
+    /// re-evaluation at the moved ends starts within `O(|δe|²)` of its stationary point.
+    pub(crate) fn follow(
+        &mut self,
+        scheme: Scheme,
+        response: &StageResponse<D>,
+        (dy0, dy1): (&State<D>, &State<D>),
+    ) {
+        let d = scheme.control_points();
+        for j in 0..scheme.interior_points() {
+            let [z0, z1] = &response[j];
+            let chord = (1.0 - d[j + 1]) * *dy0 + d[j + 1] * *dy1;
+            self.offsets[j] = self.offsets[j] - z0.mul_state(dy0) - z1.mul_state(dy1) - chord;
+        }
+    }
+}
+
 /// How the interior stages of a linearised step move: `Y_j += Δ_j − Z_j,0 δy0 − Z_j,1 δy1`
 /// for moves `δy0, δy1` of the ends (`Δ = −H_ii⁻¹ g_i`, `Z = H_ii⁻¹ H_ie`).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct StageUpdate<const D: usize> {
     delta: [State<D>; MAX_INTERIOR],
-    response: [[Block<D>; 2]; MAX_INTERIOR],
+    response: StageResponse<D>,
     /// `max |Δ|`: how far the stages were from their equations.
     pub size: f64,
 }
@@ -164,12 +186,10 @@ impl<const D: usize> StageValues<D> {
         update: &StageUpdate<D>,
         (dy0, dy1): (&State<D>, &State<D>),
     ) {
-        let d = scheme.control_points();
         for j in 0..scheme.interior_points() {
-            let [z0, z1] = &update.response[j];
-            let chord = (1.0 - d[j + 1]) * *dy0 + d[j + 1] * *dy1;
-            self.offsets[j] += update.delta[j] - z0.mul_state(dy0) - z1.mul_state(dy1) - chord;
+            self.offsets[j] += update.delta[j];
         }
+        self.follow(scheme, &update.response, (dy0, dy1));
     }
 }
 
@@ -301,7 +321,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     fn condensed_jet<const N: usize, const P: usize>(
         &self,
         (y0, y1): (&State<D>, &State<D>),
-        stages: &mut StageValues<D>,
+        (stages, response): (&mut StageValues<D>, Option<&mut StageResponse<D>>),
         tolerance: f64,
     ) -> Result<StepJet<D>, ModelError> {
         let mut points = stages.control_points::<N>(self.scheme, y0, y1);
@@ -339,8 +359,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             (previous, step, step_size) = (size, delta, size);
             if size <= tolerance * scale || stalled {
                 stages.store(self.scheme, &points);
-                let solve = |b: usize, m| system.solve(|j: usize| jet.hess[j][b].column(m));
-                return Ok(condense(&jet, &delta, solve).0);
+                let z = system.response(&jet);
+                if let Some(response) = response {
+                    response[..N - 2].copy_from_slice(&z[1..N - 1]);
+                }
+                return Ok(condense(&jet, &delta, &z));
             }
         }
         Err(ModelError::StageEquations)
@@ -397,7 +420,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         tolerance: f64,
     ) -> Result<(State<D>, State<D>), ModelError> {
         if self.scheme.interior_points() > 0 {
-            let jet = self.step_jet_to(y0, y1, stages, tolerance)?;
+            let jet = self.step_jet_to(y0, y1, (stages, None), tolerance)?;
             return Ok((jet.d1, jet.d2));
         }
         let (mut d1, mut d2) = (State::zeros(), State::zeros());
@@ -447,18 +470,20 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y1: &State<D>,
         stages: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError> {
-        self.step_jet_to(y0, y1, stages, STAGE_TOLERANCE)
+        self.step_jet_to(y0, y1, (stages, None), STAGE_TOLERANCE)
     }
 
     /// [`Self::step_jet_from`] with the stage equations solved only until their correction is
     /// below `tolerance` relative to the stage values: the rows `D_a L_d` are still exact (to
     /// `O(|Δ|²)`), the blocks only to `O(|Δ|)`, which a Newton iteration on the nodes
     /// tolerates (the full discretisation uses 1e-8, one linearisation fewer per step).
+    /// With `response`, also the stages' first-order response to moves of the ends (for
+    /// warm starts after a Newton step, see [`StageValues::follow`]).
     pub(crate) fn step_jet_to(
         &self,
         y0: &State<D>,
         y1: &State<D>,
-        stages: &mut StageValues<D>,
+        stages: (&mut StageValues<D>, Option<&mut StageResponse<D>>),
         tolerance: f64,
     ) -> Result<StepJet<D>, ModelError> {
         // One monomorphised condensation per interior count.
@@ -501,11 +526,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         if !delta.iter().all(State::is_finite) {
             return Err(ModelError::StageEquations);
         }
-        let solve = |b: usize, m| system.solve(|j: usize| jet.hess[j][b].column(m));
-        let (step, response) = condense(&jet, &delta, solve);
+        let response = system.response(&jet);
+        let step = condense(&jet, &delta, &response);
         let mut update = StageUpdate::none();
         update.delta[..N - 2].copy_from_slice(&delta[1..N - 1]);
-        update.response = response;
+        update.response[..N - 2].copy_from_slice(&response[1..N - 1]);
         update.size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
         Ok((step, update))
     }
@@ -612,6 +637,44 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
         Ok(Self { lu, pivots })
     }
 
+    /// The interior response `Z_j,b = (H_ii⁻¹ H_ib)_j` to the ends `b = 0, 1` (zero at the
+    /// ends), all `4d` columns in one substitution.
+    fn response(&self, jet: &ActionJet<D, N>) -> [[Block<D>; 2]; N] {
+        // Rows: interior j, part (q, λ), index; columns: end b, part, index.
+        let mut x = [[[[0.0; D]; 4]; D]; P];
+        for j in 1..N - 1 {
+            for (b, end) in [0, N - 1].into_iter().enumerate() {
+                let block = &jet.hess[j][end];
+                for (r, row) in x[2 * (j - 1)..2 * j].iter_mut().enumerate() {
+                    for (i, cells) in row.iter_mut().enumerate() {
+                        for c in 0..2 {
+                            for (m, cell) in cells[2 * b + c].iter_mut().enumerate() {
+                                *cell = block.0[r][c][(i, m)];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let flat = x.as_flattened_mut().as_flattened_mut().as_flattened_mut();
+        let factors = (Self::ORDER, self.pivots.as_flattened());
+        substitute_columns(self.lu.as_slice(), P * D, factors, flat, 4 * D);
+        core::array::from_fn(|j| {
+            let mut z = [Block::zeros(); 2];
+            if j > 0 && j < N - 1 {
+                for (b, zb) in z.iter_mut().enumerate() {
+                    for r in 0..2 {
+                        for c in 0..2 {
+                            zb.0[r][c] =
+                                Matrix::from_fn(|i, m| x[2 * (j - 1) + r][i][2 * b + c][m]);
+                        }
+                    }
+                }
+            }
+            z
+        })
+    }
+
     /// `H_ii⁻¹ r` for the interior entries `r(j)`, `j = 1 … N − 2` (the ends are zero).
     fn solve(&self, rhs: impl Fn(usize) -> State<D>) -> [State<D>; N] {
         let mut x = [[0.0; D]; P];
@@ -628,17 +691,16 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
     }
 }
 
-/// The condensed step jet from the action jet at the last linearisation, with `Δ = −H_ii⁻¹ g_i`
-/// and `solve(b, m)` = `H_ii⁻¹` times column `m` of `H_ib` (interior entries only); also
-/// returns the interior response `Z_j,b = (H_ii⁻¹ H_ib)_j` to a move of end `b`.
+/// The condensed step jet from the action jet at the last linearisation, with
+/// `Δ = −H_ii⁻¹ g_i` and the interior response `Z_j,b = (H_ii⁻¹ H_ib)_j` to a move of end `b`:
+/// `D_a L_d = g_a + H_ai Δ`, `∂(D_a L_d)/∂y_b = H_ab − H_ai Z_ib`, `L_d = A + ½ g_i·Δ`.
 fn condense<const D: usize, const N: usize>(
     jet: &ActionJet<D, N>,
     delta: &[State<D>; N],
-    solve: impl Fn(usize, usize) -> [State<D>; N],
-) -> (StepJet<D>, [[Block<D>; 2]; MAX_INTERIOR]) {
+    response: &[[Block<D>; 2]; N],
+) -> StepJet<D> {
     let ends = [0, N - 1];
     let mut out = StepJet::zeros();
-    let mut response = [[Block::zeros(); 2]; MAX_INTERIOR];
     out.value = jet.value;
     for j in 1..N - 1 {
         out.value += 0.5 * jet.grad[j].dot(&delta[j]);
@@ -654,25 +716,12 @@ fn condense<const D: usize, const N: usize>(
             out.d2 = row;
         }
         for (b, &eb) in ends.iter().enumerate() {
-            out.jac[a][b] = jet.hess[ea][eb];
-        }
-    }
-    for (b, &eb) in ends.iter().enumerate() {
-        for m in 0..2 * D {
-            // Column m of H_ii⁻¹ H_ib, then H_ab −= H_ai (that column).
-            let z = solve(eb, m);
+            let mut block = jet.hess[ea][eb];
             for j in 1..N - 1 {
-                response[j - 1][b].set_column(m, &z[j]);
+                block += -jet.hess[ea][j].mul(&response[j][b]);
             }
-            for (a, &ea) in ends.iter().enumerate() {
-                let mut column = State::zeros();
-                for j in 1..N - 1 {
-                    column += jet.hess[ea][j].mul_state(&z[j]);
-                }
-                let updated = out.jac[a][b].column(m) - column;
-                out.jac[a][b].set_column(m, &updated);
-            }
+            out.jac[a][b] = block;
         }
     }
-    (out, response)
+    out
 }

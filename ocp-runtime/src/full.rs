@@ -5,14 +5,17 @@
 use alloc::{vec, vec::Vec};
 
 use crate::boundary::{FinalRows, Initial};
-use crate::discretisation::{Discretisation, NEWTON_STAGE_TOLERANCE, StageValues, StepJet};
+use crate::discretisation::{
+    Discretisation, NEWTON_STAGE_TOLERANCE, StageResponse, StageValues, StepJet,
+};
 use crate::engine::{self, Direction, Driver, History, STAGNATION_FACTOR, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
 use crate::kkt::{BandLu, Kkt, KktSolver, Part};
 use crate::problem::{Problem, Solve};
+use crate::scheme::MAX_INTERIOR;
 use crate::solution::{Solution, Trajectory};
-use crate::state::State;
+use crate::state::{Block, State};
 use crate::system::System;
 
 /// Everything a full-discretisation solve needs, allocated once for a grid of `N` steps and
@@ -42,14 +45,24 @@ pub struct Workspace<const D: usize> {
     /// Interior stage values of every step (higher-order schemes), kept as warm starts.
     pub(crate) stages: Vec<StageValues<D>>,
     trial_stages: Vec<StageValues<D>>,
+    /// How each step's stages move with its ends (empty unless made for such a scheme).
+    responses: Vec<StageResponse<D>>,
+    trial_responses: Vec<StageResponse<D>>,
     solver: BandLu,
     pub(crate) history: History,
 }
 
 impl<const D: usize> Workspace<D> {
     /// A workspace for `steps ≥ 1` intervals and `multipliers` terminal multipliers.
+    /// [`Problem::workspace`] makes one that also suits its scheme (for the higher-order
+    /// schemes, storage that lets each Newton iteration start the stages closer).
     pub fn new(steps: usize, multipliers: usize) -> Self {
+        Self::for_scheme(steps, multipliers, false)
+    }
+
+    fn for_scheme(steps: usize, multipliers: usize, interior: bool) -> Self {
         let steps = steps.max(1);
+        let responses = if interior { steps } else { 0 };
         let n = 2 * D * (steps + 1) + multipliers;
         Self {
             steps,
@@ -70,6 +83,8 @@ impl<const D: usize> Workspace<D> {
             trial_fin_rows: FinalRows::empty(multipliers),
             stages: vec![StageValues::new(); steps],
             trial_stages: vec![StageValues::new(); steps],
+            responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
+            trial_responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
             solver: BandLu::new::<D>(steps, multipliers),
             history: History::default(),
         }
@@ -152,23 +167,28 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> FullDriver<'w, 'a,
     }
 }
 
-/// Evaluates F at `(x, ν)` into `out` and the discrete momenta into `momenta`; with `jets`,
-/// from second-order step jets that are kept for the Jacobian. Returns the final rows.
+/// Evaluates F at `(x, ν)` into `out`, the discrete momenta into `momenta` and the step jets
+/// (kept for the Jacobian) into `jets`, solving the stage equations of higher-order schemes to
+/// the relative `stage_tolerance`. Returns the final rows.
 fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     driver: (
         &Discretisation<'_, S, D, M>,
         &Initial<D>,
         &crate::boundary::Final<D>,
     ),
-    (x, nu, stages): (&[State<D>], &[f64], &mut [StageValues<D>]),
+    (x, nu, stages, responses): (
+        &[State<D>],
+        &[f64],
+        &mut [StageValues<D>],
+        &mut [StageResponse<D>],
+    ),
     out: &mut [f64],
     momenta: &mut [State<D>],
-    mut jets: Option<&mut [StepJet<D>]>,
+    (jets, stage_tolerance): (&mut [StepJet<D>], f64),
 ) -> Result<FinalRows<D>, SolveError> {
     let (disc, initial, fin) = driver;
     let n = x.len() - 1;
     let d2 = 2 * D;
-    let tolerance = NEWTON_STAGE_TOLERANCE;
     let model = |node| {
         move |source| SolveError::Model {
             iteration: 0,
@@ -179,17 +199,10 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2.
     let mut prev_d2 = State::zeros();
     for k in 0..n {
-        let (d1, d2_) = match jets.as_deref_mut() {
-            Some(jets) => {
-                let jet = disc.step_jet_to(&x[k], &x[k + 1], &mut stages[k], tolerance);
-                jets[k] = jet.map_err(model(k))?;
-                (jets[k].d1, jets[k].d2)
-            }
-            None => {
-                let slots = disc.slot_derivatives_to(&x[k], &x[k + 1], &mut stages[k], tolerance);
-                slots.map_err(model(k))?
-            }
-        };
+        let stages = (&mut stages[k], responses.get_mut(k));
+        let jet = disc.step_jet_to(&x[k], &x[k + 1], stages, stage_tolerance);
+        jets[k] = jet.map_err(model(k))?;
+        let (d1, d2_) = (jets[k].d1, jets[k].d2);
         if !(d1.is_finite() && d2_.is_finite()) {
             return Err(SolveError::NonFiniteResidual {
                 iteration: 0,
@@ -206,7 +219,7 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         prev_d2 = d2_;
     }
     momenta[n] = prev_d2;
-    let rows = fin.rows(disc.model(), (&x[n], &prev_d2, nu), jets.is_some());
+    let rows = fin.rows(disc.model(), (&x[n], &prev_d2, nu), true);
     out[d2 * n..].copy_from_slice(rows.residual());
     if !rows.residual().iter().all(|r| r.is_finite()) {
         return Err(SolveError::NonFiniteResidual {
@@ -215,6 +228,14 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         });
     }
     Ok(rows)
+}
+
+/// The relative tolerance of the stage equations for a trial point of an iterate with residual
+/// `‖F‖∞ = residual`: the condensed rows are exact up to `O(|Δ|²)`, so far from the solution
+/// a coarse stage solve (usually a single linearisation) perturbs the trial residual by
+/// about 1 %; near it the tolerance tightens to [`NEWTON_STAGE_TOLERANCE`].
+fn stage_tolerance(residual: f64) -> f64 {
+    (1e-2 * residual).sqrt().clamp(NEWTON_STAGE_TOLERANCE, 1e-3)
 }
 
 /// The round-off floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs_buf` receives
@@ -263,10 +284,10 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         let ws = &mut *self.ws;
         ws.fin_rows = evaluate(
             (&self.disc, &self.initial, &self.fin),
-            (&ws.x, &ws.nu, &mut ws.stages),
+            (&ws.x, &ws.nu, &mut ws.stages, &mut ws.responses),
             &mut ws.residual,
             &mut ws.momenta,
-            Some(&mut ws.jets),
+            (&mut ws.jets, NEWTON_STAGE_TOLERANCE),
         )?;
         Ok(())
     }
@@ -334,12 +355,26 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             *t = v + alpha * ws.delta[off + j];
         }
         ws.trial_stages.copy_from_slice(&ws.stages);
+        let scheme = self.disc.scheme();
+        for (k, response) in ws.responses.iter().enumerate() {
+            let dy =
+                |k: usize| alpha * State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
+            ws.trial_stages[k].follow(scheme, response, (&dy(k), &dy(k + 1)));
+        }
         ws.trial_fin_rows = evaluate(
             (&self.disc, &self.initial, &self.fin),
-            (&ws.trial_x, &ws.trial_nu, &mut ws.trial_stages),
+            (
+                &ws.trial_x,
+                &ws.trial_nu,
+                &mut ws.trial_stages,
+                &mut ws.trial_responses,
+            ),
             &mut ws.trial_residual,
             &mut ws.trial_momenta,
-            Some(&mut ws.trial_jets),
+            (
+                &mut ws.trial_jets,
+                stage_tolerance(engine::amax(&ws.residual)),
+            ),
         )?;
         Ok(engine::norms(&ws.trial_residual))
     }
@@ -351,6 +386,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         core::mem::swap(&mut ws.momenta, &mut ws.trial_momenta);
         core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
         core::mem::swap(&mut ws.stages, &mut ws.trial_stages);
+        core::mem::swap(&mut ws.responses, &mut ws.trial_responses);
         core::mem::swap(&mut ws.jets, &mut ws.trial_jets);
         core::mem::swap(&mut ws.fin_rows, &mut ws.trial_fin_rows);
     }
@@ -409,7 +445,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     /// The workspace of the full discretisation (allocate once, reuse for repeated solves).
     pub fn workspace(&self) -> Workspace<D> {
-        Workspace::new(self.steps, self.multipliers())
+        Workspace::for_scheme(
+            self.steps,
+            self.multipliers(),
+            self.scheme.interior_points() > 0,
+        )
     }
 
     /// [`Solve::solve`] with the default guess and settings.
