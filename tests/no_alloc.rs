@@ -1,5 +1,6 @@
 //! Repeated warm-started solves in preallocated workspaces perform no heap allocation, for
-//! the full-discretisation solver and both shooting drivers. (One test in this binary, so
+//! the full-discretisation solver and both shooting drivers, with a two-point and a
+//! higher-order scheme. (One test in this binary, so
 //! that no other thread allocates while it counts.)
 
 #[path = "../examples/support/counting_alloc.rs"]
@@ -28,6 +29,8 @@ fn warm_started_solves_do_not_allocate() {
             .initial([1.0, 0.0], [0.0, v0])
             .final_conditions(fin)
     };
+    // A higher-order scheme: its stage solves and condensation run on the stack.
+    let gauss = |v0: f64| problem(v0).scheme(Scheme::Gauss3);
 
     // Workspaces and first (cold) solves: these may allocate.
     let mut full = problem(1.0).workspace();
@@ -36,6 +39,10 @@ fn warm_started_solves_do_not_allocate() {
     problem(1.0).single_shooting_in(&mut single).unwrap();
     let mut multi = problem(1.0).multiple_shooting_workspace(5);
     problem(1.0).multiple_shooting_in(&mut multi).unwrap();
+    let mut full_gauss = gauss(1.0).workspace();
+    gauss(1.0).solve_in(&mut full_gauss).unwrap();
+    let mut single_gauss = SingleShooting::<2>::new(0);
+    gauss(1.0).single_shooting_in(&mut single_gauss).unwrap();
 
     let before = allocations();
     let mut iterations = 0;
@@ -57,14 +64,24 @@ fn warm_started_solves_do_not_allocate() {
             .multiple_shooting_in(&mut multi)
             .unwrap()
             .iterations;
+        iterations += gauss(v0)
+            .initial_guess(Guess::Current)
+            .solve_in(&mut full_gauss)
+            .unwrap()
+            .iterations;
+        iterations += gauss(v0)
+            .initial_guess(Guess::Current)
+            .single_shooting_in(&mut single_gauss)
+            .unwrap()
+            .iterations;
     }
     let during = allocations() - before;
     assert!(
-        iterations >= 60,
+        iterations >= 100,
         "the solves did work: {iterations} iterations"
     );
     assert_eq!(
         during, 0,
-        "{during} heap allocations in 60 warm-started solves"
+        "{during} heap allocations in 100 warm-started solves"
     );
 }

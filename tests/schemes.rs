@@ -213,3 +213,28 @@ fn dense_output_converges_with_the_polynomial_degree() {
         );
     }
 }
+
+/// A solve warm-started from a solution of the same problem starts from its nodes and its
+/// stages: it is converged at once.
+#[test]
+fn a_warm_start_from_a_solution_reuses_its_stages() {
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = OrbitPolar { mu: 1.0 };
+    for scheme in [Scheme::Gauss3, Scheme::Lobatto5] {
+        let problem = transfer.polar_problem(&model, 16).scheme(scheme);
+        let first = problem.solve().unwrap();
+        let again = problem
+            .initial_guess(Guess::Solution(&first))
+            .solve()
+            .unwrap();
+        assert!(
+            again.iterations() <= 1,
+            "{scheme}: {} iterations",
+            again.iterations()
+        );
+        assert!((again.cost() - first.cost()).abs() < 1e-14);
+    }
+}

@@ -435,7 +435,16 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
                 ws.x[k] = self.guess.state(&problem, k);
             }
             self.guess.multipliers(&mut ws.nu);
-            ws.stages.fill(StageValues::new());
+            // A previous solution on the same grid and scheme also gives its stages.
+            match &self.guess {
+                Guess::Solution(sol)
+                    if sol.scheme == problem.scheme
+                        && sol.stage_values().len() == ws.stages.len() =>
+                {
+                    ws.stages.copy_from_slice(sol.stage_values())
+                }
+                _ => ws.stages.fill(StageValues::new()),
+            }
         }
         let mut driver = FullDriver::new(&problem, ws);
         engine::run(&mut driver, &self.options, self.observer.as_deref_mut())
