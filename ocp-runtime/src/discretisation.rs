@@ -423,11 +423,15 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             let jet = self.step_jet_to(y0, y1, (stages, None), tolerance)?;
             return Ok((jet.d1, jet.d2));
         }
+        // The two-point case of the module formula, α = (1 − c, c), ℓ' = (−1, 1), written out:
+        // the residual is the hot path of every line search.
         let (mut d1, mut d2) = (State::zeros(), State::zeros());
-        for (_, w, alpha, slope, y, velocity) in self.quadrature(&[*y0, *y1]) {
+        let velocity = (1.0 / self.h) * (*y1 - *y0);
+        for &(c, w) in self.scheme.nodes() {
+            let y = (1.0 - c) * *y0 + c * *y1;
             let (_, ly, lw) = self.model.lagrangian_gradient(&y, &velocity)?;
-            d1 += (self.h * w * alpha[0]) * ly + (w * slope[0]) * lw;
-            d2 += (self.h * w * alpha[1]) * ly + (w * slope[1]) * lw;
+            d1 += (self.h * w * (1.0 - c)) * ly + (-w) * lw;
+            d2 += (self.h * w * c) * ly + w * lw;
         }
         Ok((d1, d2))
     }

@@ -78,7 +78,7 @@ impl<const D: usize> Workspace<D> {
             floor: vec![0.0; n],
             row_floor: vec![0.0; n],
             jets: vec![StepJet::zeros(); steps],
-            trial_jets: vec![StepJet::zeros(); steps],
+            trial_jets: vec![StepJet::zeros(); responses],
             fin_rows: FinalRows::empty(multipliers),
             trial_fin_rows: FinalRows::empty(multipliers),
             stages: vec![StageValues::new(); steps],
@@ -154,6 +154,13 @@ pub(crate) struct FullDriver<'w, 'a, S, const D: usize, const M: usize> {
     pub initial: Initial<D>,
     pub fin: crate::boundary::Final<D>,
     pub ws: &'w mut Workspace<D>,
+    /// Whether `ws.jets` and `ws.fin_rows` are the linearisation at `ws.x`.
+    linearised: bool,
+    /// Trial points get first-order evaluations only (the two-point schemes, whose residual
+    /// costs a tenth of their jets); otherwise a trial is a full linearisation, reused by
+    /// the next direction once accepted (a higher-order step solves its stages with second
+    /// derivatives either way).
+    first_order_trials: bool,
 }
 
 impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> FullDriver<'w, 'a, S, D, M> {
@@ -162,6 +169,9 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> FullDriver<'w, 'a,
             disc: problem.discretisation(),
             initial: problem.initial,
             fin: problem.fin,
+            first_order_trials: problem.scheme.interior_points() == 0
+                || ws.trial_jets.len() != ws.jets.len(),
+            linearised: false,
             ws,
         }
     }
@@ -184,7 +194,7 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     ),
     out: &mut [f64],
     momenta: &mut [State<D>],
-    (jets, stage_tolerance): (&mut [StepJet<D>], f64),
+    (mut jets, stage_tolerance): (Option<&mut [StepJet<D>]>, f64),
 ) -> Result<FinalRows<D>, SolveError> {
     let (disc, initial, fin) = driver;
     let n = x.len() - 1;
@@ -199,10 +209,16 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2.
     let mut prev_d2 = State::zeros();
     for k in 0..n {
-        let stages = (&mut stages[k], responses.get_mut(k));
-        let jet = disc.step_jet_to(&x[k], &x[k + 1], stages, stage_tolerance);
-        jets[k] = jet.map_err(model(k))?;
-        let (d1, d2_) = (jets[k].d1, jets[k].d2);
+        let (d1, d2_) = match jets.as_deref_mut() {
+            Some(jets) => {
+                let stages = (&mut stages[k], responses.get_mut(k));
+                let jet = disc.step_jet_to(&x[k], &x[k + 1], stages, stage_tolerance);
+                jets[k] = jet.map_err(model(k))?;
+                (jets[k].d1, jets[k].d2)
+            }
+            None => (disc.slot_derivatives_to(&x[k], &x[k + 1], &mut stages[k], stage_tolerance))
+                .map_err(model(k))?,
+        };
         if !(d1.is_finite() && d2_.is_finite()) {
             return Err(SolveError::NonFiniteResidual {
                 iteration: 0,
@@ -219,7 +235,7 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         prev_d2 = d2_;
     }
     momenta[n] = prev_d2;
-    let rows = fin.rows(disc.model(), (&x[n], &prev_d2, nu), true);
+    let rows = fin.rows(disc.model(), (&x[n], &prev_d2, nu), jets.is_some());
     out[d2 * n..].copy_from_slice(rows.residual());
     if !rows.residual().iter().all(|r| r.is_finite()) {
         return Err(SolveError::NonFiniteResidual {
@@ -282,13 +298,21 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
 
     fn evaluate(&mut self) -> Result<(), SolveError> {
         let ws = &mut *self.ws;
-        ws.fin_rows = evaluate(
+        let linearise = !self.first_order_trials;
+        let rows = evaluate(
             (&self.disc, &self.initial, &self.fin),
             (&ws.x, &ws.nu, &mut ws.stages, &mut ws.responses),
             &mut ws.residual,
             &mut ws.momenta,
-            (&mut ws.jets, NEWTON_STAGE_TOLERANCE),
+            (
+                linearise.then_some(&mut ws.jets[..]),
+                NEWTON_STAGE_TOLERANCE,
+            ),
         )?;
+        if linearise {
+            ws.fin_rows = rows;
+        }
+        self.linearised = linearise;
         Ok(())
     }
 
@@ -302,6 +326,16 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
 
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
         let ws = &mut *self.ws;
+        if !self.linearised {
+            ws.fin_rows = evaluate(
+                (&self.disc, &self.initial, &self.fin),
+                (&ws.x, &ws.nu, &mut ws.stages, &mut ws.responses),
+                &mut ws.residual,
+                &mut ws.momenta,
+                (Some(&mut ws.jets), NEWTON_STAGE_TOLERANCE),
+            )?;
+            self.linearised = true;
+        }
         let kkt = Kkt {
             jets: &ws.jets,
             fin: &ws.fin_rows,
@@ -361,7 +395,8 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
                 |k: usize| alpha * State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
             ws.trial_stages[k].follow(scheme, response, (&dy(k), &dy(k + 1)));
         }
-        ws.trial_fin_rows = evaluate(
+        let linearise = !self.first_order_trials;
+        let rows = evaluate(
             (&self.disc, &self.initial, &self.fin),
             (
                 &ws.trial_x,
@@ -372,10 +407,13 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             &mut ws.trial_residual,
             &mut ws.trial_momenta,
             (
-                &mut ws.trial_jets,
+                linearise.then_some(&mut ws.trial_jets[..]),
                 stage_tolerance(engine::amax(&ws.residual)),
             ),
         )?;
+        if linearise {
+            ws.trial_fin_rows = rows;
+        }
         Ok(engine::norms(&ws.trial_residual))
     }
 
@@ -387,8 +425,11 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
         core::mem::swap(&mut ws.stages, &mut ws.trial_stages);
         core::mem::swap(&mut ws.responses, &mut ws.trial_responses);
-        core::mem::swap(&mut ws.jets, &mut ws.trial_jets);
-        core::mem::swap(&mut ws.fin_rows, &mut ws.trial_fin_rows);
+        self.linearised = !self.first_order_trials;
+        if self.linearised {
+            core::mem::swap(&mut ws.jets, &mut ws.trial_jets);
+            core::mem::swap(&mut ws.fin_rows, &mut ws.trial_fin_rows);
+        }
     }
 
     fn iterate(&self) -> Iterate {
