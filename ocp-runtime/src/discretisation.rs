@@ -44,6 +44,7 @@ const STAGE_ITERATIONS: usize = 16;
 /// condensed blocks (and the flow's sensitivities built from them) are exact too.
 const STAGE_TOLERANCE: f64 = 1e-14;
 /// The stage tolerance of a Newton iteration on the nodes (see [`Discretisation::step_jet_to`]).
+#[cfg(feature = "alloc")]
 pub(crate) const NEWTON_STAGE_TOLERANCE: f64 = 1e-8;
 /// Or when a correction below this no longer shrinks by half: the round-off floor.
 pub(crate) const STAGE_FLOOR: f64 = 1e-9;

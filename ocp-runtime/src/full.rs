@@ -251,7 +251,7 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
 /// a coarse stage solve (usually a single linearisation) perturbs the trial residual by
 /// about 1 %; near it the tolerance tightens to [`NEWTON_STAGE_TOLERANCE`].
 fn stage_tolerance(residual: f64) -> f64 {
-    (1e-2 * residual).sqrt().clamp(NEWTON_STAGE_TOLERANCE, 1e-3)
+    libm::sqrt(1e-2 * residual).clamp(NEWTON_STAGE_TOLERANCE, 1e-3)
 }
 
 /// The round-off floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs_buf` receives

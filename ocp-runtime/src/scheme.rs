@@ -267,6 +267,7 @@ impl Scheme {
     }
 
     /// `(ℓ_j(τ), ℓ'_j(τ))` of the step polynomial's basis at `τ ∈ [0, 1]` (dense output).
+    #[cfg(feature = "alloc")]
     pub(crate) fn basis_at(self, tau: f64) -> ([f64; MAX_POINTS], [f64; MAX_POINTS]) {
         let points = self.control_points();
         let (mut value, mut slope) = ([0.0; MAX_POINTS], [0.0; MAX_POINTS]);

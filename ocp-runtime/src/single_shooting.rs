@@ -303,7 +303,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         let problem = self.problem;
         let (y0, p0) = problem.initial.start(&ws.lam0, &ws.pq0);
         let n = problem.steps;
-        let (mut states, mut momenta) = (vec![y0], vec![p0]);
+        let (mut states, mut momenta) = (alloc::vec![y0], alloc::vec![p0]);
         let mut stages = alloc::vec::Vec::with_capacity(n);
         let flow = Flow::of(problem.discretisation());
         for k in 0..n {
