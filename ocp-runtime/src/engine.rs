@@ -217,6 +217,12 @@ pub(crate) trait Driver {
     fn residual_norm(&self) -> f64;
     /// Linearises at the current iterate and computes the Newton direction.
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError>;
+    /// The direction of the polishing step: by default a full [`Self::direction`]; a driver
+    /// that keeps its last factorisation solves with it instead (a simplified Newton step,
+    /// which from an iterate in the quadratic phase gains about as much as the last step did).
+    fn polishing_direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
+        self.direction(tolerance)
+    }
     /// Puts `x + αΔ` in the trial slot with its residual; returns its `(‖F‖₂, ‖F‖∞)`.
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError>;
     /// The trial point becomes the current iterate.
@@ -348,7 +354,7 @@ fn polish(
     iteration: usize,
     res: f64,
 ) -> Option<IterationReport> {
-    let direction = driver.direction(options.tolerance).ok()?;
+    let direction = driver.polishing_direction(options.tolerance).ok()?;
     let (_, polished) = driver.trial(1.0).ok()?;
     if polished.is_nan() || polished >= res {
         return None;

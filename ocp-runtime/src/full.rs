@@ -378,6 +378,30 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         Ok(direction)
     }
 
+    fn polishing_direction(&mut self, _tolerance: f64) -> Result<Direction, SolveError> {
+        // The factors of the last direction are still in the solver.
+        let ws = &mut *self.ws;
+        for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
+            *d = -r;
+        }
+        let singular = SolveError::SingularJacobian {
+            iteration: 0,
+            node: 0,
+        };
+        ws.solver
+            .solve_in_place(&mut ws.delta)
+            .map_err(|_| singular.clone())?;
+        let step_norm = engine::amax(&ws.delta);
+        if !step_norm.is_finite() {
+            return Err(singular);
+        }
+        Ok(Direction {
+            step_norm,
+            floor_ratio: f64::INFINITY,
+            step_ratio: f64::INFINITY,
+        })
+    }
+
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
         let ws = &mut *self.ws;
         for (k, (t, y)) in ws.trial_x.iter_mut().zip(&ws.x).enumerate() {
