@@ -122,7 +122,9 @@ pub struct Singular {
 /// the leading `n × n` block of the row-major `a` (row stride `stride`), in place: `U` on and
 /// above the diagonal, the multipliers of `L` below, the interchange of step `c` in
 /// `pivots[c]`. A pivot at most `1e-14 · max |A|` (or not finite) counts as singular.
-#[inline]
+// Inlined so that each caller's constant order and stride specialise the loops (a 2d × 2d
+// step Jacobian is factorised once per implicit iteration).
+#[inline(always)]
 pub fn factor_in_place(
     a: &mut [f64],
     stride: usize,
@@ -163,7 +165,7 @@ pub fn factor_in_place(
 }
 
 /// Solves `A x = b` with the factors of [`factor_in_place`]; `b[..n]` becomes `x`.
-#[inline]
+#[inline(always)]
 pub fn substitute_in_place(a: &[f64], stride: usize, n: usize, pivots: &[usize], b: &mut [f64]) {
     // Rows were interchanged whole during the factorisation: P first, then L, then U.
     for c in 0..n {

@@ -502,7 +502,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
 
     /// One linearisation of the step at the current stage values, without iterating on the
     /// stage equations: the condensed jet (its rows exact to first order in the stage
-    /// residual) and the [`StageUpdate`] that moves the stages with the ends. A Newton
+    /// residual) and the [`StageUpdate`] that moves the stages with the ends (`None` for the
+    /// two-point schemes). A Newton
     /// iteration that solves for the ends and the stages together (the discrete flow) calls
     /// this once per iteration.
     pub(crate) fn linearised_step(
@@ -510,12 +511,12 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y0: &State<D>,
         y1: &State<D>,
         stages: &StageValues<D>,
-    ) -> Result<(StepJet<D>, StageUpdate<D>), ModelError> {
+    ) -> Result<(StepJet<D>, Option<StageUpdate<D>>), ModelError> {
         match self.scheme.interior_points() {
-            0 => Ok((self.two_point_jet(y0, y1)?, StageUpdate::none())),
-            1 => self.linearised::<3, 2>((y0, y1), stages),
-            2 => self.linearised::<4, 4>((y0, y1), stages),
-            _ => self.linearised::<5, 6>((y0, y1), stages),
+            0 => Ok((self.two_point_jet(y0, y1)?, None)),
+            1 => Ok(self.linearised::<3, 2>((y0, y1), stages)?),
+            2 => Ok(self.linearised::<4, 4>((y0, y1), stages)?),
+            _ => Ok(self.linearised::<5, 6>((y0, y1), stages)?),
         }
     }
 
@@ -523,7 +524,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         &self,
         (y0, y1): (&State<D>, &State<D>),
         stages: &StageValues<D>,
-    ) -> Result<(StepJet<D>, StageUpdate<D>), ModelError> {
+    ) -> Result<(StepJet<D>, Option<StageUpdate<D>>), ModelError> {
         let points = stages.control_points::<N>(self.scheme, y0, y1);
         let jet = self.action_jet::<N>(&points)?;
         let system = StageSystem::<D, N, P>::new(&jet)?;
@@ -537,7 +538,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         update.delta[..N - 2].copy_from_slice(&delta[1..N - 1]);
         update.response[..N - 2].copy_from_slice(&response[1..N - 1]);
         update.size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
-        Ok((step, update))
+        Ok((step, Some(update)))
     }
 
     /// The DEL residual at an interior node, `D2 L_d(y_{k−1}, y_k) + D1 L_d(y_k, y_{k+1})`.

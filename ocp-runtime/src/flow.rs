@@ -149,7 +149,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                 });
             }
             // Stages at their round-off floor too: the returned blocks are those of L_d.
-            let stages_done = update.size <= STAGE_FLOOR * (1.0 + y1.amax().max(y.amax()));
+            let stage_size = update.as_ref().map_or(0.0, |u| u.size);
+            let stages_done = stage_size <= STAGE_FLOOR * (1.0 + y1.amax().max(y.amax()));
             if stages_done
                 && (g.amax() <= 8.0 * f64::EPSILON * scale
                     || (stalled && at_round_off(&g, &jet.jac[0][1], &y1, p, scale)))
@@ -169,7 +170,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
             })?;
             let delta = lu.solve(&g);
             y1 = y1 - delta;
-            stages.apply(self.disc.scheme(), &update, (&State::zeros(), &(-delta)));
+            if let Some(update) = &update {
+                stages.apply(self.disc.scheme(), update, (&State::zeros(), &(-delta)));
+            }
             iterations += 1;
             stalled = delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax());
         }
