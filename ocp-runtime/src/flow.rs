@@ -263,8 +263,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         let mut phi = Sensitivity::<D>::zeros();
         phi.set_block(0, 0, &(-jinv_a));
         phi.set_block(0, 1, &(-jinv));
-        phi.set_block(1, 0, &(*b + -block_mul(c, &jinv_a)));
-        phi.set_block(1, 1, &(-block_mul(c, &jinv)));
+        phi.set_block(1, 0, &(*b + -c.mul(&jinv_a)));
+        phi.set_block(1, 1, &(-c.mul(&jinv)));
         Ok((
             FlowStep {
                 y: y1,
@@ -320,15 +320,4 @@ fn at_round_off<const D: usize>(
         worst_floor = worst_floor.max(floor);
     }
     worst_floor <= 1e-8 * scale
-}
-
-/// `A B` for `2d × 2d` blocks.
-pub(crate) fn block_mul<const D: usize>(a: &Block<D>, b: &Block<D>) -> Block<D> {
-    let mut out = Block::zeros();
-    for r in 0..2 {
-        for c in 0..2 {
-            out.0[r][c] = a.0[r][0] * b.0[0][c] + a.0[r][1] * b.0[1][c];
-        }
-    }
-    out
 }
