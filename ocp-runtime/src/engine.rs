@@ -327,9 +327,11 @@ fn report(iterations: usize, termination: Termination, history: &History) -> Sol
 /// The end of a solve whose residual `res` met the tolerance at `iteration`.
 ///
 /// In the quadratic phase (the last step gained more than 100×; never on a warm start that is
-/// converged already) one more full step brings the iterate to round-off, and with it the
-/// discrete Noether momenta, whose drift is the accumulated residual. Kept only if it helps;
-/// never an error.
+/// converged already) one more step brings the iterate to round-off, and with it the discrete
+/// Noether momenta, whose drift is the accumulated residual. That step may reuse the last
+/// factorisation (see [`Driver::polishing_direction`]): from such an iterate a simplified
+/// Newton step gains about what the last full step did. Kept only if it helps; never an
+/// error.
 fn converged(
     driver: &mut impl Driver,
     options: &NewtonOptions,
@@ -347,7 +349,8 @@ fn converged(
     report(iteration, Termination::Tolerance, driver.history())
 }
 
-/// One full Newton step from a converged iterate, accepted if it lowers `‖F‖∞`.
+/// One (possibly simplified) Newton step from a converged iterate, accepted if it lowers
+/// `‖F‖∞`.
 fn polish(
     driver: &mut impl Driver,
     options: &NewtonOptions,

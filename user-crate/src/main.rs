@@ -1,0 +1,87 @@
+//! What a user's crate gets: the polar-transfer timings of `benches/solve.rs`, built with
+//! cargo's default release profile (no LTO, 16 codegen units), with the hand-written analytic
+//! baseline measured in the same run.
+//!
+//! `cd user-crate && cargo run --release`
+
+#[path = "../../tests/support/polar_handwritten.rs"]
+mod polar_handwritten;
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use ocp::models::OrbitTransfer;
+use ocp::prelude::*;
+use ocp::Discretisation;
+
+/// Median wall time of `f` in seconds over `reps` runs (after one warm-up).
+fn median(reps: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let mut t: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[reps / 2]
+}
+
+fn main() {
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    let h = transfer.horizon() / 1000.0;
+    let nodes: Vec<State<2>> = (0..=1000)
+        .map(|k| {
+            let t = k as f64 * h;
+            State::new(
+                Vector::from([1.0 + 0.1 * t, t]),
+                Vector::from([0.01 * t, 0.05 - 0.01 * t]),
+            )
+        })
+        .collect();
+    let flat: Vec<[f64; 4]> = nodes
+        .iter()
+        .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
+        .collect();
+    let disc = Discretisation::new(&model, Scheme::Midpoint, h);
+    let generated = median(51, || {
+        for k in 0..1000 {
+            black_box(disc.step_jet(black_box(&nodes[k]), &nodes[k + 1]).ok());
+        }
+    }) / 1000.0;
+    let hand = median(51, || {
+        for k in 0..1000 {
+            black_box(polar_handwritten::step(1.0, h, black_box(&flat[k]), &flat[k + 1]));
+        }
+    }) / 1000.0;
+    println!("per step (residual + Jacobian blocks), polar midpoint, default release profile:");
+    println!("  hand-written analytic   {:>9.1} ns", hand * 1e9);
+    println!(
+        "  generated (num-dual)    {:>9.1} ns   ratio {:.2}×",
+        generated * 1e9,
+        generated / hand
+    );
+    println!("whole solves:");
+    for n in [100, 1000] {
+        let problem = transfer.polar_problem(&model, n);
+        let mut ws = problem.workspace();
+        let t = median(21, || drop(black_box(problem.solve_in(&mut ws))));
+        println!("  full, N = {n:<5}              {:>9.3} ms", t * 1e3);
+    }
+    let problem = transfer.polar_problem(&model, 1000);
+    let t = median(11, || drop(black_box(problem.solve_single_shooting())));
+    println!("  single shooting, N = 1000     {:>9.3} ms", t * 1e3);
+    let t = median(11, || drop(black_box(problem.solver().solve_multiple_shooting(10))));
+    println!("  multiple shooting, N = 1000   {:>9.3} ms", t * 1e3);
+    for (scheme, n) in [(Scheme::Gauss4, 6), (Scheme::Gauss4, 12), (Scheme::Gauss4, 24)] {
+        let problem = transfer.polar_problem(&model, n).scheme(scheme);
+        let mut ws = problem.workspace();
+        let t = median(51, || drop(black_box(problem.solve_in(&mut ws))));
+        println!("  full, {scheme}, N = {n:<3}        {:>9.3} ms", t * 1e3);
+    }
+}
