@@ -10,9 +10,9 @@ mod polar_handwritten;
 use std::hint::black_box;
 use std::time::Instant;
 
+use ocp::Discretisation;
 use ocp::models::OrbitTransfer;
 use ocp::prelude::*;
-use ocp::Discretisation;
 
 /// Median wall time of `f` in seconds over `reps` runs (after one warm-up).
 fn median(reps: usize, mut f: impl FnMut()) -> f64 {
@@ -56,7 +56,12 @@ fn main() {
     }) / 1000.0;
     let hand = median(51, || {
         for k in 0..1000 {
-            black_box(polar_handwritten::step(1.0, h, black_box(&flat[k]), &flat[k + 1]));
+            black_box(polar_handwritten::step(
+                1.0,
+                h,
+                black_box(&flat[k]),
+                &flat[k + 1],
+            ));
         }
     }) / 1000.0;
     println!("per step (residual + Jacobian blocks), polar midpoint, default release profile:");
@@ -76,9 +81,15 @@ fn main() {
     let problem = transfer.polar_problem(&model, 1000);
     let t = median(11, || drop(black_box(problem.solve_single_shooting())));
     println!("  single shooting, N = 1000     {:>9.3} ms", t * 1e3);
-    let t = median(11, || drop(black_box(problem.solver().solve_multiple_shooting(10))));
+    let t = median(11, || {
+        drop(black_box(problem.solver().solve_multiple_shooting(10)))
+    });
     println!("  multiple shooting, N = 1000   {:>9.3} ms", t * 1e3);
-    for (scheme, n) in [(Scheme::Gauss4, 6), (Scheme::Gauss4, 12), (Scheme::Gauss4, 24)] {
+    for (scheme, n) in [
+        (Scheme::Gauss4, 6),
+        (Scheme::Gauss4, 12),
+        (Scheme::Gauss4, 24),
+    ] {
         let problem = transfer.polar_problem(&model, n).scheme(scheme);
         let mut ws = problem.workspace();
         let t = median(51, || drop(black_box(problem.solve_in(&mut ws))));
