@@ -146,188 +146,516 @@ fn plain_arguments(f: &ImplItemFn) -> (syn::Signature, Vec<Ident>) {
     (sig, names)
 }
 
+/// The whole expansion for a valid model: the private trait of the block with its
+/// implementation, the inherent impl block, `impl ocp::System` and the marker implementation,
+/// in one anonymous `const` block.
 fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> TokenStream {
-    let Dims {
-        dof: d,
-        controls: m,
-        constraints: k,
-    } = dims;
-    let n2 = 2 * d;
-    let item = &model.item;
-    let krate = &model.krate;
-    let (impl_generics, _, where_clause) = item.generics.split_for_impl();
-    let self_ty = &item.self_ty;
-    let name = quote!(#self_ty).to_string().replace(' ', "");
-    let p = quote!(#krate::__private);
-    let f64_ = quote!(::core::primitive::f64);
-    let usize_ = quote!(::core::primitive::usize);
-    let vec_d = quote!(#p::SVector<#f64_, #d>);
-    let mat_d = quote!(#p::SMatrix<#f64_, #d, #d>);
-    let into_array = |x: TokenStream| quote!(::core::convert::Into::<[#f64_; #d]>::into(*#x));
+    let expander = Expander::new(model, dims);
+    let private_trait = expander.private_trait();
+    let inherent = expander.inherent_impl();
+    let system = expander.system_impl(drift, anchor);
+    let marker = expander.marker_impl();
+    quote! {
+        const _: () = {
+            #private_trait
 
-    // The private trait of this block and the functions it holds.
-    let fns = Ident::new("__OcpModelFunctions", Span::call_site());
-    let call = |f: &ModelFn, scalar: TokenStream| {
+            #inherent
+
+            #system
+
+            #marker
+        };
+    }
+}
+
+/// What the generated items share: the model, its dimensions, and the paths and types they
+/// all spell out.
+struct Expander<'a> {
+    model: &'a Model,
+    self_ty: &'a Type,
+    krate: &'a syn::Path,
+    impl_generics: syn::ImplGenerics<'a>,
+    where_clause: Option<&'a syn::WhereClause>,
+    /// Degrees of freedom.
+    d: usize,
+    /// Controls.
+    m: usize,
+    /// Terminal constraints.
+    k: usize,
+    /// The phase-space dimension 2d, the number of dual variables seeded in (q, q̇).
+    n2: usize,
+    /// `krate::__private`.
+    p: TokenStream,
+    f64_: TokenStream,
+    usize_: TokenStream,
+    /// `SVector<f64, d>`.
+    vec_d: TokenStream,
+    /// `SMatrix<f64, d, d>`.
+    mat_d: TokenStream,
+    /// The private trait of this block, which holds the model functions.
+    fns: Ident,
+}
+
+impl<'a> Expander<'a> {
+    fn new(model: &'a Model, dims: Dims) -> Self {
+        let Dims {
+            dof: d,
+            controls: m,
+            constraints: k,
+        } = dims;
+        let krate = &model.krate;
+        let (impl_generics, _, where_clause) = model.item.generics.split_for_impl();
+        let p = quote!(#krate::__private);
+        let f64_ = quote!(::core::primitive::f64);
+        let vec_d = quote!(#p::SVector<#f64_, #d>);
+        let mat_d = quote!(#p::SMatrix<#f64_, #d, #d>);
+        Expander {
+            model,
+            self_ty: &model.item.self_ty,
+            krate,
+            impl_generics,
+            where_clause,
+            d,
+            m,
+            k,
+            n2: 2 * d,
+            p,
+            f64_,
+            usize_: quote!(::core::primitive::usize),
+            vec_d,
+            mat_d,
+            fns: Ident::new("__OcpModelFunctions", Span::call_site()),
+        }
+    }
+
+    /// The model function `f` instantiated on `scalar`, called through the private trait:
+    /// `<Model as __OcpModelFunctions>::drift::<scalar>`.
+    fn call(&self, f: &ModelFn, scalar: TokenStream) -> TokenStream {
+        let Self { self_ty, fns, .. } = self;
         let ident = &f.ident;
         quote!(<#self_ty as #fns>::#ident::<#scalar>)
-    };
-    let table = functions(model);
-    let mut declarations = Vec::new();
-    let mut bodies = Vec::new();
-    let mut forwarders = Vec::new();
-    for f in model_functions(model) {
-        let (sig, names) = plain_arguments(&f.item);
-        let mut body = rewritten(&f.item, &f.scalar, model, &table);
-        body.vis = syn::Visibility::Inherited;
-        body.attrs.retain(|a| !is_interface_attribute(a));
-        let attrs: Vec<&Attribute> = f
+    }
+
+    /// The argument `x: &SVector<f64, d>` as the `[f64; d]` that model functions take.
+    fn array_of(&self, x: TokenStream) -> TokenStream {
+        let Self { f64_, d, .. } = self;
+        quote!(::core::convert::Into::<[#f64_; #d]>::into(*#x))
+    }
+
+    /// The model type as written, without spaces (`System::NAME`).
+    fn type_name(&self) -> String {
+        let self_ty = self.self_ty;
+        quote!(#self_ty).to_string().replace(' ', "")
+    }
+
+    /// `n` as a literal at the user's type, so that a second block for the same type is
+    /// reported there.
+    fn at_type(&self, n: usize) -> proc_macro2::Literal {
+        let mut lit = proc_macro2::Literal::usize_unsuffixed(n);
+        lit.set_span(self.self_ty.span());
+        lit
+    }
+
+    /// The private trait of the block, `trait __OcpModelFunctions { fn drift<S: Scalar>(…);
+    /// … }`, and its implementation for the model type: the model functions with their
+    /// arithmetic rewritten. The block's lint levels (and `expect`) apply to these bodies.
+    fn private_trait(&self) -> TokenStream {
+        let Self {
+            model,
+            self_ty,
+            impl_generics,
+            where_clause,
+            fns,
+            ..
+        } = self;
+        let table = functions(model);
+        let model_fns = model_functions(model);
+        let declarations = model_fns.iter().map(|f| {
+            let (sig, _) = plain_arguments(&f.item);
+            quote!(#sig;)
+        });
+        let bodies = model_fns.iter().map(|f| private_body(f, model, &table));
+        let impl_attrs = model
             .item
             .attrs
             .iter()
-            .filter(|a| is_interface_attribute(a) || is_lint_level(a))
-            .collect();
-        let (vis, ident, scalar) = (&f.item.vis, &f.ident, &f.scalar);
-        // At the user's function, where a duplicate definition is reported.
-        forwarders.push(quote_spanned! {f.item.sig.span()=>
+            .filter(|a| is_lint_level(a) || a.path().is_ident("expect"));
+        quote! {
+            trait #fns {
+                #(#declarations)*
+            }
+
+            #(#impl_attrs)*
+            impl #impl_generics #fns for #self_ty #where_clause {
+                #(#bodies)*
+            }
+        }
+    }
+
+    /// The model type's inherent impl block: the model functions as forwarders to the
+    /// private trait, the helpers, and the other items of the user's block.
+    fn inherent_impl(&self) -> TokenStream {
+        let Self {
+            model,
+            self_ty,
+            impl_generics,
+            where_clause,
+            ..
+        } = self;
+        let inherent_attrs = model
+            .item
+            .attrs
+            .iter()
+            .filter(|a| !a.path().is_ident("expect"));
+        let forwarders = model_functions(model)
+            .into_iter()
+            .map(|f| self.forwarder(f));
+        let helpers = helper_items(model);
+        let others = &model.others;
+        quote! {
+            #(#inherent_attrs)*
+            impl #impl_generics #self_ty #where_clause {
+                #(#forwarders)*
+                #(#helpers)*
+                #(#others)*
+            }
+        }
+    }
+
+    /// The user's function `f` as a thin forwarder to the private trait, so that it stays
+    /// callable (`model.drift::<f64>(…)`), with the attributes that describe it to callers.
+    /// It is spanned at the user's function, where a duplicate definition is reported.
+    fn forwarder(&self, f: &ModelFn) -> TokenStream {
+        let (sig, names) = plain_arguments(&f.item);
+        let attrs = f
+            .item
+            .attrs
+            .iter()
+            .filter(|a| is_interface_attribute(a) || is_lint_level(a));
+        let (vis, ident, scalar, fns) = (&f.item.vis, &f.ident, &f.scalar, &self.fns);
+        quote_spanned! {f.item.sig.span()=>
             #(#attrs)*
             #[allow(dead_code)]
             #[inline]
             #vis #sig {
                 <Self as #fns>::#ident::<#scalar>(self, #(#names),*)
             }
-        });
-        declarations.push(quote!(#sig;));
-        bodies.push(body);
+        }
     }
-    let impl_attrs: Vec<&Attribute> = item
-        .attrs
-        .iter()
-        .filter(|a| is_lint_level(a) || a.path().is_ident("expect"))
-        .collect();
-    let inherent_attrs = item.attrs.iter().filter(|a| !a.path().is_ident("expect"));
-    let helpers = helper_items(model);
-    let others = &model.others;
-    let inherent = quote! {
-        #(#inherent_attrs)*
-        impl #impl_generics #self_ty #where_clause {
-            #(#forwarders)*
-            #(#helpers)*
-            #(#others)*
-        }
-    };
 
-    // Drift seeded in (q, q̇), or in q only when the body never reads q̇.
-    let (jet_n, seed_v2, seed_v1) = if drift.reads_velocity {
-        (
-            n2,
-            quote!(#p::seed_dual2::<#d, #n2>(v, #d)),
-            quote!(#p::seed_dual::<#d, #n2>(v, #d)),
+    /// `impl ocp::System<d, m> for Model { … }`, documented with the model's dimensions.
+    /// The header and the braces are spanned at the user's type: a second block for the same
+    /// type is reported there, and a conflicting implementation at the span of the whole item.
+    fn system_impl(&self, drift: &ModelFn, anchor: &ModelFn) -> TokenStream {
+        let Self {
+            self_ty,
+            krate,
+            impl_generics,
+            where_clause,
+            ..
+        } = self;
+        let (d_at_type, m_at_type) = (self.at_type(self.d), self.at_type(self.m));
+        let mut doc = proc_macro2::Literal::string(&self.system_doc());
+        doc.set_span(self_ty.span());
+        let header = quote_spanned! {self_ty.span()=>
+            #[doc = #doc]
+            impl #impl_generics #krate::System<#d_at_type, #m_at_type> for #self_ty #where_clause
+        };
+        let items = [
+            self.constants(),
+            self.drift_methods(drift),
+            self.anchor_method(anchor),
+            self.metric_method(),
+            self.control_jet(anchor),
+            self.terminal_jet(),
+            self.terminal_constraint_jet(),
+            self.symmetry_generator(),
+        ];
+        let mut body = proc_macro2::Group::new(proc_macro2::Delimiter::Brace, quote!(#(#items)*));
+        body.set_span(self_ty.span());
+        quote!(#header #body)
+    }
+
+    /// The doc comment of the `System` implementation: the model's dimensions in words.
+    fn system_doc(&self) -> String {
+        let (d, m, k) = (self.d, self.m, self.k);
+        let symmetries = self.model.symmetries.len();
+        format!(
+            "The new Lagrangian of `{}`: d = {d} degrees of freedom, m = {m} control{}, {} \
+             symmetr{}{}.",
+            self.type_name(),
+            if m == 1 { "" } else { "s" },
+            symmetries,
+            if symmetries == 1 { "y" } else { "ies" },
+            if k > 0 {
+                format!(", {k} terminal constraint{}", if k == 1 { "" } else { "s" })
+            } else {
+                String::new()
+            }
         )
-    } else {
-        (
+    }
+
+    /// `NAME`, `SYMMETRIES` (the generators' names, in index order) and
+    /// `TERMINAL_CONSTRAINTS`.
+    fn constants(&self) -> TokenStream {
+        let Self { usize_, k, .. } = self;
+        let name = self.type_name();
+        let symmetry_names = self.model.symmetries.iter().map(|s| s.ident.to_string());
+        quote! {
+            const NAME: &'static ::core::primitive::str = #name;
+            const SYMMETRIES: &'static [&'static ::core::primitive::str] =
+                &[#(#symmetry_names),*];
+            const TERMINAL_CONSTRAINTS: #usize_ = #k;
+        }
+    }
+
+    /// The number of dual variables of the drift's jets and the seeds of its velocity
+    /// argument (second and first order): the drift is seeded in (q, q̇), or in q only when
+    /// its body never reads q̇.
+    fn velocity_seeds(&self, drift: &ModelFn) -> (usize, TokenStream, TokenStream) {
+        let Self { p, d, n2, .. } = self;
+        if drift.reads_velocity {
+            (
+                *n2,
+                quote!(#p::seed_dual2::<#d, #n2>(v, #d)),
+                quote!(#p::seed_dual::<#d, #n2>(v, #d)),
+            )
+        } else {
+            (
+                *d,
+                quote!(#p::constant_dual2::<#d, #d>(v)),
+                quote!(#p::constant_dual::<#d, #d>(v)),
+            )
+        }
+    }
+
+    /// `drift` on `f64`, `drift_jet` on second-order duals (the drift's contribution to the
+    /// Hamiltonian and its derivatives), and `drift_costate_gradient` on first-order duals.
+    fn drift_methods(&self, drift: &ModelFn) -> TokenStream {
+        let Self {
+            p, f64_, vec_d, d, ..
+        } = self;
+        let (jet_n, seed_v2, seed_v1) = self.velocity_seeds(drift);
+        let (q_array, v_array) = (self.array_of(quote!(q)), self.array_of(quote!(v)));
+        let drift_f64 = self.call(drift, f64_.clone());
+        let drift_dual2 = self.call(drift, quote!(#p::Dual2SVec64<#jet_n>));
+        let drift_dual = self.call(drift, quote!(#p::DualSVec64<#jet_n>));
+        quote! {
+            #[inline]
+            fn drift(&self, q: &#vec_d, v: &#vec_d) -> #vec_d {
+                <#vec_d as ::core::convert::From<[#f64_; #d]>>::from(
+                    #drift_f64(self, #q_array, #v_array)
+                )
+            }
+
+            #[inline]
+            fn drift_jet(&self, q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> #p::DriftJet<#d> {
+                let f = #drift_dual2(self, #p::seed_dual2::<#d, #jet_n>(q, 0), #seed_v2);
+                #p::drift_jet::<#d, #jet_n>(&f, lam)
+            }
+
+            #[inline]
+            fn drift_costate_gradient(
+                &self,
+                q: &#vec_d,
+                v: &#vec_d,
+                lam: &#vec_d,
+            ) -> (#vec_d, #vec_d) {
+                let f = #drift_dual(self, #p::seed_dual::<#d, #jet_n>(q, 0), #seed_v1);
+                #p::drift_costate_gradient::<#d, #jet_n>(&f, lam)
+            }
+        }
+    }
+
+    /// `anchor`: ρ(q) on `f64`, as a d × m matrix.
+    fn anchor_method(&self, anchor: &ModelFn) -> TokenStream {
+        let Self {
+            p,
+            f64_,
+            vec_d,
             d,
-            quote!(#p::constant_dual2::<#d, #d>(v)),
-            quote!(#p::constant_dual::<#d, #d>(v)),
-        )
-    };
-
-    let (q_array, v_array) = (into_array(quote!(q)), into_array(quote!(v)));
-    let drift_f64 = call(drift, f64_.clone());
-    let drift_dual2 = call(drift, quote!(#p::Dual2SVec64<#jet_n>));
-    let drift_dual = call(drift, quote!(#p::DualSVec64<#jet_n>));
-    let anchor_f64 = call(anchor, f64_.clone());
-    let anchor_dual2 = call(anchor, quote!(#p::Dual2SVec64<#d>));
-
-    let metric = match &model.metric {
-        Some(f) => {
-            let metric_f64 = call(f, f64_.clone());
-            quote! {
-                fn metric(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
-                    let g = #metric_f64(self, #q_array);
-                    #p::SMatrix::from_fn(|i, j| g[i][j])
-                }
+            m,
+            ..
+        } = self;
+        let anchor_f64 = self.call(anchor, f64_.clone());
+        let q_array = self.array_of(quote!(q));
+        quote! {
+            #[inline]
+            fn anchor(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #d, #m> {
+                let a = #anchor_f64(self, #q_array);
+                #p::SMatrix::from_fn(|i, j| a[i][j])
             }
         }
-        None => quote! {
-            fn metric(&self, _q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
-                #p::SMatrix::identity()
-            }
-        },
-    };
-    let metric_dual = match &model.metric {
-        // A constant metric carries no derivatives: evaluate it on f64.
-        Some(f) if !f.reads_configuration => {
-            let metric_f64 = call(f, f64_.clone());
-            quote!(::core::option::Option::Some(&#p::constant_matrix_dual2::<#d, #m>(
-                &#metric_f64(self, #q_array)
-            )))
-        }
-        Some(f) => {
-            let metric_dual2 = call(f, quote!(#p::Dual2SVec64<#d>));
-            quote!(::core::option::Option::Some(&#metric_dual2(self, qd)))
-        }
-        None => quote!(::core::option::Option::None),
-    };
+    }
 
-    let terminal = match &model.terminal {
-        Some(f) => {
-            let terminal_dual2 = call(f, quote!(#p::Dual2SVec64<#n2>));
-            quote! {
-                fn terminal_jet(&self, q: &#vec_d, v: &#vec_d) -> #p::TerminalJet<#d> {
-                    let phi = #terminal_dual2(
-                        self,
-                        #p::seed_dual2::<#d, #n2>(q, 0),
-                        #p::seed_dual2::<#d, #n2>(v, #d),
-                    );
-                    #p::terminal_jet::<#d, #n2>(&phi)
-                }
-            }
-        }
-        None => quote! {
-            fn terminal_jet(&self, _q: &#vec_d, _v: &#vec_d) -> #p::TerminalJet<#d> {
-                #p::TerminalJet::zero()
-            }
-        },
-    };
-
-    let constraint = match &model.terminal_constraint {
-        Some(f) => {
-            let constraint_dual2 = call(f, quote!(#p::Dual2SVec64<#n2>));
-            quote! {
-                fn terminal_constraint_jet(
-                    &self,
-                    q: &#vec_d,
-                    v: &#vec_d,
-                    nu: &[#f64_],
-                    value: &mut [#f64_],
-                    grad: &mut [[#vec_d; 2]],
-                ) -> [[#mat_d; 2]; 2] {
-                    let psi = #constraint_dual2(
-                        self,
-                        #p::seed_dual2::<#d, #n2>(q, 0),
-                        #p::seed_dual2::<#d, #n2>(v, #d),
-                    );
-                    // Full-length buffers, copied out as far as the caller's slices reach
-                    // (a missing multiplier counts as 0): short slices never panic.
-                    let nu: [#f64_; #k] = ::core::array::from_fn(|j| match nu.get(j) {
-                        ::core::option::Option::Some(x) => *x,
-                        ::core::option::Option::None => 0.0,
-                    });
-                    let mut values = [0.0; #k];
-                    let mut grads = [[#p::SVector::zeros(); 2]; #k];
-                    let hessian =
-                        #p::constraint_jet::<#d, #n2, #k>(&psi, &nu, &mut values, &mut grads);
-                    for j in 0..::core::cmp::min(#k, value.len()) {
-                        value[j] = values[j];
+    /// `metric`: g(q) on `f64`, or the identity when the model has no metric.
+    fn metric_method(&self) -> TokenStream {
+        let Self {
+            p, f64_, vec_d, m, ..
+        } = self;
+        match &self.model.metric {
+            Some(f) => {
+                let metric_f64 = self.call(f, f64_.clone());
+                let q_array = self.array_of(quote!(q));
+                quote! {
+                    fn metric(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
+                        let g = #metric_f64(self, #q_array);
+                        #p::SMatrix::from_fn(|i, j| g[i][j])
                     }
-                    for j in 0..::core::cmp::min(#k, grad.len()) {
-                        grad[j] = grads[j];
-                    }
-                    hessian
                 }
             }
+            None => quote! {
+                fn metric(&self, _q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
+                    #p::SMatrix::identity()
+                }
+            },
         }
-        None => quote! {
+    }
+
+    /// The metric argument of `control_jet`: g(q) on second-order duals seeded in q (`qd`),
+    /// `None` for the identity.
+    fn metric_dual(&self) -> TokenStream {
+        let Self { p, f64_, d, m, .. } = self;
+        match &self.model.metric {
+            // A constant metric carries no derivatives: evaluate it on f64.
+            Some(f) if !f.reads_configuration => {
+                let metric_f64 = self.call(f, f64_.clone());
+                let q_array = self.array_of(quote!(q));
+                quote!(::core::option::Option::Some(&#p::constant_matrix_dual2::<#d, #m>(
+                    &#metric_f64(self, #q_array)
+                )))
+            }
+            Some(f) => {
+                let metric_dual2 = self.call(f, quote!(#p::Dual2SVec64<#d>));
+                quote!(::core::option::Option::Some(&#metric_dual2(self, qd)))
+            }
+            None => quote!(::core::option::Option::None),
+        }
+    }
+
+    /// `control_jet`: the optimal control and its derivatives, from the anchor (and the
+    /// metric) on second-order duals seeded in q.
+    fn control_jet(&self, anchor: &ModelFn) -> TokenStream {
+        let Self {
+            krate,
+            p,
+            vec_d,
+            d,
+            m,
+            ..
+        } = self;
+        let anchor_dual2 = self.call(anchor, quote!(#p::Dual2SVec64<#d>));
+        let metric_dual = self.metric_dual();
+        quote! {
+            #[inline]
+            fn control_jet(
+                &self,
+                q: &#vec_d,
+                lam: &#vec_d,
+            ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
+                let qd = #p::seed_dual2::<#d, #d>(q, 0);
+                let a = #anchor_dual2(self, qd);
+                #p::control_jet::<#d, #m>(&a, #metric_dual, lam)
+            }
+        }
+    }
+
+    /// `terminal_jet`: φ(q, v) on second-order duals seeded in (q, v), or zero when the
+    /// model has no terminal cost.
+    fn terminal_jet(&self) -> TokenStream {
+        let Self {
+            p, vec_d, d, n2, ..
+        } = self;
+        match &self.model.terminal {
+            Some(f) => {
+                let terminal_dual2 = self.call(f, quote!(#p::Dual2SVec64<#n2>));
+                quote! {
+                    fn terminal_jet(&self, q: &#vec_d, v: &#vec_d) -> #p::TerminalJet<#d> {
+                        let phi = #terminal_dual2(
+                            self,
+                            #p::seed_dual2::<#d, #n2>(q, 0),
+                            #p::seed_dual2::<#d, #n2>(v, #d),
+                        );
+                        #p::terminal_jet::<#d, #n2>(&phi)
+                    }
+                }
+            }
+            None => quote! {
+                fn terminal_jet(&self, _q: &#vec_d, _v: &#vec_d) -> #p::TerminalJet<#d> {
+                    #p::TerminalJet::zero()
+                }
+            },
+        }
+    }
+
+    /// `terminal_constraint_jet`: ψ(q, v) with its gradients and the Hessian of ν·ψ, or
+    /// nothing (a zero Hessian) when the model has no terminal constraints.
+    fn terminal_constraint_jet(&self) -> TokenStream {
+        match &self.model.terminal_constraint {
+            Some(f) => self.constraint_jet(f),
+            None => self.no_constraint_jet(),
+        }
+    }
+
+    /// `terminal_constraint_jet` for the constraints `f`, on second-order duals seeded in
+    /// (q, v).
+    fn constraint_jet(&self, f: &ModelFn) -> TokenStream {
+        let Self {
+            p,
+            f64_,
+            vec_d,
+            mat_d,
+            d,
+            k,
+            n2,
+            ..
+        } = self;
+        let constraint_dual2 = self.call(f, quote!(#p::Dual2SVec64<#n2>));
+        quote! {
+            fn terminal_constraint_jet(
+                &self,
+                q: &#vec_d,
+                v: &#vec_d,
+                nu: &[#f64_],
+                value: &mut [#f64_],
+                grad: &mut [[#vec_d; 2]],
+            ) -> [[#mat_d; 2]; 2] {
+                let psi = #constraint_dual2(
+                    self,
+                    #p::seed_dual2::<#d, #n2>(q, 0),
+                    #p::seed_dual2::<#d, #n2>(v, #d),
+                );
+                // Full-length buffers, copied out as far as the caller's slices reach
+                // (a missing multiplier counts as 0): short slices never panic.
+                let nu: [#f64_; #k] = ::core::array::from_fn(|j| match nu.get(j) {
+                    ::core::option::Option::Some(x) => *x,
+                    ::core::option::Option::None => 0.0,
+                });
+                let mut values = [0.0; #k];
+                let mut grads = [[#p::SVector::zeros(); 2]; #k];
+                let hessian =
+                    #p::constraint_jet::<#d, #n2, #k>(&psi, &nu, &mut values, &mut grads);
+                for j in 0..::core::cmp::min(#k, value.len()) {
+                    value[j] = values[j];
+                }
+                for j in 0..::core::cmp::min(#k, grad.len()) {
+                    grad[j] = grads[j];
+                }
+                hessian
+            }
+        }
+    }
+
+    /// `terminal_constraint_jet` for a model without terminal constraints.
+    fn no_constraint_jet(&self) -> TokenStream {
+        let Self {
+            p,
+            f64_,
+            vec_d,
+            mat_d,
+            ..
+        } = self;
+        quote! {
             fn terminal_constraint_jet(
                 &self,
                 _q: &#vec_d,
@@ -338,148 +666,69 @@ fn expand(model: &Model, drift: &ModelFn, anchor: &ModelFn, dims: Dims) -> Token
             ) -> [[#mat_d; 2]; 2] {
                 [[#p::SMatrix::zeros(); 2]; 2]
             }
-        },
-    };
+        }
+    }
 
-    let symmetry_names: Vec<String> = model
-        .symmetries
-        .iter()
-        .map(|s| s.ident.to_string())
-        .collect();
-    let symmetry_arms = model.symmetries.iter().enumerate().map(|(i, s)| {
-        let generator = call(s, quote!(#p::DualSVec64<#d>));
-        quote! {
-            #i => {
-                let xi = #generator(self, #p::seed_dual::<#d, #d>(q, 0));
-                ::core::option::Option::Some(#p::generator_jet::<#d>(&xi))
+    /// `symmetry_generator`: the generator ξ(q) of symmetry `index` and its Jacobian, on
+    /// first-order duals seeded in q (`None` past the last symmetry).
+    fn symmetry_generator(&self) -> TokenStream {
+        let Self {
+            p,
+            usize_,
+            vec_d,
+            mat_d,
+            d,
+            ..
+        } = self;
+        let arms = self.model.symmetries.iter().enumerate().map(|(i, s)| {
+            let generator = self.call(s, quote!(#p::DualSVec64<#d>));
+            quote! {
+                #i => {
+                    let xi = #generator(self, #p::seed_dual::<#d, #d>(q, 0));
+                    ::core::option::Option::Some(#p::generator_jet::<#d>(&xi))
+                }
             }
-        }
-    });
-    let doc = format!(
-        "The new Lagrangian of `{name}`: d = {d} degrees of freedom, m = {m} control{}, {} \
-         symmetr{}{}.",
-        if m == 1 { "" } else { "s" },
-        model.symmetries.len(),
-        if model.symmetries.len() == 1 {
-            "y"
-        } else {
-            "ies"
-        },
-        if k > 0 {
-            format!(", {k} terminal constraint{}", if k == 1 { "" } else { "s" })
-        } else {
-            String::new()
-        }
-    );
-    // At the user's type, so that a second block for the same type is reported there.
-    let at_type = |n: usize| {
-        let mut lit = proc_macro2::Literal::usize_unsuffixed(n);
-        lit.set_span(self_ty.span());
-        lit
-    };
-    let (d_at_type, m_at_type) = (at_type(d), at_type(m));
-    let mut doc = proc_macro2::Literal::string(&doc);
-    doc.set_span(self_ty.span());
-    let system_header = quote_spanned! {self_ty.span()=>
-        #[doc = #doc]
-        impl #impl_generics #krate::System<#d_at_type, #m_at_type> for #self_ty #where_clause
-    };
-    let marker = quote_spanned! {self_ty.span()=>
-        impl #impl_generics #krate::__macro::OneOcpSystemBlockPerType for #self_ty #where_clause {}
-    };
-
-    // The braces at the user's type too: a conflicting implementation is reported at the
-    // span of the whole item.
-    let mut system_body = proc_macro2::Group::new(
-        proc_macro2::Delimiter::Brace,
+        });
         quote! {
-                const NAME: &'static ::core::primitive::str = #name;
-                const SYMMETRIES: &'static [&'static ::core::primitive::str] =
-                    &[#(#symmetry_names),*];
-                const TERMINAL_CONSTRAINTS: #usize_ = #k;
-
-                #[inline]
-                fn drift(&self, q: &#vec_d, v: &#vec_d) -> #vec_d {
-                    <#vec_d as ::core::convert::From<[#f64_; #d]>>::from(
-                        #drift_f64(self, #q_array, #v_array)
-                    )
-                }
-
-                #[inline]
-                fn drift_jet(&self, q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> #p::DriftJet<#d> {
-                    let f = #drift_dual2(self, #p::seed_dual2::<#d, #jet_n>(q, 0), #seed_v2);
-                    #p::drift_jet::<#d, #jet_n>(&f, lam)
-                }
-
-                #[inline]
-                fn drift_costate_gradient(
-                    &self,
-                    q: &#vec_d,
-                    v: &#vec_d,
-                    lam: &#vec_d,
-                ) -> (#vec_d, #vec_d) {
-                    let f = #drift_dual(self, #p::seed_dual::<#d, #jet_n>(q, 0), #seed_v1);
-                    #p::drift_costate_gradient::<#d, #jet_n>(&f, lam)
-                }
-
-                #[inline]
-                fn anchor(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #d, #m> {
-                    let a = #anchor_f64(self, #q_array);
-                    #p::SMatrix::from_fn(|i, j| a[i][j])
-                }
-
-                #metric
-
-                #[inline]
-                fn control_jet(
-                    &self,
-                    q: &#vec_d,
-                    lam: &#vec_d,
-                ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
-                    let qd = #p::seed_dual2::<#d, #d>(q, 0);
-                    let a = #anchor_dual2(self, qd);
-                    #p::control_jet::<#d, #m>(&a, #metric_dual, lam)
-                }
-
-                #terminal
-
-                #constraint
-
-                fn symmetry_generator(
-                    &self,
-                    index: #usize_,
-                    q: &#vec_d,
-                ) -> ::core::option::Option<(#vec_d, #mat_d)> {
-                    match index {
-                        #(#symmetry_arms)*
-                        _ => {
-                            let _ = q;
-                            ::core::option::Option::None
-                        }
+            fn symmetry_generator(
+                &self,
+                index: #usize_,
+                q: &#vec_d,
+            ) -> ::core::option::Option<(#vec_d, #mat_d)> {
+                match index {
+                    #(#arms)*
+                    _ => {
+                        let _ = q;
+                        ::core::option::Option::None
                     }
                 }
-        },
-    );
-    system_body.set_span(self_ty.span());
-
-    quote! {
-        const _: () = {
-            trait #fns {
-                #(#declarations)*
             }
-
-            #(#impl_attrs)*
-            impl #impl_generics #fns for #self_ty #where_clause {
-                #(#bodies)*
-            }
-
-            #inherent
-
-            #system_header #system_body
-
-            #marker
-        };
+        }
     }
+
+    /// `impl OneOcpSystemBlockPerType for Model {}`, spanned at the user's type: a second
+    /// `#[ocp_system]` block for the same type shows as one conflicting implementation.
+    fn marker_impl(&self) -> TokenStream {
+        let Self {
+            self_ty,
+            krate,
+            impl_generics,
+            where_clause,
+            ..
+        } = self;
+        quote_spanned! {self_ty.span()=>
+            impl #impl_generics #krate::__macro::OneOcpSystemBlockPerType for #self_ty #where_clause {}
+        }
+    }
+}
+
+/// The body of the model function `f` in the private trait's implementation: its arithmetic
+/// rewritten, private, and without the attributes that went to the forwarder.
+fn private_body(f: &ModelFn, model: &Model, table: &Functions) -> ImplItemFn {
+    let mut body = rewritten(&f.item, &f.scalar, model, table);
+    body.vis = syn::Visibility::Inherited;
+    body.attrs.retain(|a| !is_interface_attribute(a));
+    body
 }
 
 #[cfg(test)]

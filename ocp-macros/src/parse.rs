@@ -114,6 +114,8 @@ fn take_marker(attrs: &mut Vec<syn::Attribute>, name: &str) -> Option<syn::Attri
     Some(attrs.remove(pos))
 }
 
+/// Sorts one function of the block into the model: a `#[helper]`, a model function in its
+/// role (its signature checked), or an error.
 fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
     let symmetry = take_marker(&mut f.attrs, "symmetry");
     let helper = take_marker(&mut f.attrs, "helper");
@@ -180,7 +182,14 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
     let Some(parsed) = signature(f, role, errors) else {
         return;
     };
-    let slot = match role {
+    store(parsed, model, errors);
+}
+
+/// Puts a parsed model function in its slot of the model, unless the slot is taken (or a
+/// symmetry of that name exists).
+fn store(parsed: ModelFn, model: &mut Model, errors: &mut Errors) {
+    let name = parsed.ident.to_string();
+    let slot = match parsed.role {
         Role::Drift => &mut model.drift,
         Role::Anchor => &mut model.anchor,
         Role::Metric => &mut model.metric,
@@ -240,12 +249,49 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
+/// Checks the signature of the model function `f` in the role `role` and reads the shapes of
+/// its arguments and result. Every problem is recorded, in the order of the signature;
+/// `None` when there was one.
 fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> {
     let sig = &f.sig;
     let name = sig.ident.to_string();
     let mut errs = Errors::default();
+    qualifiers(&f, &name, role, &mut errs);
+    receiver(sig, &name, role, &mut errs);
+    let scalar = scalar_parameter(sig, &name, role, &mut errs);
+    let typed = typed_arguments(sig);
+    let expected = role.arguments();
+    arity(sig, &typed, &name, role, &mut errs);
+    let (args, ret) = match &scalar {
+        Some(s) => shapes(sig, &typed, s, &name, role, &mut errs),
+        None => (Vec::new(), None),
+    };
+    let reads_velocity = role != Role::Drift || reads(&f.block, typed.get(1).copied());
+    let reads_configuration = reads(&f.block, typed.first().copied());
 
-    // Qualifiers: the generated code calls model functions as plain functions.
+    let ok = errs.is_empty();
+    if let Err(e) = errs.finish() {
+        errors.push(e);
+    }
+    if !ok || args.len() != expected.len() {
+        return None;
+    }
+    Some(ModelFn {
+        role,
+        ident: sig.ident.clone(),
+        scalar: scalar?,
+        args,
+        ret: ret?,
+        reads_velocity,
+        reads_configuration,
+        item: f,
+    })
+}
+
+/// Qualifiers: the generated code calls model functions as plain functions, so they are not
+/// `const`, `async`, `unsafe`, `extern`, `default` or variadic.
+fn qualifiers(f: &ImplItemFn, name: &str, role: Role, errs: &mut Errors) {
+    let sig = &f.sig;
     if let Some(c) = &sig.constness {
         errs.error(
             c,
@@ -279,8 +325,10 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
     if let Some(v) = &sig.variadic {
         errs.error(v, format!("`{name}` cannot be variadic"));
     }
+}
 
-    // Receiver.
+/// The receiver: `&self`, first.
+fn receiver(sig: &syn::Signature, name: &str, role: Role, errs: &mut Errors) {
     match sig.inputs.first() {
         Some(FnArg::Receiver(r)) if r.reference.is_some() && r.mutability.is_none() => {}
         Some(FnArg::Receiver(r)) => errs.error(r, format!("`{name}` takes `&self`")),
@@ -289,8 +337,16 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
             format!("`{name}` takes `&self` first: `{}`", role.signature()),
         ),
     }
+}
 
-    // The scalar type parameter.
+/// The scalar type parameter: exactly one type parameter, with a bound, and no const
+/// parameters.
+fn scalar_parameter(
+    sig: &syn::Signature,
+    name: &str,
+    role: Role,
+    errs: &mut Errors,
+) -> Option<syn::Ident> {
     let type_params: Vec<_> = sig.generics.type_params().collect();
     for p in &sig.generics.params {
         if let GenericParam::Const(c) = p {
@@ -300,38 +356,9 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
             );
         }
     }
-    let scalar = match type_params.as_slice() {
+    match type_params.as_slice() {
         [] => {
-            let plain = sig
-                .inputs
-                .iter()
-                .filter_map(|a| match a {
-                    FnArg::Typed(t) => Some(&*t.ty),
-                    FnArg::Receiver(_) => None,
-                })
-                .chain(match &sig.output {
-                    ReturnType::Type(_, t) => Some(&**t),
-                    ReturnType::Default => None,
-                })
-                .find_map(find_float);
-            match plain {
-                Some(ty) => errs.error(
-                    ty,
-                    format!(
-                        "model functions are generic over the scalar: write \
-                         `fn {name}<S: Scalar>(…)` and use `S` instead of `{}` (the model is \
-                         evaluated on dual numbers for its derivatives)",
-                        ty.to_token_stream()
-                    ),
-                ),
-                None => errs.error(
-                    &sig.ident,
-                    format!(
-                        "`{name}` must be generic over the scalar: `{}`",
-                        role.signature()
-                    ),
-                ),
-            }
+            no_scalar_parameter(sig, name, role, errs);
             None
         }
         [p] => {
@@ -353,16 +380,57 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
             );
             None
         }
-    };
+    }
+}
 
-    let typed: Vec<_> = sig
+/// The error for a model function without a type parameter: at the first `f64`/`f32` of the
+/// signature when there is one (the function was written for `f64`), else at its name.
+fn no_scalar_parameter(sig: &syn::Signature, name: &str, role: Role, errs: &mut Errors) {
+    let plain = sig
         .inputs
+        .iter()
+        .filter_map(|a| match a {
+            FnArg::Typed(t) => Some(&*t.ty),
+            FnArg::Receiver(_) => None,
+        })
+        .chain(match &sig.output {
+            ReturnType::Type(_, t) => Some(&**t),
+            ReturnType::Default => None,
+        })
+        .find_map(find_float);
+    match plain {
+        Some(ty) => errs.error(
+            ty,
+            format!(
+                "model functions are generic over the scalar: write \
+                 `fn {name}<S: Scalar>(…)` and use `S` instead of `{}` (the model is \
+                 evaluated on dual numbers for its derivatives)",
+                ty.to_token_stream()
+            ),
+        ),
+        None => errs.error(
+            &sig.ident,
+            format!(
+                "`{name}` must be generic over the scalar: `{}`",
+                role.signature()
+            ),
+        ),
+    }
+}
+
+/// The arguments besides the receiver.
+fn typed_arguments(sig: &syn::Signature) -> Vec<&syn::PatType> {
+    sig.inputs
         .iter()
         .filter_map(|a| match a {
             FnArg::Typed(t) => Some(t),
             FnArg::Receiver(_) => None,
         })
-        .collect();
+        .collect()
+}
+
+/// The number of arguments besides `&self` that the role takes.
+fn arity(sig: &syn::Signature, typed: &[&syn::PatType], name: &str, role: Role, errs: &mut Errors) {
     let expected = role.arguments();
     if typed.len() != expected.len() {
         let what = if typed.is_empty() {
@@ -382,55 +450,47 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
             ),
         );
     }
+}
 
-    let mut args = Vec::new();
-    let mut ret = None;
-    if let Some(s) = &scalar {
-        for arg in &typed {
-            if let Some(shape) = shape(&arg.ty, s, &mut errs) {
-                args.push(shape);
-            }
-        }
-        match &sig.output {
-            ReturnType::Default => errs.error(
+/// The shapes of the arguments that could be read, and of the result (which must exist).
+fn shapes(
+    sig: &syn::Signature,
+    typed: &[&syn::PatType],
+    scalar: &syn::Ident,
+    name: &str,
+    role: Role,
+    errs: &mut Errors,
+) -> (Vec<Spanned<Shape>>, Option<Spanned<Shape>>) {
+    let args = typed
+        .iter()
+        .filter_map(|arg| shape(&arg.ty, scalar, errs))
+        .collect();
+    let ret = match &sig.output {
+        ReturnType::Default => {
+            errs.error(
                 &sig.ident,
                 format!("`{name}` must return a value: `{}`", role.signature()),
-            ),
-            ReturnType::Type(_, ty) => ret = shape(ty, s, &mut errs),
+            );
+            None
         }
-    }
+        ReturnType::Type(_, ty) => shape(ty, scalar, errs),
+    };
+    (args, ret)
+}
 
-    let reads = |arg: Option<&&syn::PatType>| match arg {
+/// Whether `body` reads the argument `arg` (a missing argument counts as read). Only `_`
+/// discards the argument; a named binding that the body mentions is read, whatever its name
+/// (`_v` included).
+fn reads(body: &syn::Block, arg: Option<&syn::PatType>) -> bool {
+    match arg {
         Some(arg) => {
-            let body = f.block.to_token_stream();
-            // Only `_` discards the argument; a named binding that the body mentions is
-            // read, whatever its name (`_v` included).
+            let body = body.to_token_stream();
             pattern_idents(&arg.pat)
                 .iter()
                 .any(|n| mentions(body.clone(), n))
         }
         None => true,
-    };
-    let reads_velocity = role != Role::Drift || reads(typed.get(1));
-    let reads_configuration = reads(typed.first());
-
-    let ok = errs.is_empty();
-    if let Err(e) = errs.finish() {
-        errors.push(e);
     }
-    if !ok || args.len() != expected.len() {
-        return None;
-    }
-    Some(ModelFn {
-        role,
-        ident: sig.ident.clone(),
-        scalar: scalar?,
-        args,
-        ret: ret?,
-        reads_velocity,
-        reads_configuration,
-        item: f,
-    })
 }
 
 /// The first `f64`/`f32` in a type, if any.

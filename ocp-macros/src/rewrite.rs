@@ -363,68 +363,9 @@ impl Lift<'_> {
             },
             Expr::Paren(p) => self.expr(&mut p.expr),
             Expr::Group(g) => self.expr(&mut g.expr),
-            Expr::Unary(u) => {
-                let k = self.expr(&mut u.expr);
-                match u.op {
-                    UnOp::Neg(_) | UnOp::Not(_) => k,
-                    _ => Kind::Unknown,
-                }
-            }
-            Expr::Binary(b) if is_arithmetic(&b.op) => self.arithmetic(b),
-            Expr::Binary(ExprBinary {
-                left, op, right, ..
-            }) if is_plain_operator(op) => {
-                // `%`, bit operations and shifts: integers (or plain floats), as written.
-                let (l, r) = (self.plain(left), self.plain(right));
-                if l == Kind::Int || r == Kind::Int {
-                    Kind::Int
-                } else if l == Kind::Float || r == Kind::Float {
-                    Kind::Float
-                } else {
-                    Kind::Unknown
-                }
-            }
-            Expr::Binary(ExprBinary {
-                left, op, right, ..
-            }) if is_compound(op) => {
-                let target = self.expr(left);
-                if target.is_plain_number() {
-                    self.plain(right);
-                } else {
-                    let value = self.expr(right);
-                    // `count += 1` on something unknown is integer arithmetic.
-                    if !(target == Kind::Unknown && value == Kind::Int) {
-                        self.lift(right);
-                    }
-                }
-                Kind::Unknown
-            }
-            Expr::Binary(ExprBinary {
-                left, op, right, ..
-            }) if is_plain_compound(op) => {
-                self.expr(left);
-                self.plain(right);
-                Kind::Unknown
-            }
-            Expr::Binary(b) => {
-                // Comparisons and `&&`, `||`.
-                self.expr(&mut b.left);
-                self.expr(&mut b.right);
-                Kind::Unknown
-            }
-            Expr::Assign(a) => {
-                let target = self.expr(&mut a.left);
-                if target.is_plain_number() {
-                    self.plain(&mut a.right);
-                } else {
-                    let value = self.expr(&mut a.right);
-                    // `acc = 0.0;` on a scalar accumulator.
-                    if target == Kind::Scalar && value != Kind::Scalar {
-                        self.lift(&mut a.right);
-                    }
-                }
-                Kind::Unknown
-            }
+            Expr::Unary(u) => self.unary(u),
+            Expr::Binary(b) => self.binary(b),
+            Expr::Assign(a) => self.assign(a),
             // Integer contexts: leave alone.
             Expr::Index(ix) => {
                 let k = self.expr(&mut ix.expr);
@@ -443,128 +384,229 @@ impl Lift<'_> {
             }
             Expr::Macro(_) => Kind::Unknown,
             Expr::Repeat(r) => self.expr(&mut r.expr).array(),
-            Expr::Array(a) => {
-                let kinds: Vec<Kind> = a.elems.iter_mut().map(|e| self.expr(e)).collect();
-                match kinds.split_first() {
-                    Some((first, others)) if others.iter().all(|k| k == first) => {
-                        first.clone().array()
-                    }
-                    _ => Kind::Unknown,
-                }
-            }
+            Expr::Array(a) => self.array(a),
             Expr::Tuple(t) => Kind::Tuple(t.elems.iter_mut().map(|e| self.expr(e)).collect()),
-            Expr::Field(f) => {
-                let base = self.expr(&mut f.base);
-                match (&f.member, base) {
-                    (syn::Member::Unnamed(i), Kind::Tuple(parts)) => parts
-                        .get(i.index as usize)
-                        .cloned()
-                        .unwrap_or(Kind::Unknown),
-                    _ => Kind::Unknown,
-                }
-            }
-            Expr::MethodCall(m) => {
-                let name = m.method.to_string();
-                let receiver = self.expr(&mut m.receiver);
-                for a in m.args.iter_mut() {
-                    if plain_arguments(&name) {
-                        self.plain(a);
-                    } else {
-                        self.expr(a);
-                    }
-                }
-                let on_self = matches!(&*m.receiver, Expr::Path(p) if p.path.is_ident("self"));
-                // `….sum::<S>()`, `….product::<S>()`
-                let of_scalars = m.turbofish.as_ref().is_some_and(|t| {
-                    t.args.len() == 1
-                        && matches!(t.args.first(), Some(syn::GenericArgument::Type(Type::Path(p)))
-                            if p.path.is_ident(self.scalar))
-                });
-                match receiver {
-                    _ if name == "len" || name == "count" => Kind::Int,
-                    _ if of_scalars && (name == "sum" || name == "product") => Kind::Scalar,
-                    _ if on_self => self.functions.get(&name).cloned().unwrap_or(Kind::Unknown),
-                    Kind::Scalar if name == "re" => Kind::Float,
-                    Kind::Scalar if name == "sin_cos" => {
-                        Kind::Tuple(vec![Kind::Scalar, Kind::Scalar])
-                    }
-                    Kind::Scalar if SCALAR_METHODS.contains(&name.as_str()) => Kind::Scalar,
-                    Kind::Float if name == "sin_cos" => Kind::Tuple(vec![Kind::Float, Kind::Float]),
-                    Kind::Float
-                        if SCALAR_METHODS.contains(&name.as_str())
-                            || name == "min"
-                            || name == "max" =>
-                    {
-                        Kind::Float
-                    }
-                    Kind::Int if INTEGER_METHODS.contains(&name.as_str()) => Kind::Int,
-                    _ => Kind::Unknown,
-                }
-            }
+            Expr::Field(f) => self.field(f),
+            Expr::MethodCall(m) => self.method_call(m),
             Expr::Call(c) => self.call(c),
             Expr::Block(b) => self.block(&mut b.block),
             Expr::Unsafe(b) => self.block(&mut b.block),
-            Expr::If(i) => {
-                let then = self.scoped(|this| {
-                    this.expr(&mut i.cond);
-                    this.block(&mut i.then_branch)
-                });
-                match &mut i.else_branch {
-                    Some((_, e)) => {
-                        let other = self.expr(e);
-                        if other == then { then } else { Kind::Unknown }
-                    }
-                    None => Kind::Unknown,
-                }
-            }
-            Expr::Let(l) => {
-                self.expr(&mut l.expr);
-                let pat = (*l.pat).clone();
-                self.bind_unknown(&pat);
-                Kind::Unknown
-            }
-            Expr::While(w) => {
-                self.scoped(|this| {
-                    this.expr(&mut w.cond);
-                    this.block(&mut w.body);
-                });
-                Kind::Unknown
-            }
-            Expr::ForLoop(f) => {
-                let item = self.iteration(&mut f.expr);
-                self.scoped(|this| {
-                    this.bind(&f.pat, item);
-                    this.block(&mut f.body);
-                });
-                Kind::Unknown
-            }
-            Expr::Match(m) => {
-                self.expr(&mut m.expr);
-                for arm in &mut m.arms {
-                    self.scoped(|this| {
-                        this.bind_unknown(&arm.pat);
-                        if let Some((_, guard)) = &mut arm.guard {
-                            this.expr(guard);
-                        }
-                        this.expr(&mut arm.body);
-                    });
-                }
-                Kind::Unknown
-            }
-            Expr::Closure(c) => {
-                self.scoped(|this| {
-                    for p in &c.inputs {
-                        this.bind_unknown(p);
-                    }
-                    this.expr(&mut c.body);
-                });
-                Kind::Unknown
-            }
+            Expr::If(i) => self.if_else(i),
+            Expr::Let(l) => self.let_condition(l),
+            Expr::While(w) => self.while_loop(w),
+            Expr::ForLoop(f) => self.for_loop(f),
+            Expr::Match(m) => self.match_arms(m),
+            Expr::Closure(c) => self.closure(c),
             e => {
                 visit_mut::visit_expr_mut(self, e);
                 Kind::Unknown
             }
         }
+    }
+
+    /// `-x` and `!x` have the kind of `x`; a dereference is unknown.
+    fn unary(&mut self, u: &mut syn::ExprUnary) -> Kind {
+        let k = self.expr(&mut u.expr);
+        match u.op {
+            UnOp::Neg(_) | UnOp::Not(_) => k,
+            _ => Kind::Unknown,
+        }
+    }
+
+    /// Binary operators, by what they do to their operands: arithmetic lifts them, `%`, bit
+    /// operations and shifts keep them as written, compound assignments lift the right-hand
+    /// side into a scalar target, and comparisons and `&&`, `||` only visit them.
+    fn binary(&mut self, b: &mut ExprBinary) -> Kind {
+        let op = &b.op;
+        if is_arithmetic(op) {
+            self.arithmetic(b)
+        } else if is_plain_operator(op) {
+            self.plain_operation(b)
+        } else if is_compound(op) {
+            self.compound_assignment(b)
+        } else if is_plain_compound(op) {
+            self.expr(&mut b.left);
+            self.plain(&mut b.right);
+            Kind::Unknown
+        } else {
+            // Comparisons and `&&`, `||`.
+            self.expr(&mut b.left);
+            self.expr(&mut b.right);
+            Kind::Unknown
+        }
+    }
+
+    /// `%`, bit operations and shifts: integers (or plain floats), as written.
+    fn plain_operation(&mut self, b: &mut ExprBinary) -> Kind {
+        let (l, r) = (self.plain(&mut b.left), self.plain(&mut b.right));
+        if l == Kind::Int || r == Kind::Int {
+            Kind::Int
+        } else if l == Kind::Float || r == Kind::Float {
+            Kind::Float
+        } else {
+            Kind::Unknown
+        }
+    }
+
+    /// `+=`, `-=`, `*=`, `/=`: the right-hand side is lifted unless the target is a plain
+    /// number or the operation is integer arithmetic.
+    fn compound_assignment(&mut self, b: &mut ExprBinary) -> Kind {
+        let target = self.expr(&mut b.left);
+        if target.is_plain_number() {
+            self.plain(&mut b.right);
+        } else {
+            let value = self.expr(&mut b.right);
+            // `count += 1` on something unknown is integer arithmetic.
+            if !(target == Kind::Unknown && value == Kind::Int) {
+                self.lift(&mut b.right);
+            }
+        }
+        Kind::Unknown
+    }
+
+    /// `a = b`: the value is lifted when a scalar is assigned something else.
+    fn assign(&mut self, a: &mut syn::ExprAssign) -> Kind {
+        let target = self.expr(&mut a.left);
+        if target.is_plain_number() {
+            self.plain(&mut a.right);
+        } else {
+            let value = self.expr(&mut a.right);
+            // `acc = 0.0;` on a scalar accumulator.
+            if target == Kind::Scalar && value != Kind::Scalar {
+                self.lift(&mut a.right);
+            }
+        }
+        Kind::Unknown
+    }
+
+    /// `[a, b, …]`: an array of the elements' kind when they all agree.
+    fn array(&mut self, a: &mut syn::ExprArray) -> Kind {
+        let kinds: Vec<Kind> = a.elems.iter_mut().map(|e| self.expr(e)).collect();
+        match kinds.split_first() {
+            Some((first, others)) if others.iter().all(|k| k == first) => first.clone().array(),
+            _ => Kind::Unknown,
+        }
+    }
+
+    /// `t.0` of a tuple of known kinds; any other field is unknown.
+    fn field(&mut self, f: &mut syn::ExprField) -> Kind {
+        let base = self.expr(&mut f.base);
+        match (&f.member, base) {
+            (syn::Member::Unnamed(i), Kind::Tuple(parts)) => parts
+                .get(i.index as usize)
+                .cloned()
+                .unwrap_or(Kind::Unknown),
+            _ => Kind::Unknown,
+        }
+    }
+
+    /// `receiver.method(args)`: the arguments of `powi`/`powf`/`log` stay plain, the others
+    /// are rewritten; the kind follows from the method and its receiver.
+    fn method_call(&mut self, m: &mut syn::ExprMethodCall) -> Kind {
+        let name = m.method.to_string();
+        let receiver = self.expr(&mut m.receiver);
+        for a in m.args.iter_mut() {
+            if plain_arguments(&name) {
+                self.plain(a);
+            } else {
+                self.expr(a);
+            }
+        }
+        let on_self = matches!(&*m.receiver, Expr::Path(p) if p.path.is_ident("self"));
+        // `….sum::<S>()`, `….product::<S>()`
+        let of_scalars = m.turbofish.as_ref().is_some_and(|t| {
+            t.args.len() == 1
+                && matches!(t.args.first(), Some(syn::GenericArgument::Type(Type::Path(p)))
+                    if p.path.is_ident(self.scalar))
+        });
+        self.method_kind(&name, receiver, on_self, of_scalars)
+    }
+
+    /// The kind of the result of the method `name` on a receiver of kind `receiver`.
+    fn method_kind(&self, name: &str, receiver: Kind, on_self: bool, of_scalars: bool) -> Kind {
+        match receiver {
+            _ if name == "len" || name == "count" => Kind::Int,
+            _ if of_scalars && (name == "sum" || name == "product") => Kind::Scalar,
+            _ if on_self => self.functions.get(name).cloned().unwrap_or(Kind::Unknown),
+            Kind::Scalar if name == "re" => Kind::Float,
+            Kind::Scalar if name == "sin_cos" => Kind::Tuple(vec![Kind::Scalar, Kind::Scalar]),
+            Kind::Scalar if SCALAR_METHODS.contains(&name) => Kind::Scalar,
+            Kind::Float if name == "sin_cos" => Kind::Tuple(vec![Kind::Float, Kind::Float]),
+            Kind::Float if SCALAR_METHODS.contains(&name) || name == "min" || name == "max" => {
+                Kind::Float
+            }
+            Kind::Int if INTEGER_METHODS.contains(&name) => Kind::Int,
+            _ => Kind::Unknown,
+        }
+    }
+
+    /// `if c { … } else …`, the condition in the scope of the `then` block (for `if let`):
+    /// the kind of both branches when they agree.
+    fn if_else(&mut self, i: &mut syn::ExprIf) -> Kind {
+        let then = self.scoped(|this| {
+            this.expr(&mut i.cond);
+            this.block(&mut i.then_branch)
+        });
+        match &mut i.else_branch {
+            Some((_, e)) => {
+                let other = self.expr(e);
+                if other == then { then } else { Kind::Unknown }
+            }
+            None => Kind::Unknown,
+        }
+    }
+
+    /// `let pat = e` in a condition: binds the names of `pat` in the enclosing scope.
+    fn let_condition(&mut self, l: &mut syn::ExprLet) -> Kind {
+        self.expr(&mut l.expr);
+        let pat = (*l.pat).clone();
+        self.bind_unknown(&pat);
+        Kind::Unknown
+    }
+
+    /// `while c { … }`, the condition in the scope of the body (for `while let`).
+    fn while_loop(&mut self, w: &mut syn::ExprWhile) -> Kind {
+        self.scoped(|this| {
+            this.expr(&mut w.cond);
+            this.block(&mut w.body);
+        });
+        Kind::Unknown
+    }
+
+    /// `for pat in e { … }`: `pat` binds the kind of the items of `e`.
+    fn for_loop(&mut self, f: &mut syn::ExprForLoop) -> Kind {
+        let item = self.iteration(&mut f.expr);
+        self.scoped(|this| {
+            this.bind(&f.pat, item);
+            this.block(&mut f.body);
+        });
+        Kind::Unknown
+    }
+
+    /// `match e { … }`, each arm in a scope of its own.
+    fn match_arms(&mut self, m: &mut syn::ExprMatch) -> Kind {
+        self.expr(&mut m.expr);
+        for arm in &mut m.arms {
+            self.scoped(|this| {
+                this.bind_unknown(&arm.pat);
+                if let Some((_, guard)) = &mut arm.guard {
+                    this.expr(guard);
+                }
+                this.expr(&mut arm.body);
+            });
+        }
+        Kind::Unknown
+    }
+
+    /// `|args| body`, the parameters in a scope of their own.
+    fn closure(&mut self, c: &mut syn::ExprClosure) -> Kind {
+        self.scoped(|this| {
+            for p in &c.inputs {
+                this.bind_unknown(p);
+            }
+            this.expr(&mut c.body);
+        });
+        Kind::Unknown
     }
 
     /// Binds the names of a pattern whose value the rewrite knows nothing about (match arms,

@@ -15,6 +15,43 @@ pub const MAX_DOF: usize = 10;
 
 /// Checks the model and establishes its dimensions.
 pub fn model(model: &Model, errors: &mut Errors) -> Dims {
+    required_functions(model, errors);
+    let d = degrees_of_freedom(model, errors);
+    if let Some(f) = &model.drift {
+        drift(f, &d, errors);
+    }
+    let controls = model
+        .anchor
+        .as_ref()
+        .map_or(1, |f| anchor_controls(f, &d, errors));
+    let m = Dim {
+        n: controls,
+        what: "m",
+        source: "the columns of `anchor`".to_string(),
+    };
+    if let Some(f) = &model.metric {
+        metric(f, &d, &m, errors);
+    }
+    if let Some(f) = &model.terminal {
+        terminal(f, &d, errors);
+    }
+    let constraints = model
+        .terminal_constraint
+        .as_ref()
+        .map_or(0, |f| constraint_count(f, &d, errors));
+    for f in &model.symmetries {
+        symmetry(f, &d, errors);
+    }
+    Dims {
+        dof: d.n,
+        controls,
+        constraints,
+    }
+}
+
+/// `drift` and `anchor` must be there (or have been declared, with a signature that failed
+/// to parse and was reported already).
+fn required_functions(model: &Model, errors: &mut Errors) {
     let self_ty = &model.item.self_ty;
     for (role, present) in [(Role::Drift, &model.drift), (Role::Anchor, &model.anchor)] {
         if present.is_none() && !model.declared.contains(&role) {
@@ -32,8 +69,11 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
             );
         }
     }
+}
 
-    // d: from drift's q (else from any function with a q).
+/// d: from drift's q (else from any function with a q; 1 when there is none), at most
+/// [`MAX_DOF`].
+fn degrees_of_freedom(model: &Model, errors: &mut Errors) -> Dim {
     let reference = model
         .drift
         .iter()
@@ -66,125 +106,138 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
         }
         None => (1, String::new()),
     };
-    let d = Dim {
+    Dim {
         n: dof,
         what: "d",
         source: format!("`q` of `{source}`"),
-    };
-
-    let mut controls = 1;
-    if let Some(f) = &model.drift {
-        vector_args(f, &d, errors);
-        expect(
-            errors,
-            &f.ret,
-            Shape::Vector(dof),
-            &d,
-            "the drift returns `[S; d]`, one acceleration per degree of freedom",
-        );
     }
-    if let Some(f) = &model.anchor {
-        vector_args(f, &d, errors);
-        match f.ret.value {
-            Shape::Matrix(rows, m) => {
-                if rows != dof {
-                    errors.push(syn::Error::new(
-                        f.ret.span,
-                        format!(
-                            "the anchor ρ(q) has one row per degree of freedom: expected \
-                             `[[S; m]; {dof}]` (d = {dof} from {}), found {rows} rows",
-                            d.source
-                        ),
-                    ));
-                }
-                if m > dof {
-                    errors.push(syn::Error::new(
-                        f.ret.span,
-                        format!(
-                            "more controls than degrees of freedom: the anchor has m = {m} \
-                             columns but d = {dof}; the method needs m ≤ d"
-                        ),
-                    ));
-                }
-                controls = m;
+}
+
+/// The drift f(q, v) returns one acceleration per degree of freedom.
+fn drift(f: &ModelFn, d: &Dim, errors: &mut Errors) {
+    vector_args(f, d, errors);
+    expect(
+        errors,
+        &f.ret,
+        Shape::Vector(d.n),
+        d,
+        "the drift returns `[S; d]`, one acceleration per degree of freedom",
+    );
+}
+
+/// The anchor ρ(q) is a d × m matrix with m ≤ d; returns m (1 when the anchor is not a
+/// matrix).
+fn anchor_controls(f: &ModelFn, d: &Dim, errors: &mut Errors) -> usize {
+    let dof = d.n;
+    vector_args(f, d, errors);
+    match f.ret.value {
+        Shape::Matrix(rows, m) => {
+            if rows != dof {
+                errors.push(syn::Error::new(
+                    f.ret.span,
+                    format!(
+                        "the anchor ρ(q) has one row per degree of freedom: expected \
+                         `[[S; m]; {dof}]` (d = {dof} from {}), found {rows} rows",
+                        d.source
+                    ),
+                ));
             }
-            Shape::Vector(_) | Shape::Scalar => errors.push(syn::Error::new(
+            if m > dof {
+                errors.push(syn::Error::new(
+                    f.ret.span,
+                    format!(
+                        "more controls than degrees of freedom: the anchor has m = {m} \
+                         columns but d = {dof}; the method needs m ≤ d"
+                    ),
+                ));
+            }
+            m
+        }
+        Shape::Vector(_) | Shape::Scalar => {
+            errors.push(syn::Error::new(
                 f.ret.span,
                 format!(
                     "the anchor ρ(q) is a d × m matrix `[[S; m]; {dof}]` (column α is control \
                      field α); with one control write `[[S; 1]; {dof}]`"
                 ),
-            )),
-        }
-    }
-    let m = Dim {
-        n: controls,
-        what: "m",
-        source: "the columns of `anchor`".to_string(),
-    };
-    if let Some(f) = &model.metric {
-        vector_args(f, &d, errors);
-        if f.ret.value != Shape::Matrix(controls, controls) {
-            errors.push(syn::Error::new(
-                f.ret.span,
-                format!(
-                    "the metric g(q) is m × m: expected `[[S; {controls}]; {controls}]` (m = \
-                     {controls} from {}), found `{}`",
-                    m.source,
-                    f.ret.value.describe()
-                ),
             ));
+            1
         }
     }
-    if let Some(f) = &model.terminal {
-        vector_args(f, &d, errors);
-        if f.ret.value != Shape::Scalar {
+}
+
+/// The metric g(q) is m × m.
+fn metric(f: &ModelFn, d: &Dim, m: &Dim, errors: &mut Errors) {
+    let controls = m.n;
+    vector_args(f, d, errors);
+    if f.ret.value != Shape::Matrix(controls, controls) {
+        errors.push(syn::Error::new(
+            f.ret.span,
+            format!(
+                "the metric g(q) is m × m: expected `[[S; {controls}]; {controls}]` (m = \
+                 {controls} from {}), found `{}`",
+                m.source,
+                f.ret.value.describe()
+            ),
+        ));
+    }
+}
+
+/// The terminal cost φ(q, v) is a scalar.
+fn terminal(f: &ModelFn, d: &Dim, errors: &mut Errors) {
+    vector_args(f, d, errors);
+    if f.ret.value != Shape::Scalar {
+        errors.push(syn::Error::new(
+            f.ret.span,
+            format!(
+                "the terminal cost φ(q, v) returns a scalar `{}`, found `{}`",
+                f.scalar,
+                f.ret.value.describe()
+            ),
+        ));
+    }
+}
+
+/// The terminal constraints ψ(q, v) = 0 are a vector of at most 2d; returns their number k
+/// (0 when they are malformed).
+fn constraint_count(f: &ModelFn, d: &Dim, errors: &mut Errors) -> usize {
+    let dof = d.n;
+    vector_args(f, d, errors);
+    match f.ret.value {
+        Shape::Vector(k) if k <= 2 * dof => k,
+        Shape::Vector(k) => {
             errors.push(syn::Error::new(
-                f.ret.span,
-                format!(
-                    "the terminal cost φ(q, v) returns a scalar `{}`, found `{}`",
-                    f.scalar,
-                    f.ret.value.describe()
-                ),
-            ));
-        }
-    }
-    let mut constraints = 0;
-    if let Some(f) = &model.terminal_constraint {
-        vector_args(f, &d, errors);
-        match f.ret.value {
-            Shape::Vector(k) if k <= 2 * dof => constraints = k,
-            Shape::Vector(k) => errors.push(syn::Error::new(
                 f.ret.span,
                 format!(
                     "at most 2d = {} terminal constraints on (q(T), q̇(T)), found {k}",
                     2 * dof
                 ),
-            )),
-            other => errors.push(syn::Error::new(
+            ));
+            0
+        }
+        other => {
+            errors.push(syn::Error::new(
                 f.ret.span,
                 format!(
                     "terminal constraints ψ(q, v) = 0 return a vector `[S; k]`, found `{}`",
                     other.describe()
                 ),
-            )),
+            ));
+            0
         }
     }
-    for f in &model.symmetries {
-        vector_args(f, &d, errors);
-        expect(
-            errors,
-            &f.ret,
-            Shape::Vector(dof),
-            &d,
-            "a symmetry generator ξ(q) is a vector field on Q: it returns `[S; d]`",
-        );
-    }
-    Dims {
-        dof,
-        controls,
-        constraints,
-    }
+}
+
+/// A symmetry generator ξ(q) is a vector field on Q.
+fn symmetry(f: &ModelFn, d: &Dim, errors: &mut Errors) {
+    vector_args(f, d, errors);
+    expect(
+        errors,
+        &f.ret,
+        Shape::Vector(d.n),
+        d,
+        "a symmetry generator ξ(q) is a vector field on Q: it returns `[S; d]`",
+    );
 }
 
 struct Dim {
