@@ -185,7 +185,7 @@ pub fn substitute_in_place(a: &[f64], stride: usize, n: usize, pivots: &[usize],
 
 /// Solves `A X = B` for `cols` right-hand sides at once with the factors of
 /// [`factor_in_place`]: `b` is row-major `n × cols` (row stride `cols`) and becomes `X`.
-#[inline]
+#[inline(always)]
 pub fn substitute_columns(
     a: &[f64],
     stride: usize,
