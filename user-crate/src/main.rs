@@ -71,6 +71,9 @@ fn main() {
         generated * 1e9,
         generated / hand
     );
+    if std::env::args().any(|a| a == "--step-only") {
+        return;
+    }
     println!("whole solves:");
     for n in [100, 1000] {
         let problem = transfer.polar_problem(&model, n);
