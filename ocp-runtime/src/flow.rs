@@ -38,6 +38,21 @@ impl Default for FlowOptions {
 }
 
 /// The discrete flow of a model's new Lagrangian for one scheme and step `h`.
+///
+/// ```
+/// use ocp::models::OrbitPolar;
+/// use ocp::{Flow, Scheme, State, System, Vector};
+///
+/// // An uncontrolled circular orbit (λ = 0) for about 1.6 revolutions, order 4: r stays 1.
+/// let model = OrbitPolar { mu: 1.0 };
+/// let y0 = State::new(Vector::from([1.0, 0.0]), Vector::zeros());
+/// let p0 = model.momenta(&y0, &State::new(Vector::from([0.0, 1.0]), Vector::zeros()));
+/// let flow = Flow::new(&model, Scheme::Gauss2, 0.05);
+/// let (y, p) = flow.integrate(y0, p0, 200, |_, _, _| {})?;
+/// assert!((y.q[0] - 1.0).abs() < 1e-8, "r = {}", y.q[0]);
+/// assert!((y.q[1] - 10.0).abs() < 1e-6, "φ = {}", y.q[1]);
+/// # Ok::<(), ocp::SolveError>(())
+/// ```
 pub struct Flow<'a, S, const D: usize, const M: usize> {
     disc: Discretisation<'a, S, D, M>,
     options: FlowOptions,

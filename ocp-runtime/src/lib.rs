@@ -18,6 +18,7 @@ mod flow;
 mod jet;
 mod scalar;
 pub mod scheme;
+mod simulate;
 mod state;
 mod system;
 
@@ -64,6 +65,7 @@ pub use multiple_shooting::MultipleShooting;
 pub use problem::{Problem, Solve};
 pub use scalar::{Elementary, IntoScalar, Scalar};
 pub use scheme::{Scheme, UnknownScheme};
+pub use simulate::simulate;
 pub use single_shooting::SingleShooting;
 #[cfg(feature = "alloc")]
 pub use solution::Solution;

@@ -207,6 +207,32 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         (y, ydot)
     }
 
+    /// Replays the solution's control `u_at(t)` through the plant `q̈ = f + ρu` of `model` with
+    /// `steps` RK4 steps from `(q_0, v_0)`, and returns how far the end lands from `(q_N, v_N)`:
+    /// `(max |q(T) − q_N|, max |q̇(T) − v_N|)`. Once `steps` resolves the control, it shrinks
+    /// with the order of the scheme as the grid is refined (measured on the polar transfer:
+    /// 2.0, 3.9–4.0, 6.0 for midpoint, gauss2, gauss3; tests/simulate.rs).
+    ///
+    /// # Errors
+    /// As [`crate::simulate`].
+    pub fn replay<S: System<D, M>>(
+        &self,
+        model: &S,
+        steps: usize,
+    ) -> Result<(f64, f64), SolveError> {
+        let n = self.steps();
+        let start = (self.q(0), self.v(0));
+        let (q, v) = crate::simulate(
+            model,
+            start,
+            self.horizon,
+            steps,
+            |t| self.u_at(t),
+            |_, _, _, _| {},
+        )?;
+        Ok(((q - self.q(n)).amax(), (v - self.v(n)).amax()))
+    }
+
     /// The interior control points of every step at their stationary values (empty for the
     /// two-point schemes): with the nodes, the complete discrete solution; pass a copy to
     /// [`Discretisation::step_jet_from`](crate::Discretisation::step_jet_from) to re-evaluate a

@@ -1,0 +1,68 @@
+//! The plant under a given control, integrated by the classical fourth-order Runge–Kutta
+//! method: an independent check of a computed control against the model it came from (the
+//! solvers never integrate `q̈ = f + ρu` itself; they solve the discrete Euler–Lagrange
+//! equations of the new Lagrangian).
+
+use nalgebra::SVector;
+
+use crate::error::SolveError;
+use crate::state::Vector;
+use crate::system::System;
+
+/// `q̈ = f(q, q̇) + ρ(q) u(t)` from `(q0, v0)` over `[0, T]` in `steps` equal RK4 steps, with
+/// `visit(k, t_k, q_k, q̇_k)` called at every node (`k = 0 … steps`); returns `(q(T), q̇(T))`.
+///
+/// ```
+/// use ocp::models::DoubleIntegrator;
+/// use ocp::{simulate, Vector};
+///
+/// // q̈ = u with u = 6 − 12t from rest: q(1) = 1, q̇(1) = 0 (RK4 is exact on this cubic).
+/// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+/// let start = (Vector::from([0.0]), Vector::from([0.0]));
+/// let (q, v) = simulate(&model, start, 1.0, 10, |t| [6.0 - 12.0 * t].into(), |_, _, _, _| {})?;
+/// assert!((q[0] - 1.0).abs() < 1e-14 && v[0].abs() < 1e-14);
+/// # Ok::<(), ocp::SolveError>(())
+/// ```
+///
+/// # Errors
+/// [`SolveError::InvalidProblem`] for `steps = 0` or a horizon that is not positive and
+/// finite; [`SolveError::NonFiniteResidual`] (with the node) when the state stops being finite.
+pub fn simulate<S: System<D, M>, const D: usize, const M: usize>(
+    model: &S,
+    (q0, v0): (Vector<D>, Vector<D>),
+    horizon: f64,
+    steps: usize,
+    mut control: impl FnMut(f64) -> SVector<f64, M>,
+    mut visit: impl FnMut(usize, f64, &Vector<D>, &Vector<D>),
+) -> Result<(Vector<D>, Vector<D>), SolveError> {
+    if steps == 0 || !(horizon > 0.0 && horizon.is_finite()) {
+        return Err(SolveError::InvalidProblem {
+            reason: "a simulation needs at least one step and a positive, finite horizon",
+        });
+    }
+    let h = horizon / steps as f64;
+    let mut acceleration =
+        |t: f64, q: &Vector<D>, v: &Vector<D>| model.drift(q, v) + model.anchor(q) * control(t);
+    let (mut q, mut v) = (q0, v0);
+    visit(0, 0.0, &q, &v);
+    for k in 0..steps {
+        let t = k as f64 * h;
+        let (k1q, k1v) = (v, acceleration(t, &q, &v));
+        let (q2, v2) = (q + (0.5 * h) * k1q, v + (0.5 * h) * k1v);
+        let (k2q, k2v) = (v2, acceleration(t + 0.5 * h, &q2, &v2));
+        let (q3, v3) = (q + (0.5 * h) * k2q, v + (0.5 * h) * k2v);
+        let (k3q, k3v) = (v3, acceleration(t + 0.5 * h, &q3, &v3));
+        let (q4, v4) = (q + h * k3q, v + h * k3v);
+        let (k4q, k4v) = (v4, acceleration(t + h, &q4, &v4));
+        q += (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+        v += (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        if !(q.iter().chain(v.iter()).all(|x| x.is_finite())) {
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: k + 1,
+            });
+        }
+        visit(k + 1, (k + 1) as f64 * h, &q, &v);
+    }
+    Ok((q, v))
+}
