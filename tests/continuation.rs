@@ -100,3 +100,20 @@ fn continuation_in_the_number_of_revolutions() {
     let hohmann = solve(0.5, None).unwrap();
     assert!(sol.cost() < hohmann.cost());
 }
+
+/// A failed start keeps the solver's error as its `source()`, for `?` and error reporters.
+#[test]
+fn a_failed_start_reports_the_solve_error_as_its_source() {
+    let model = OrbitPolar { mu: 1.0 };
+    let solve = |_: f64, _: Option<&Solution<2, 1>>| {
+        // N = 0 steps: an invalid problem.
+        Problem::new(&model, 1.0, 0).solve()
+    };
+    let err = continuation(0.0, 1.0, ContinuationOptions::default(), solve, |_| {}).unwrap_err();
+    assert!(matches!(err, ContinuationError::Start { .. }), "{err:?}");
+    let source = std::error::Error::source(&err).expect("a source");
+    assert!(source.to_string().contains("invalid problem"), "{source}");
+    // The linear-algebra types are reachable without a separate nalgebra dependency.
+    let m: ocp::nalgebra::Matrix2<f64> = ocp::nalgebra::Matrix2::identity();
+    assert_eq!(m[(1, 1)], 1.0);
+}

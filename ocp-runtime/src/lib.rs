@@ -46,6 +46,10 @@ mod dense;
 mod dual;
 mod error;
 
+/// The linear-algebra crate of the API (`Vector`, `Matrix`, `SVector`, …), re-exported so that
+/// a model or a caller can name its types without depending on a matching version.
+pub use nalgebra;
+
 pub use boundary::{Condition, Final, Initial};
 #[cfg(feature = "alloc")]
 pub use continuation::{ContinuationError, ContinuationOptions, Stage, continuation};
