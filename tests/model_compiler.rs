@@ -677,3 +677,28 @@ fn terminal_constraints_write_only_what_fits() {
     assert_eq!(long_value[3..], [9.0, 9.0]);
     assert_eq!(long_grad[4], [Vector::from([9.0, 9.0]); 2]);
 }
+
+#[path = "ui/pass/array_literals.rs"]
+mod array_literals;
+
+#[test]
+fn plain_numbers_in_scalar_array_literals_are_lifted() {
+    use array_literals::{Literals, literals_metric};
+    let model = Literals { a: 0.2, d: 1.5 };
+    let mut rng = Rng::new(13);
+    for _ in 0..20 {
+        let (y, yd) = (rng.state::<2>(-1.0, 1.0), rng.state::<2>(-1.0, 1.0));
+        let g = System::metric(&model, &y.q);
+        let want = literals_metric(1.5, y.q[0]);
+        for (i, row) in want.iter().enumerate() {
+            for (j, w) in row.iter().enumerate() {
+                assert!((g[(i, j)] - w).abs() < 1e-15);
+            }
+        }
+        let f = System::drift(&model, &y.q, &yd.q);
+        assert!((f[0] - (0.2 - y.q[0])).abs() < 1e-15);
+        assert!((f[1] - (-y.q[1] - 0.1 * yd.q[1])).abs() < 1e-15);
+    }
+    check_jacobians(&model, &mut rng, |r| r.state(-1.0, 1.0));
+    check_continuous(&model, &mut rng, |r| r.state(-1.0, 1.0));
+}

@@ -57,6 +57,15 @@ impl Kind {
     }
 }
 
+/// Whether a value of kind `k` is a scalar or an array (of arrays …) of scalars.
+fn holds_scalar(k: &Kind) -> bool {
+    match k {
+        Kind::Scalar => true,
+        Kind::Array(element) => holds_scalar(element),
+        _ => false,
+    }
+}
+
 /// The kind of a value of type `ty`, for a function generic over `scalar`.
 pub fn type_kind(ty: &Type, scalar: Option<&Ident>) -> Kind {
     match ty {
@@ -482,6 +491,21 @@ impl Lift<'_> {
     /// `[a, b, …]`: an array of the elements' kind when they all agree.
     fn array(&mut self, a: &mut syn::ExprArray) -> Kind {
         let kinds: Vec<Kind> = a.elems.iter_mut().map(|e| self.expr(e)).collect();
+        // An array with a scalar element (or an array of them) is an array of scalars: the
+        // other elements, plain numbers or fields such as `self.d`, are lifted to match, and
+        // so are the leaves of sibling array literals (`[[self.d, c], [c, 2.0]]`).
+        let target = kinds.iter().find(|k| holds_scalar(k)).cloned();
+        if let Some(target) = target.filter(|_| self.plain == 0) {
+            for (e, k) in a.elems.iter_mut().zip(&kinds) {
+                match e {
+                    _ if *k == target => {}
+                    Expr::Array(_) | Expr::Repeat(_) => self.lift_leaves(e),
+                    e if target == Kind::Scalar => self.lift(e),
+                    _ => {}
+                }
+            }
+            return target.array();
+        }
         match kinds.split_first() {
             Some((first, others)) if others.iter().all(|k| k == first) => first.clone().array(),
             _ => Kind::Unknown,
