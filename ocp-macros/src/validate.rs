@@ -8,7 +8,8 @@ use crate::ir::{Dims, Model, ModelFn, Role, Shape, Spanned};
 /// The largest number of degrees of freedom. A solve keeps fixed-size derivative blocks on the
 /// stack (dual numbers with a Hessian in 2d variables, 4d × 4d Jacobians). Measured on a
 /// decoupled double integrator with m = d and N = 10, unoptimised: at d = 10 the deepest
-/// solver (single shooting) needs about 1.5 MiB, at d = 11 already 1.95 MiB of the 2 MiB of a
+/// solver (single shooting) needs about 1.5 MiB with a two-point scheme and 1.8 MiB with an
+/// order-8 one (gauss4, lobatto5), at d = 11 already 1.95 MiB (midpoint) of the 2 MiB of a
 /// spawned thread; the full discretisation overflows a 2 MiB thread from d = 14 and the 8 MiB
 /// main thread from d = 20 (optimised: d = 16 and d = 24).
 pub const MAX_DOF: usize = 10;

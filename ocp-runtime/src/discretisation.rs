@@ -201,6 +201,16 @@ struct ActionJet<const D: usize, const N: usize> {
     hess: [[Block<D>; N]; N],
 }
 
+impl<const D: usize, const N: usize> ActionJet<D, N> {
+    fn zeros() -> Self {
+        Self {
+            value: 0.0,
+            grad: [State::zeros(); N],
+            hess: [[Block::zeros(); N]; N],
+        }
+    }
+}
+
 /// A model discretised by a scheme with step `h`.
 pub struct Discretisation<'a, S, const D: usize, const M: usize> {
     model: &'a S,
@@ -258,17 +268,15 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         })
     }
 
-    /// `A`, its gradient and Hessian in the control points.
+    /// `A`, its gradient and Hessian in the control points, into `out` (a large value for
+    /// d = 10 and five control points: filled in place, not returned).
     fn action_jet<const N: usize>(
         &self,
         points: &[State<D>; N],
-    ) -> Result<ActionJet<D, N>, ModelError> {
+        out: &mut ActionJet<D, N>,
+    ) -> Result<(), ModelError> {
         let h = self.h;
-        let mut out = ActionJet {
-            value: 0.0,
-            grad: [State::zeros(); N],
-            hess: [[Block::zeros(); N]; N],
-        };
+        *out = ActionJet::zeros();
         for (_, w, alpha, slope, y, velocity) in self.quadrature(points) {
             let jet = self.model.lagrangian_jet(&y, &velocity)?;
             let (g, hs) = (&jet.grad, &jet.hess);
@@ -302,12 +310,13 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
                 }
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     /// The step jet of a two-point scheme: `L_d = A`.
     fn two_point_jet(&self, y0: &State<D>, y1: &State<D>) -> Result<StepJet<D>, ModelError> {
-        let jet = self.action_jet::<2>(&[*y0, *y1])?;
+        let mut jet = ActionJet::zeros();
+        self.action_jet::<2>(&[*y0, *y1], &mut jet)?;
         Ok(StepJet {
             value: jet.value,
             d1: jet.grad[0],
@@ -329,9 +338,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         let (mut step, mut step_size) = ([State::zeros(); N], 0.0);
         let (mut previous, mut last_norm) = (f64::INFINITY, f64::INFINITY);
         let scale = 1.0 + points.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
+        let mut jet = ActionJet::zeros();
         for _ in 0..STAGE_ITERATIONS {
-            let jet = self.action_jet::<N>(&points);
-            let norm = jet.as_ref().map_or(f64::NAN, |jet| {
+            let evaluated = self.action_jet::<N>(&points, &mut jet);
+            let norm = evaluated.as_ref().map_or(f64::NAN, |()| {
                 (jet.grad[1..N - 1].iter()).fold(0.0, |m, g| m + g.dot(g))
             });
             // A correction that did not decrease ‖g_i‖ (or left the model's domain) is halved,
@@ -345,7 +355,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
                 }
                 continue;
             }
-            let jet = jet?;
+            evaluated?;
             last_norm = norm;
             let system = StageSystem::<D, N, P>::new(&jet)?;
             let delta = system.solve(|j| -jet.grad[j]);
@@ -362,7 +372,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
                 stages.store(self.scheme, &points);
                 let z = system.response(&jet);
                 if let Some(response) = response {
-                    response[..N - 2].copy_from_slice(&z[1..N - 1]);
+                    *response = z;
                 }
                 return Ok(condense(&jet, &delta, &z));
             }
@@ -526,17 +536,17 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         stages: &StageValues<D>,
     ) -> Result<(StepJet<D>, Option<StageUpdate<D>>), ModelError> {
         let points = stages.control_points::<N>(self.scheme, y0, y1);
-        let jet = self.action_jet::<N>(&points)?;
+        let mut jet = ActionJet::zeros();
+        self.action_jet::<N>(&points, &mut jet)?;
         let system = StageSystem::<D, N, P>::new(&jet)?;
         let delta = system.solve(|j| -jet.grad[j]);
         if !delta.iter().all(State::is_finite) {
             return Err(ModelError::StageEquations);
         }
-        let response = system.response(&jet);
-        let step = condense(&jet, &delta, &response);
         let mut update = StageUpdate::none();
+        update.response = system.response(&jet);
+        let step = condense(&jet, &delta, &update.response);
         update.delta[..N - 2].copy_from_slice(&delta[1..N - 1]);
-        update.response[..N - 2].copy_from_slice(&response[1..N - 1]);
         update.size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
         Ok((step, Some(update)))
     }
@@ -643,9 +653,9 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
         Ok(Self { lu, pivots })
     }
 
-    /// The interior response `Z_j,b = (H_ii⁻¹ H_ib)_j` to the ends `b = 0, 1` (zero at the
-    /// ends), all `4d` columns in one substitution.
-    fn response(&self, jet: &ActionJet<D, N>) -> [[Block<D>; 2]; N] {
+    /// The interior response `Z_j,b = (H_ii⁻¹ H_ib)_j` to the ends `b = 0, 1` (entry `j − 1`
+    /// for interior point `j`), all `4d` columns in one substitution.
+    fn response(&self, jet: &ActionJet<D, N>) -> StageResponse<D> {
         // Rows: interior j, part (q, λ), index; columns: end b, part, index.
         let mut x = [[[[0.0; D]; 4]; D]; P];
         for j in 1..N - 1 {
@@ -665,14 +675,13 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
         let flat = x.as_flattened_mut().as_flattened_mut().as_flattened_mut();
         let factors = (Self::ORDER, self.pivots.as_flattened());
         substitute_columns(self.lu.as_slice(), P * D, factors, flat, 4 * D);
-        core::array::from_fn(|j| {
+        core::array::from_fn(|k| {
             let mut z = [Block::zeros(); 2];
-            if j > 0 && j < N - 1 {
+            if k < N - 2 {
                 for (b, zb) in z.iter_mut().enumerate() {
                     for r in 0..2 {
                         for c in 0..2 {
-                            zb.0[r][c] =
-                                Matrix::from_fn(|i, m| x[2 * (j - 1) + r][i][2 * b + c][m]);
+                            zb.0[r][c] = Matrix::from_fn(|i, m| x[2 * k + r][i][2 * b + c][m]);
                         }
                     }
                 }
@@ -703,7 +712,7 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
 fn condense<const D: usize, const N: usize>(
     jet: &ActionJet<D, N>,
     delta: &[State<D>; N],
-    response: &[[Block<D>; 2]; N],
+    response: &StageResponse<D>,
 ) -> StepJet<D> {
     let ends = [0, N - 1];
     let mut out = StepJet::zeros();
@@ -724,7 +733,7 @@ fn condense<const D: usize, const N: usize>(
         for (b, &eb) in ends.iter().enumerate() {
             let mut block = jet.hess[ea][eb];
             for j in 1..N - 1 {
-                block += -jet.hess[ea][j].mul(&response[j][b]);
+                block += -jet.hess[ea][j].mul(&response[j - 1][b]);
             }
             out.jac[a][b] = block;
         }
