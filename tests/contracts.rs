@@ -297,3 +297,69 @@ fn problems_and_workspaces_are_send() {
         }
     });
 }
+
+/// The largest model the macro accepts (d = 10, m = 10) solves with every scheme and driver on
+/// a thread with the default 2 MiB stack: the fixed-size blocks of a step, the higher-order
+/// stage systems included, fit (unoptimised, the deepest case needs about 1.8 MiB).
+mod largest_model {
+    use ocp::prelude::*;
+
+    pub struct Ten;
+
+    #[ocp_system]
+    impl Ten {
+        fn drift<S: Scalar>(&self, q: [S; 10], _v: [S; 10]) -> [S; 10] {
+            let mut f = [S::zero(); 10];
+            for i in 0..10 {
+                f[i] = -q[i];
+            }
+            f
+        }
+
+        fn anchor<S: Scalar>(&self, _q: [S; 10]) -> [[S; 10]; 10] {
+            let mut r = [[S::zero(); 10]; 10];
+            for i in 0..10 {
+                r[i][i] = S::one();
+            }
+            r
+        }
+    }
+}
+
+#[test]
+fn the_largest_model_solves_on_a_default_thread_stack() {
+    for scheme in [
+        Scheme::Midpoint,
+        Scheme::Gauss2,
+        Scheme::Gauss4,
+        Scheme::Lobatto5,
+    ] {
+        let costs = std::thread::Builder::new()
+            .stack_size(2 << 20)
+            .spawn(move || {
+                let model = largest_model::Ten;
+                let problem = Problem::new(&model, 1.0, 10)
+                    .initial([1.0; 10], [0.0; 10])
+                    .final_conditions(Final::fixed([0.0; 10], [0.0; 10]))
+                    .scheme(scheme);
+                [
+                    problem.solve().map(|s| s.cost()),
+                    problem.solve_single_shooting().map(|s| s.cost()),
+                    problem
+                        .solver()
+                        .solve_multiple_shooting(3)
+                        .map(|s| s.cost()),
+                ]
+            })
+            .unwrap()
+            .join()
+            .unwrap();
+        let full = costs[0].clone().unwrap();
+        for c in &costs[1..] {
+            assert!(
+                (c.clone().unwrap() - full).abs() < 1e-9 * full,
+                "{scheme}: {costs:?}"
+            );
+        }
+    }
+}
