@@ -1,7 +1,9 @@
 //! The hostile-input harness: NaN, ∞ and huge data, empty and fine grids, non-positive
 //! horizons, wrong-length guesses, unusable step controls, on the three drivers, the discrete
 //! flow and continuation. Every case must end in a typed error or in an `Ok` that satisfies
-//! its own equations, without a panic and within 5 s.
+//! its own equations, without a panic and within its time budget (5 s, plus 0.25 ms per step
+//! and unit of step work on the fine grids: a higher-order step does the work of several
+//! midpoint steps).
 //!
 //! `cargo test --test hostile` runs the quick form (10 000 cases, grids up to N = 200);
 //! `cargo test --release --test hostile -- --ignored` the long ones (12 000 more cases with

@@ -65,11 +65,17 @@ pub struct Tally {
     pub wrong_ok: usize,
 }
 
-/// Largest time a case may take: 5 s, plus 0.25 ms per grid step for the fine grids (a solve
-/// is bounded by its iteration limit times its line-search trials, each linear in `N`; 30
-/// iterations of multiple shooting at N = 20 000 take about 5 s here).
-fn runaway(steps: usize) -> Duration {
-    Duration::from_secs(5) + Duration::from_micros(250 * steps as u64)
+/// Largest time a case may take: 5 s, plus 0.25 ms per unit of step work for the fine grids
+/// (a solve is bounded by its iteration limit times its line-search trials, each linear in
+/// `N`; 30 iterations of midpoint multiple shooting at N = 20 000 take about 5 s here).
+fn runaway(work: usize) -> Duration {
+    Duration::from_secs(5) + Duration::from_micros(250 * work as u64)
+}
+
+/// The work of one step of `scheme` relative to the midpoint rule: its quadrature nodes (one
+/// Lagrangian jet each) times its unknowns per step (the stage systems grow with them).
+fn step_work(scheme: Scheme) -> usize {
+    scheme.nodes().len() * (1 + scheme.interior_points())
 }
 
 /// The attainable accuracy of a residual row whose terms are of size `scale` on a grid of
@@ -248,7 +254,8 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         )
         .final_conditions(fin);
     let n = problem.steps();
-    STEPS.with(|s| s.set(n));
+    let work = n * step_work(problem.discretisation().scheme());
+    STEPS.with(|s| s.set(work));
     let guess = match rng.below(4) {
         0 => Guess::States(vec![
             State::zeros();
@@ -264,9 +271,10 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         1 => solve.solve_single_shooting(),
         _ => solve.solve_multiple_shooting(1 + rng.below(6)),
     };
-    if start.elapsed() > runaway(n) {
+    if start.elapsed() > runaway(work) {
         eprintln!(
-            "slow: driver {driver}, N = {n}, T = {}, {:?} {:?} {}, {:.1} s, {:?}",
+            "slow: driver {driver}, N = {n}, {}, T = {}, {:?} {:?} {}, {:.1} s, {:?}",
+            problem.discretisation().scheme(),
             problem.horizon(),
             problem.initial_state(),
             problem.final_state(),
