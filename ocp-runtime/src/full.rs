@@ -412,8 +412,10 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         for (j, (t, v)) in ws.trial_nu.iter_mut().zip(&ws.nu).enumerate() {
             *t = v + alpha * ws.delta[off + j];
         }
-        ws.trial_stages.copy_from_slice(&ws.stages);
         let scheme = self.disc.scheme();
+        if scheme.interior_points() > 0 {
+            ws.trial_stages.copy_from_slice(&ws.stages);
+        }
         for (k, response) in ws.responses.iter().enumerate() {
             let dy =
                 |k: usize| alpha * State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);

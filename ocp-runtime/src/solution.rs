@@ -6,9 +6,9 @@ use std::io::{self, Write};
 
 use nalgebra::SVector;
 
-use crate::discretisation::StageValues;
+use crate::discretisation::{Discretisation, StageValues};
 use crate::engine::{History, SolveReport, Termination};
-use crate::error::SolveError;
+use crate::error::{ModelError, SolveError};
 use crate::problem::Problem;
 use crate::scheme::Scheme;
 use crate::state::{State, Vector};
@@ -75,6 +75,72 @@ pub struct Solution<const D: usize, const M: usize> {
     knot_controls: Vec<SVector<f64, M>>,
 }
 
+/// The interior stages of every step at their stationary values: the solver's, or solved
+/// from the nodes when it kept none (empty for the two-point schemes). Errors carry the step.
+fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
+    disc: &Discretisation<'_, S, D, M>,
+    states: &[State<D>],
+    stages: &[StageValues<D>],
+) -> Result<Vec<StageValues<D>>, (usize, ModelError)> {
+    let n = states.len().saturating_sub(1);
+    if disc.scheme().interior_points() == 0 {
+        return Ok(Vec::new());
+    }
+    if stages.len() == n {
+        return Ok(stages.to_vec());
+    }
+    (0..n)
+        .map(|k| {
+            let mut st = StageValues::new();
+            disc.step_jet_from(&states[k], &states[k + 1], &mut st)
+                .map(|_| st)
+                .map_err(|e| (k, e))
+        })
+        .collect()
+}
+
+/// What the steps give at their quadrature nodes and control points.
+struct StepOutputs<const M: usize> {
+    controls: Vec<SVector<f64, M>>,
+    control_times: Vec<f64>,
+    knot_controls: Vec<SVector<f64, M>>,
+    running_cost: f64,
+}
+
+impl<const M: usize> StepOutputs<M> {
+    /// Controls and running cost at the quadrature nodes of every step, and the controls at
+    /// its control points (for the dense output). Errors carry the step.
+    fn of<S: System<D, M>, const D: usize>(
+        disc: &Discretisation<'_, S, D, M>,
+        states: &[State<D>],
+        stages: &[StageValues<D>],
+    ) -> Result<Self, (usize, ModelError)> {
+        let (scheme, h) = (disc.scheme(), disc.step_size());
+        let n = states.len().saturating_sub(1);
+        let mut out = Self {
+            controls: Vec::with_capacity(n * scheme.nodes().len()),
+            control_times: Vec::with_capacity(n * scheme.nodes().len()),
+            knot_controls: Vec::with_capacity(n * (scheme.degree() + 1)),
+            running_cost: 0.0,
+        };
+        for k in 0..n {
+            let (y0, y1) = (&states[k], &states[k + 1]);
+            let step = stages.get(k).copied().unwrap_or_default();
+            out.running_cost += disc
+                .step_cost_and_controls(y0, y1, &step, |c, u| {
+                    out.controls.push(u);
+                    out.control_times.push((k as f64 + c) * h);
+                })
+                .map_err(|e| (k, e))?;
+            for y in &step.points(scheme, y0, y1)[..=scheme.degree()] {
+                let u = disc.model().control(&y.q, &y.lam).map_err(|e| (k, e))?;
+                out.knot_controls.push(u);
+            }
+        }
+        Ok(out)
+    }
+}
+
 impl<const D: usize, const M: usize> Solution<D, M> {
     /// The solution of `problem` from what its solver holds, with the costs, controls,
     /// Hamiltonian and momentum maps evaluated on it.
@@ -99,37 +165,19 @@ impl<const D: usize, const M: usize> Solution<D, M> {
                 source,
             }
         };
-        let scheme = problem.scheme;
-        let stages = match (scheme.interior_points(), stages.len() == n) {
-            (0, _) => Vec::new(),
-            (_, true) => stages.to_vec(),
-            (_, false) => (0..n)
-                .map(|k| {
-                    let mut st = StageValues::new();
-                    (disc.step_jet_from(&states[k], &states[k + 1], &mut st))
-                        .map_err(model(k))
-                        .map(|_| st)
-                })
-                .collect::<Result<_, _>>()?,
+        let at = |(node, source)| SolveError::Model {
+            iteration: report.iterations,
+            node,
+            source,
         };
-        let stages_of = |k: usize| stages.get(k).copied().unwrap_or_default();
-        let mut controls = Vec::with_capacity(n * scheme.nodes().len());
-        let mut control_times = Vec::with_capacity(controls.capacity());
-        let mut knot_controls = Vec::with_capacity(n * (scheme.degree() + 1));
-        let mut running_cost = 0.0;
-        for k in 0..n {
-            let (y0, y1) = (&states[k], &states[k + 1]);
-            running_cost += disc
-                .step_cost_and_controls(y0, y1, &stages_of(k), |c, u| {
-                    controls.push(u);
-                    control_times.push((k as f64 + c) * h);
-                })
-                .map_err(model(k))?;
-            let points = stages_of(k).points(scheme, y0, y1);
-            for y in &points[..=scheme.degree()] {
-                knot_controls.push(sys.control(&y.q, &y.lam).map_err(model(k))?);
-            }
-        }
+        let stages = stationary_stages(&disc, states, stages).map_err(at)?;
+        let outputs = StepOutputs::of(&disc, states, &stages).map_err(at)?;
+        let StepOutputs {
+            controls,
+            control_times,
+            knot_controls,
+            running_cost,
+        } = outputs;
         let (last, p_last) = (&states[n], &momenta[n]);
         let terminal_cost = sys.terminal_cost(&last.q, &(-p_last.lam));
         let cost = running_cost + terminal_cost;
