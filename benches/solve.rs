@@ -6,26 +6,14 @@
 #[path = "../tests/support/polar_handwritten.rs"]
 mod polar_handwritten;
 
+#[path = "support/timing.rs"]
+mod timing;
+
 use std::hint::black_box;
-use std::time::Instant;
 
 use ocp::models::OrbitTransfer;
 use ocp::{Discretisation, Scheme};
 use ocp::{State, Vector};
-
-/// Median wall time of `f` in seconds over `reps` runs (after one warm-up).
-fn median(reps: usize, mut f: impl FnMut()) -> f64 {
-    f();
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[reps / 2]
-}
 
 fn main() {
     let transfer = OrbitTransfer {
@@ -51,7 +39,7 @@ fn main() {
         .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
         .collect();
     let reps = 51;
-    let generated = median(reps, || {
+    let generated = timing::median(reps, || {
         for k in 0..1000 {
             black_box(
                 Discretisation::new(&model, Scheme::Midpoint, h)
@@ -60,7 +48,7 @@ fn main() {
             );
         }
     }) / 1000.0;
-    let hand = median(reps, || {
+    let hand = timing::median(reps, || {
         for k in 0..1000 {
             black_box(polar_handwritten::step(
                 1.0,
@@ -70,7 +58,7 @@ fn main() {
             ));
         }
     }) / 1000.0;
-    let residual_only = median(reps, || {
+    let residual_only = timing::median(reps, || {
         for k in 0..1000 {
             black_box(
                 Discretisation::new(&model, Scheme::Midpoint, h)
@@ -113,7 +101,7 @@ fn main() {
             }
         };
         let mut rhs = vec![1.0; n];
-        let t = median(21, || {
+        let t = timing::median(21, || {
             fill(&mut band);
             band.factor().expect("nonsingular");
             band.solve_in_place(&mut rhs).expect("factored");
@@ -130,7 +118,7 @@ fn main() {
     for n in [100, 1000, 10_000] {
         let reps = if n >= 10_000 { 5 } else { 21 };
         let mut iterations = 0;
-        let t = median(reps, || {
+        let t = timing::median(reps, || {
             let sol = transfer
                 .polar_problem(&model, n)
                 .solve()
@@ -150,7 +138,7 @@ fn main() {
 
     println!("shooting drivers, N = 1000 (same discrete equations):");
     let mut iterations = 0;
-    let t = median(11, || {
+    let t = timing::median(11, || {
         let sol = transfer
             .polar_problem(&model, 1000)
             .solve_single_shooting()
@@ -161,7 +149,7 @@ fn main() {
         "  single shooting            {:>9.3} ms ({iterations} iterations)",
         t * 1e3
     );
-    let t = median(11, || {
+    let t = timing::median(11, || {
         let sol = transfer
             .polar_problem(&model, 1000)
             .solve_multiple_shooting(10)

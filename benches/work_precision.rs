@@ -5,8 +5,10 @@
 //! `cargo bench --bench work_precision` prints the table and writes
 //! `target/work_precision/{results.json,work_precision.svg}`.
 
+#[path = "support/timing.rs"]
+mod timing;
+
 use std::fmt::Write as _;
-use std::time::Instant;
 
 use ocp::models::{Kepler3, OrbitTransfer};
 use ocp::prelude::*;
@@ -20,24 +22,6 @@ struct Point {
     iterations: usize,
     seconds: f64,
     error: f64,
-}
-
-/// Median wall time of `f` over enough runs to fill about 50 ms (at least 3, after one
-/// warm-up run).
-fn median(mut f: impl FnMut()) -> f64 {
-    let start = Instant::now();
-    f();
-    let once = start.elapsed().as_secs_f64();
-    let reps = ((0.05 / once.max(1e-7)) as usize).clamp(3, 2000);
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[reps / 2]
 }
 
 /// Grids for a scheme: from 4 steps up, until the error is at round-off or the grid reaches
@@ -178,7 +162,7 @@ fn main() {
         |n, s| {
             let problem = polar_problem(n, s);
             let mut ws = problem.workspace();
-            median(|| drop(problem.solve_in(&mut ws)))
+            timing::median_of_50ms(|| drop(problem.solve_in(&mut ws)))
         },
     );
     let cartesian_points = sweep(
@@ -187,7 +171,7 @@ fn main() {
         |n, s| {
             let mut solve = cartesian_problem(n, s);
             let mut ws = solve.problem().workspace();
-            median(|| drop(solve.solve_in(&mut ws)))
+            timing::median_of_50ms(|| drop(solve.solve_in(&mut ws)))
         },
     );
     let kepler_points = sweep(
@@ -196,7 +180,7 @@ fn main() {
         |n, s| {
             let problem = kepler_problem(n, s);
             let mut ws = problem.workspace();
-            median(|| drop(problem.solve_in(&mut ws)))
+            timing::median_of_50ms(|| drop(problem.solve_in(&mut ws)))
         },
     );
 

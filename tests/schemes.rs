@@ -80,19 +80,22 @@ fn every_member_has_its_order_on_the_polar_transfer() {
     }
 }
 
+/// The coupled pendulums from a fixed start over T = 2, final state free.
+fn pendulums(model: &CoupledPendulums, n: usize, scheme: Scheme) -> Solution<3, 2> {
+    Problem::new(model, 2.0, n)
+        .initial([0.3, -0.2, 0.1], [0.0, 0.5, -0.4])
+        .final_conditions(Final::free())
+        .scheme(scheme)
+        .solve()
+        .unwrap()
+}
+
 #[test]
 fn every_member_has_its_order_on_the_coupled_pendulums() {
     // Velocity-dependent drift, configuration-dependent anchor and metric, under-actuated,
     // non-quadratic terminal cost, final state free.
     let model = CoupledPendulums { k: 0.7, c: 0.3 };
-    let solve = |n, scheme| {
-        Problem::new(&model, 2.0, n)
-            .initial([0.3, -0.2, 0.1], [0.0, 0.5, -0.4])
-            .final_conditions(Final::free())
-            .scheme(scheme)
-            .solve()
-            .unwrap()
-    };
+    let solve = |n, scheme| pendulums(&model, n, scheme);
     let reference = solve(96, Scheme::Lobatto5);
     let other = solve(96, Scheme::Gauss4);
     assert!((reference.cost() - other.cost()).abs() < 1e-13);
@@ -183,14 +186,7 @@ fn the_three_drivers_agree_for_gauss3_and_lobatto4() {
 #[test]
 fn dense_output_converges_with_the_polynomial_degree() {
     let model = CoupledPendulums { k: 0.7, c: 0.3 };
-    let solve = |n, scheme| {
-        Problem::new(&model, 2.0, n)
-            .initial([0.3, -0.2, 0.1], [0.0, 0.5, -0.4])
-            .final_conditions(Final::free())
-            .scheme(scheme)
-            .solve()
-            .unwrap()
-    };
+    let solve = |n, scheme| pendulums(&model, n, scheme);
     let reference = solve(128, Scheme::Gauss4);
     for scheme in [Scheme::Gauss2, Scheme::Lobatto4, Scheme::Gauss3] {
         let grids = [8, 12, 16, 24];

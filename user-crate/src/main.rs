@@ -7,26 +7,14 @@
 #[path = "../../tests/support/polar_handwritten.rs"]
 mod polar_handwritten;
 
+#[path = "../../benches/support/timing.rs"]
+mod timing;
+
 use std::hint::black_box;
-use std::time::Instant;
 
 use ocp::Discretisation;
 use ocp::models::OrbitTransfer;
 use ocp::prelude::*;
-
-/// Median wall time of `f` in seconds over `reps` runs (after one warm-up).
-fn median(reps: usize, mut f: impl FnMut()) -> f64 {
-    f();
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let s = Instant::now();
-            f();
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[reps / 2]
-}
 
 fn main() {
     let transfer = OrbitTransfer {
@@ -49,12 +37,12 @@ fn main() {
         .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
         .collect();
     let disc = Discretisation::new(&model, Scheme::Midpoint, h);
-    let generated = median(51, || {
+    let generated = timing::median(51, || {
         for k in 0..1000 {
             black_box(disc.step_jet(black_box(&nodes[k]), &nodes[k + 1]).ok());
         }
     }) / 1000.0;
-    let hand = median(51, || {
+    let hand = timing::median(51, || {
         for k in 0..1000 {
             black_box(polar_handwritten::step(
                 1.0,
@@ -78,13 +66,13 @@ fn main() {
     for n in [100, 1000] {
         let problem = transfer.polar_problem(&model, n);
         let mut ws = problem.workspace();
-        let t = median(21, || drop(black_box(problem.solve_in(&mut ws))));
+        let t = timing::median(21, || drop(black_box(problem.solve_in(&mut ws))));
         println!("  full, N = {n:<5}              {:>9.3} ms", t * 1e3);
     }
     let problem = transfer.polar_problem(&model, 1000);
-    let t = median(11, || drop(black_box(problem.solve_single_shooting())));
+    let t = timing::median(11, || drop(black_box(problem.solve_single_shooting())));
     println!("  single shooting, N = 1000     {:>9.3} ms", t * 1e3);
-    let t = median(11, || {
+    let t = timing::median(11, || {
         drop(black_box(problem.solver().solve_multiple_shooting(10)))
     });
     println!("  multiple shooting, N = 1000   {:>9.3} ms", t * 1e3);
@@ -95,7 +83,7 @@ fn main() {
     ] {
         let problem = transfer.polar_problem(&model, n).scheme(scheme);
         let mut ws = problem.workspace();
-        let t = median(51, || drop(black_box(problem.solve_in(&mut ws))));
+        let t = timing::median(51, || drop(black_box(problem.solve_in(&mut ws))));
         println!("  full, {scheme}, N = {n:<3}        {:>9.3} ms", t * 1e3);
     }
 }
