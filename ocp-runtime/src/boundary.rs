@@ -273,6 +273,93 @@ impl<const D: usize> Final<D> {
     }
 }
 
+/// An unknown of the end of the discrete action `S̃` (MATH.md §9): a free component of
+/// `q_N`, of `λ_N`, of the final velocity `w = v_N` (free components only; the rows
+/// `p⁺_{λ,N} + w = 0` make it the discrete velocity), or a terminal multiplier.
+#[cfg(feature = "alloc")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum EndUnknown {
+    Q(usize),
+    Lam(usize),
+    Velocity(usize),
+    Nu(usize),
+}
+
+#[cfg(feature = "alloc")]
+impl<const D: usize> Final<D> {
+    /// Which components of `q(T)` and `q̇(T)` are unknowns of the discrete action (free; all
+    /// of them on a manifold).
+    pub(crate) fn free_components(&self) -> ([bool; D], [bool; D]) {
+        match &self.kind {
+            Kind::Components { q, v } => (
+                q.map(|c| c == Condition::Free),
+                v.map(|c| c == Condition::Free),
+            ),
+            Kind::Manifold => ([true; D], [true; D]),
+        }
+    }
+
+    /// The Hessian of the terminal part of the discrete action,
+    /// `T = Σ_{free i} λ_{N,i} w_i + φ(q_N, w) + νᵀψ(q_N, w)` at `w = v_N = −p_{λ,N}`, over
+    /// the free unknowns: `f(a, b, ∂²T/∂a∂b)` for every nonzero entry, both triangles.
+    /// (Its gradient is the final rows of [`Final::rows`], up to their order and sign.)
+    pub(crate) fn terminal_hessian<S: System<D, M>, const M: usize>(
+        &self,
+        sys: &S,
+        (y, p, nu): (&State<D>, &State<D>, &[f64]),
+        mut f: impl FnMut(EndUnknown, EndUnknown, f64),
+    ) {
+        use EndUnknown::{Lam, Nu, Q, Velocity};
+        let v = -p.lam;
+        let mut hess = sys.terminal_jet(&y.q, &v).hess;
+        let k = nu.len().min(2 * D);
+        let mut psi = [[0.0; D]; 2];
+        let mut grad = [[[Vector::<D>::zeros(); 2]; D]; 2];
+        let (psi, grad) = (
+            &mut psi.as_flattened_mut()[..k],
+            &mut grad.as_flattened_mut()[..k],
+        );
+        if self.is_manifold() && k > 0 {
+            let extra = sys.terminal_constraint_jet(&y.q, &v, &nu[..k], psi, grad);
+            for r in 0..2 {
+                for c in 0..2 {
+                    hess[r][c] += extra[r][c];
+                }
+            }
+        }
+        let (q_free, v_free) = self.free_components();
+        let var = |part: usize, i: usize| if part == 0 { Q(i) } else { Velocity(i) };
+        let free = |part: usize, i: usize| if part == 0 { q_free[i] } else { v_free[i] };
+        for (r, c) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            for i in (0..D).filter(|&i| free(r, i)) {
+                for j in (0..D).filter(|&j| free(c, j)) {
+                    let value = hess[r][c][(i, j)];
+                    if value != 0.0 {
+                        f(var(r, i), var(c, j), value);
+                    }
+                }
+            }
+        }
+        for i in (0..D).filter(|&i| v_free[i]) {
+            f(Lam(i), Velocity(i), 1.0);
+            f(Velocity(i), Lam(i), 1.0);
+        }
+        if !self.is_manifold() {
+            return;
+        }
+        for (j, g) in grad.iter().enumerate() {
+            for i in 0..D {
+                for (part, value) in [(0, g[0][i]), (1, g[1][i])] {
+                    if value != 0.0 {
+                        f(var(part, i), Nu(j), value);
+                        f(Nu(j), var(part, i), value);
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// The final rows at one end point: `2d` conditions on `(q(T), q̇(T))` and, for a terminal
 /// manifold, `k ≤ 2d` rows `ψ = 0`, with their derivatives. Fixed-size storage (no heap).
 #[derive(Clone, Copy, Debug)]

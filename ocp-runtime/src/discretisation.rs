@@ -33,6 +33,8 @@ use nalgebra::SVector;
 
 use crate::dense::{Square, factor_in_place, substitute_columns, substitute_in_place};
 use crate::error::ModelError;
+#[cfg(feature = "alloc")]
+use crate::inertia::Inertia;
 use crate::scheme::{MAX_INTERIOR, Scheme};
 use crate::state::{Block, Matrix, State};
 use crate::system::System;
@@ -549,6 +551,54 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         update.delta[..N - 2].copy_from_slice(&delta[1..N - 1]);
         update.size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
         Ok((step, Some(update)))
+    }
+
+    /// The inertia of the interior Hessian `H_ii = ∂²A/∂Y_i∂Y_j` of the step action at the
+    /// stage values `stages` (empty for the two-point schemes): by Haynsworth's formula the
+    /// inertia of the uncondensed Hessian is that of the condensed one plus these.
+    /// `Ok(None)` when `H_ii` is singular to working precision.
+    ///
+    /// # Errors
+    /// A model error at a quadrature point.
+    #[cfg(feature = "alloc")]
+    pub(crate) fn interior_inertia(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+        stages: &StageValues<D>,
+    ) -> Result<Option<Inertia>, ModelError> {
+        match self.scheme.interior_points() {
+            0 => Ok(Some(Inertia::default())),
+            1 => self.interior_inertia_of::<3>((y0, y1), stages),
+            2 => self.interior_inertia_of::<4>((y0, y1), stages),
+            _ => self.interior_inertia_of::<5>((y0, y1), stages),
+        }
+    }
+
+    #[cfg(feature = "alloc")]
+    fn interior_inertia_of<const N: usize>(
+        &self,
+        (y0, y1): (&State<D>, &State<D>),
+        stages: &StageValues<D>,
+    ) -> Result<Option<Inertia>, ModelError> {
+        let points = stages.control_points::<N>(self.scheme, y0, y1);
+        let mut jet = ActionJet::zeros();
+        self.action_jet::<N>(&points, &mut jet)?;
+        let n = (N - 2) * 2 * D;
+        let mut h = alloc::vec![0.0; n * n];
+        for a in 1..N - 1 {
+            for b in 1..N - 1 {
+                for (r, c, i, j) in Block::<D>::entries() {
+                    let (row, col) = ((a - 1) * 2 * D + r * D + i, (b - 1) * 2 * D + c * D + j);
+                    // Averaged with the transpose: exactly symmetric.
+                    let v = 0.5 * jet.hess[a][b].0[r][c][(i, j)];
+                    h[row * n + col] += v;
+                    h[col * n + row] += v;
+                }
+            }
+        }
+        let tiny = 1e3 * f64::EPSILON * h.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        Ok(crate::inertia::eliminate(&mut h, n, n, tiny).ok())
     }
 
     /// The DEL residual at an interior node, `D2 L_d(y_{k−1}, y_k) + D1 L_d(y_k, y_{k+1})`.

@@ -25,6 +25,8 @@ mod system;
 // The problem and how it is solved.
 mod boundary;
 #[cfg(feature = "alloc")]
+mod certificate;
+#[cfg(feature = "alloc")]
 mod continuation;
 mod engine;
 #[cfg(feature = "alloc")]
@@ -45,12 +47,16 @@ mod band;
 mod dense;
 mod dual;
 mod error;
+#[cfg(feature = "alloc")]
+mod inertia;
 
 /// The linear-algebra crate of the API (`Vector`, `Matrix`, `SVector`, …), re-exported so that
 /// a model or a caller can name its types without depending on a matching version.
 pub use nalgebra;
 
 pub use boundary::{Condition, Final, Initial};
+#[cfg(feature = "alloc")]
+pub use certificate::{Certificate, Extremal};
 #[cfg(feature = "alloc")]
 pub use continuation::{ContinuationError, ContinuationOptions, Stage, continuation};
 pub use dense::Square;
@@ -63,6 +69,8 @@ pub use flow::{Flow, FlowOptions, FlowStep, Sensitivity};
 #[cfg(feature = "alloc")]
 pub use full::Workspace;
 pub use guess::Guess;
+#[cfg(feature = "alloc")]
+pub use inertia::Inertia;
 pub use jet::{ControlJet, DriftJet, LagrangianJet, TerminalJet};
 #[cfg(feature = "alloc")]
 pub use multiple_shooting::MultipleShooting;

@@ -6,6 +6,7 @@ use std::io::{self, Write};
 
 use nalgebra::SVector;
 
+use crate::certificate::{Certificate, certify};
 use crate::discretisation::{Discretisation, StageValues};
 use crate::engine::{History, SolveReport, Termination};
 use crate::error::{ModelError, SolveError};
@@ -69,6 +70,8 @@ pub struct Solution<const D: usize, const M: usize> {
     pub final_residual: f64,
     /// Which convergence test stopped the solve.
     pub termination: Termination,
+    /// The second-order test: a certified local minimum, a saddle, or inconclusive.
+    pub certificate: Certificate,
     /// Interior control points of every step (empty for the two-point schemes).
     stages: Vec<StageValues<D>>,
     /// Controls at the `s + 1` control points of every step (dense output).
@@ -197,6 +200,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
                     .collect()
             })
             .collect();
+        let certificate = certify(problem, states, &stages, nu);
         Ok(Self {
             model: S::NAME,
             scheme: problem.scheme,
@@ -216,6 +220,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             residual_history: history.entries().to_vec(),
             final_residual: report.residual,
             termination: report.termination,
+            certificate,
             stages,
             knot_controls,
         })
@@ -340,6 +345,12 @@ impl<const D: usize, const M: usize> Solution<D, M> {
     /// Which convergence test stopped the solve.
     pub fn termination(&self) -> Termination {
         self.termination
+    }
+
+    /// The second-order certificate (MATH.md §9): whether the solution is a strict local
+    /// minimum of the cost on the discrete dynamics, a saddle, or neither can be told.
+    pub fn certificate(&self) -> &Certificate {
+        &self.certificate
     }
 
     /// `q_k` (panics past `N`, like slice indexing).

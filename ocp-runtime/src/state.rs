@@ -109,6 +109,12 @@ impl<const D: usize> Block<D> {
         Self([[Matrix::zeros(); 2]; 2])
     }
 
+    /// The index tuples `(row part, column part, i, j)` of all entries, entry `(i, j)` of
+    /// block `[row part][column part]`.
+    pub fn entries() -> impl Iterator<Item = (usize, usize, usize, usize)> {
+        (0..4 * D * D).map(|e| (e / (2 * D * D), (e / (D * D)) % 2, (e / D) % D, e % D))
+    }
+
     /// Entry `(i, j)` of the full `2d × 2d` matrix.
     pub fn get(&self, i: usize, j: usize) -> f64 {
         self.0[i / D][j / D][(i % D, j % D)]

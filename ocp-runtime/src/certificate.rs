@@ -1,0 +1,236 @@
+//! The second-order certificate of a solution: a local minimum of the cost on the dynamics,
+//! or a saddle (MATH.md §9).
+//!
+//! The discrete optimality system is `∇S̃ = 0` for the discrete action
+//! `S̃ = Σ_k L_d(y_k, y_{k+1}) − v0·λ_0 + Σ_{free i} λ_{N,i} w_i + φ(q_N, w) + νᵀψ(q_N, w)` in
+//! the unknowns `λ_0`, `(q_k, λ_k)` for `0 < k < N`, the free components of `q_N`, `λ_N`,
+//! the free components of the final velocity `w` and `ν` (fixed components are constants).
+//! `S̃` is the Lagrangian function of the direct transcription with the control eliminated,
+//! so, as for the KKT matrix of a direct method, a strict local minimum (second-order
+//! sufficient conditions) has a Hessian with exactly `n_q` positive and `n_λ + n_ν` negative
+//! eigenvalues and none zero: `n_q` the free `q` and `w` unknowns (with the interior control
+//! points of the higher-order schemes), `n_λ` the `λ` unknowns (also with the interior ones),
+//! `n_ν` the multipliers. Every further negative eigenvalue is a direction along which the
+//! cost decreases to second order on the linearised dynamics.
+//!
+//! The inertia is computed in O(N) from the condensed step Hessians (the solver's step jets)
+//! and, by Haynsworth's formula, the inertias of the interior stage Hessians.
+
+use alloc::vec::Vec;
+
+use crate::boundary::{EndUnknown, Final};
+use crate::discretisation::{StageValues, StepJet};
+use crate::inertia::{Inertia, SymmetricBand};
+use crate::problem::Problem;
+use crate::state::{Block, State};
+use crate::system::System;
+
+/// What the second-order test says about an extremal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Extremal {
+    /// The Hessian of the discrete action has the inertia of a strict local minimum: the
+    /// second-order sufficient conditions hold.
+    Minimum,
+    /// `descent_directions` negative eigenvalues more than a minimum has: a saddle of the
+    /// cost on the dynamics (it decreases along that many independent directions).
+    Saddle {
+        /// The excess of negative eigenvalues.
+        descent_directions: usize,
+    },
+    /// No conclusion: the Hessian (or a pivot block of its elimination) is singular to
+    /// working precision, it has fewer negative eigenvalues than a minimum (a degenerate
+    /// constraint set), or the model could not be evaluated.
+    Inconclusive,
+}
+
+/// The second-order certificate of a solution.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Certificate {
+    /// The verdict.
+    pub extremal: Extremal,
+    /// The inertia of the Hessian of the discrete action at the solution (`None` when it
+    /// could not be computed).
+    pub inertia: Option<Inertia>,
+    /// The inertia a strict local minimum has: `(n_q, n_λ + n_ν, 0)`.
+    pub minimum: Inertia,
+}
+
+impl Certificate {
+    /// Whether the solution is a certified strict local minimum.
+    pub fn is_minimum(&self) -> bool {
+        self.extremal == Extremal::Minimum
+    }
+
+    fn from_inertia(inertia: Option<Inertia>, minimum: Inertia) -> Self {
+        let extremal = match inertia {
+            Some(i) if i == minimum => Extremal::Minimum,
+            Some(i) if i.zero == 0 && i.negative > minimum.negative => Extremal::Saddle {
+                descent_directions: i.negative - minimum.negative,
+            },
+            _ => Extremal::Inconclusive,
+        };
+        Self {
+            extremal,
+            inertia,
+            minimum,
+        }
+    }
+}
+
+/// Where each unknown of `S̃` sits in the elimination order.
+///
+/// Pivot blocks `(λ_j, q_{j+1})` for `j = 0 … N−2` (coupled through `−λ̇·q̇`, nonsingular for
+/// small steps even where `b` is singular), then one final block
+/// `(λ_{N−1}, q_N free, λ_N, w free, ν)`.
+struct Layout<const D: usize> {
+    steps: usize,
+    /// Rank of each free component among the free ones (`None` if fixed).
+    q_end: [Option<usize>; D],
+    w_end: [Option<usize>; D],
+    free_q: usize,
+    free_w: usize,
+    multipliers: usize,
+}
+
+impl<const D: usize> Layout<D> {
+    fn new(fin: &Final<D>, steps: usize, multipliers: usize) -> Self {
+        let (q_free, v_free) = fin.free_components();
+        let ranks = |free: [bool; D]| {
+            let mut next = 0;
+            free.map(|f| {
+                f.then(|| {
+                    next += 1;
+                    next - 1
+                })
+            })
+        };
+        Self {
+            steps,
+            q_end: ranks(q_free),
+            w_end: ranks(v_free),
+            free_q: q_free.iter().filter(|&&f| f).count(),
+            free_w: v_free.iter().filter(|&&f| f).count(),
+            multipliers,
+        }
+    }
+
+    /// Start of the final block.
+    fn last(&self) -> usize {
+        2 * D * (self.steps - 1)
+    }
+
+    fn size(&self) -> usize {
+        self.last() + 2 * D + self.free_q + self.free_w + self.multipliers
+    }
+
+    /// Component `i` of part `part` (0 = q, 1 = λ) of node `k`, if it is an unknown.
+    fn node(&self, k: usize, part: usize, i: usize) -> Option<usize> {
+        let (n, last) = (self.steps, self.last());
+        match (part, k) {
+            (0, 0) => None,
+            (0, k) if k < n => Some(2 * D * (k - 1) + D + i),
+            (0, _) => self.q_end[i].map(|r| last + D + r),
+            (_, k) if k + 1 < n => Some(2 * D * k + i),
+            (_, k) if k + 1 == n => Some(last + i),
+            _ => Some(last + D + self.free_q + i),
+        }
+    }
+
+    fn end(&self, u: EndUnknown) -> Option<usize> {
+        let base = self.last() + 2 * D + self.free_q;
+        match u {
+            EndUnknown::Q(i) => self.node(self.steps, 0, i),
+            EndUnknown::Lam(i) => self.node(self.steps, 1, i),
+            EndUnknown::Velocity(i) => self.w_end[i].map(|r| base + r),
+            EndUnknown::Nu(j) => (j < self.multipliers).then(|| base + self.free_w + j),
+        }
+    }
+
+    /// Half-bandwidth: `4d − 1` between the pair blocks, the final block's size inside it.
+    fn bandwidth(&self) -> usize {
+        (4 * D - 1).max(self.size() - self.last() - 1)
+    }
+
+    fn block_starts(&self) -> Vec<usize> {
+        (0..self.steps).map(|j| 2 * D * j).collect()
+    }
+}
+
+/// Adds a symmetric pair of entries reported once per triangle, averaged (the step jets are
+/// symmetric to round-off only).
+fn add_symmetric(band: &mut SymmetricBand, i: Option<usize>, j: Option<usize>, v: f64) {
+    if let (Some(i), Some(j)) = (i, j) {
+        if i > j {
+            band.add(i, j, 0.5 * v);
+        } else if i == j {
+            band.add(i, i, v);
+        } else {
+            band.add(j, i, 0.5 * v);
+        }
+    }
+}
+
+/// The certificate of the discrete trajectory `states` (with its interior `stages`, empty for
+/// the two-point schemes) and terminal multipliers `nu`.
+pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    states: &[State<D>],
+    stages: &[StageValues<D>],
+    nu: &[f64],
+) -> Certificate {
+    let n = problem.steps;
+    let layout = Layout::new(&problem.fin, n, problem.multipliers());
+    let interior = problem.scheme.interior_points() * D * n;
+    let minimum = Inertia {
+        positive: (n - 1) * D + layout.free_q + layout.free_w + interior,
+        negative: (n + 1) * D + interior + layout.multipliers,
+        zero: 0,
+    };
+    let inertia = (states.len() == n + 1)
+        .then(|| hessian_inertia(problem, &layout, (states, stages, nu)))
+        .flatten();
+    Certificate::from_inertia(inertia, minimum)
+}
+
+/// The inertia of the uncondensed Hessian of `S̃`, or `None` (singular, or a model error).
+fn hessian_inertia<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    layout: &Layout<D>,
+    (states, stages, nu): (&[State<D>], &[StageValues<D>], &[f64]),
+) -> Option<Inertia> {
+    let disc = problem.discretisation();
+    let mut band = SymmetricBand::zeros(layout.size(), layout.bandwidth());
+    let mut stage_inertia = Inertia::default();
+    let mut last = StepJet::zeros();
+    for k in 0..layout.steps {
+        let (y0, y1) = (&states[k], &states[k + 1]);
+        let mut st = stages.get(k).copied().unwrap_or_default();
+        let jet = disc.step_jet_from(y0, y1, &mut st).ok()?;
+        stage_inertia += disc.interior_inertia(y0, y1, &st).ok()??;
+        for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            add_step_block(&mut band, layout, (k + a, k + b), &jet.jac[a][b]);
+        }
+        last = jet;
+    }
+    let end = (&states[layout.steps], &last.d2, nu);
+    problem.fin.terminal_hessian(problem.model, end, |a, b, v| {
+        add_symmetric(&mut band, layout.end(a), layout.end(b), v)
+    });
+    let tiny = 1e3 * f64::EPSILON * band.max_abs();
+    let condensed = band.inertia(&layout.block_starts(), tiny).ok()?;
+    Some(condensed + stage_inertia)
+}
+
+/// Adds the step Hessian block `∂²L_d/∂y_a∂y_b` at nodes `(a, b)`.
+fn add_step_block<const D: usize>(
+    band: &mut SymmetricBand,
+    layout: &Layout<D>,
+    (a, b): (usize, usize),
+    block: &Block<D>,
+) {
+    for (r, c, i, j) in Block::<D>::entries() {
+        let (row, col) = (layout.node(a, r, i), layout.node(b, c, j));
+        add_symmetric(band, row, col, block.0[r][c][(i, j)]);
+    }
+}
