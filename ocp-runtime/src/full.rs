@@ -469,12 +469,8 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
-    /// Solves the discrete optimality system by Newton's method on the full discretisation.
-    ///
-    /// # Errors
-    /// Any [`SolveError`]: an invalid problem, no convergence, a singular Jacobian, a model
-    /// evaluation that fails on an iterate.
-    pub fn solve(&mut self) -> Result<Solution<D, M>, SolveError> {
+    /// Newton on the full discretisation from the solve's guess alone (no fallbacks).
+    pub(crate) fn solve_from_guess(&mut self) -> Result<Solution<D, M>, SolveError> {
         self.validate()?;
         let mut ws = self.problem.workspace();
         let report = self.solve_in(&mut ws)?;

@@ -8,12 +8,22 @@ use crate::state::{State, Vector};
 use crate::system::System;
 
 /// Where Newton's method starts.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Default)]
 pub enum Guess<'a, const D: usize, const M: usize> {
     /// `q(t)` the cubic Hermite interpolant of the initial state and the final one (fixed
-    /// final components; the ballistic extrapolation `q0 + v0 t` for free ones), `λ = 0`.
+    /// final components; the ballistic extrapolation `q0 + v0 t` for free ones), `λ = 0`
+    /// (no control: near the answer when little control is needed, as in the orbit
+    /// transfers).
     #[default]
     Interpolate,
+    /// The interpolant of [`Guess::Interpolate`] with `λ` from inverse dynamics on it: the
+    /// minimum-norm costate whose control `u = g⁻¹ρᵀλ` best reproduces `q̈ − f(q, q̇)` (near
+    /// the answer when the interpolant is a plausible motion, as in swing-ups).
+    InverseDynamics,
+    /// A path of the configuration alone, `t ↦ q(t)` on `[0, T]` (the fixed ends are the
+    /// problem's): `λ` from inverse dynamics on it, as for [`Guess::Interpolate`].
+    /// [`Guess::path`] makes one from a closure.
+    Path(PathFn<'a, D>),
     /// A user trajectory `y_0 … y_N` (`N + 1` finite states `(q, λ)`).
     #[cfg(feature = "alloc")]
     States(alloc::vec::Vec<State<D>>),
@@ -33,7 +43,44 @@ pub enum Guess<'a, const D: usize, const M: usize> {
     ),
 }
 
-impl<const D: usize, const M: usize> Guess<'_, D, M> {
+impl<const D: usize, const M: usize> core::fmt::Debug for Guess<'_, D, M> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Guess::Interpolate => f.write_str("Interpolate"),
+            Guess::InverseDynamics => f.write_str("InverseDynamics"),
+            Guess::Path(_) => f.write_str("Path(..)"),
+            #[cfg(feature = "alloc")]
+            Guess::States(states) => write!(f, "States({} states)", states.len()),
+            #[cfg(feature = "alloc")]
+            Guess::Solution(sol) => write!(f, "Solution({} steps)", sol.steps()),
+            Guess::Current => f.write_str("Current"),
+            #[cfg(not(feature = "alloc"))]
+            Guess::Unreachable(never, _) => match *never {},
+        }
+    }
+}
+
+impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
+    /// The guess of a path of the configuration alone ([`Guess::Path`]):
+    ///
+    /// ```
+    /// use ocp::models::DoubleIntegrator;
+    /// use ocp::{Final, Guess, Problem};
+    ///
+    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+    /// let path = |t: f64| [t * t * (3.0 - 2.0 * t)];
+    /// let sol = Problem::new(&model, 1.0, 50)
+    ///     .initial([0.0], [0.0])
+    ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .initial_guess(Guess::path(&path))
+    ///     .solve()?;
+    /// assert!((sol.cost() - 6.0).abs() < 1e-2);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
+    pub fn path(path: PathFn<'a, D>) -> Self {
+        Guess::Path(path)
+    }
+
     /// What is wrong with the guess for a grid of `steps` intervals, if anything.
     #[cfg_attr(not(feature = "alloc"), allow(unused_variables))]
     pub(crate) fn check(&self, steps: usize) -> Result<(), &'static str> {
@@ -64,7 +111,9 @@ impl<const D: usize, const M: usize> Guess<'_, D, M> {
             Guess::States(states) => states[k],
             #[cfg(feature = "alloc")]
             Guess::Solution(sol) => sol.state_at_fraction(k as f64 / problem.steps as f64),
-            Guess::Interpolate | Guess::Current => interpolated_state(problem, k),
+            Guess::Interpolate | Guess::Current => interpolated_state(problem, k, false),
+            Guess::InverseDynamics => interpolated_state(problem, k, true),
+            Guess::Path(path) => path_state(problem, *path, k),
             #[cfg(not(feature = "alloc"))]
             Guess::Unreachable(never, _) => match *never {},
         }
@@ -107,21 +156,101 @@ impl<const D: usize, const M: usize> Guess<'_, D, M> {
     }
 }
 
+/// A path `t ↦ q(t)` given by the caller ([`Guess::Path`]).
+pub type PathFn<'a, const D: usize> = &'a (dyn Fn(f64) -> [f64; D] + Sync);
+
 /// Node `k` of [`Guess::Interpolate`]: `q` the cubic Hermite interpolant of `(q0, v0)` and
-/// the final values (fixed components; `q0 + v0 T`, `v0` for free ones), `λ = 0`.
-pub(crate) fn interpolated_state<S, const D: usize, const M: usize>(
+/// the final values (fixed components; `q0 + v0 T`, `v0` for free ones), `λ = 0` or, with
+/// `costate` ([`Guess::InverseDynamics`]), from inverse dynamics on it.
+pub(crate) fn interpolated_state<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
     k: usize,
+    costate: bool,
 ) -> State<D> {
     let (q0, v0) = (problem.initial.q0, problem.initial.v0);
     let t_end = problem.horizon;
     let ballistic = q0 + v0 * t_end;
     let (q1, v1) = problem.fin.guess(&ballistic, &v0);
     let s = k as f64 / problem.steps as f64;
-    let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
-    let h10 = s * (1.0 - s) * (1.0 - s);
-    let h01 = s * s * (3.0 - 2.0 * s);
-    let h11 = s * s * (s - 1.0);
-    let q = q0 * h00 + v0 * (h10 * t_end) + q1 * h01 + v1 * (h11 * t_end);
-    State::new(q, Vector::zeros())
+    // The Hermite basis and its first two derivatives in s.
+    let h = [
+        [
+            (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s),
+            6.0 * s * s - 6.0 * s,
+            12.0 * s - 6.0,
+        ],
+        [
+            s * (1.0 - s) * (1.0 - s),
+            3.0 * s * s - 4.0 * s + 1.0,
+            6.0 * s - 4.0,
+        ],
+        [
+            s * s * (3.0 - 2.0 * s),
+            6.0 * s - 6.0 * s * s,
+            6.0 - 12.0 * s,
+        ],
+        [s * s * (s - 1.0), 3.0 * s * s - 2.0 * s, 6.0 * s - 2.0],
+    ];
+    let derivative = |order: usize| {
+        let scale = [1.0, 1.0 / t_end, 1.0 / (t_end * t_end)][order];
+        (q0 * h[0][order] + v0 * (h[1][order] * t_end) + q1 * h[2][order]).scale(scale)
+            + v1 * (h[3][order] * t_end * scale)
+    };
+    let (q, v, a) = (derivative(0), derivative(1), derivative(2));
+    let lam = if costate {
+        inverse_dynamics_costate(problem.model, &q, &v, &a)
+    } else {
+        Vector::zeros()
+    };
+    State::new(q, lam)
+}
+
+/// Node `k` of [`Guess::Path`]: `q(t_k)`, `λ` from inverse dynamics with `q̇`, `q̈` by central
+/// differences of the path.
+fn path_state<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    path: PathFn<'_, D>,
+    k: usize,
+) -> State<D> {
+    let t = k as f64 * problem.step();
+    // Differences of step δ: truncation O(δ²), rounding O(ε/δ²) in q̈.
+    let delta = 1e-4 * problem.horizon;
+    let at = |t: f64| Vector::<D>::from(path(t));
+    let q = at(t);
+    // Second-order stencils inside [0, T], where the path is defined: one-sided at the ends
+    // (the sign of the step mirrors the forward one at T).
+    let (v, a) = if t - delta >= 0.0 && t + delta <= problem.horizon {
+        let (before, after) = (at(t - delta), at(t + delta));
+        let v = (after - before) / (2.0 * delta);
+        (v, (after - 2.0 * q + before) / (delta * delta))
+    } else {
+        let e = if t - delta < 0.0 { delta } else { -delta };
+        let (q1, q2, q3) = (at(t + e), at(t + 2.0 * e), at(t + 3.0 * e));
+        let v = (q1 * 4.0 - q * 3.0 - q2) / (2.0 * e);
+        (v, (q * 2.0 - q1 * 5.0 + q2 * 4.0 - q3) / (e * e))
+    };
+    State::new(q, inverse_dynamics_costate(problem.model, &q, &v, &a))
+}
+
+/// The costate that makes the optimal control reproduce an acceleration as far as the
+/// actuators can: `u = ρ⁺(q̈ − f(q, q̇))` (least squares), and `λ` the minimum-norm solution of
+/// `ρᵀλ = g u`, i.e. `λ = ρ(ρᵀρ)⁻¹ g u` (then `bλ = ρu`, the part of `q̈ − f` the controls
+/// reach). Zero where `ρᵀρ` is singular or the model gives no finite value.
+pub(crate) fn inverse_dynamics_costate<S: System<D, M>, const D: usize, const M: usize>(
+    model: &S,
+    q: &Vector<D>,
+    v: &Vector<D>,
+    a: &Vector<D>,
+) -> Vector<D> {
+    let rho = model.anchor(q);
+    let Some(gram) = (rho.transpose() * rho).cholesky() else {
+        return Vector::zeros();
+    };
+    let u = gram.solve(&(rho.transpose() * (a - model.drift(q, v))));
+    let lam = rho * gram.solve(&(model.metric(q) * u));
+    if lam.iter().all(|x| x.is_finite()) {
+        lam
+    } else {
+        Vector::zeros()
+    }
 }

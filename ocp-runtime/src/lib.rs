@@ -30,6 +30,8 @@ mod certificate;
 mod continuation;
 mod engine;
 #[cfg(feature = "alloc")]
+mod fallback;
+#[cfg(feature = "alloc")]
 mod full;
 mod guess;
 #[cfg(feature = "alloc")]
@@ -65,10 +67,12 @@ pub use engine::{
     HISTORY, History, IterationReport, NewtonOptions, Observer, SolveReport, Termination,
 };
 pub use error::{Iterate, ModelError, SolveError};
+#[cfg(feature = "alloc")]
+pub use fallback::Start;
 pub use flow::{Flow, FlowOptions, FlowStep, Sensitivity};
 #[cfg(feature = "alloc")]
 pub use full::Workspace;
-pub use guess::Guess;
+pub use guess::{Guess, PathFn};
 #[cfg(feature = "alloc")]
 pub use inertia::Inertia;
 pub use jet::{ControlJet, DriftJet, LagrangianJet, TerminalJet};

@@ -159,6 +159,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             guess: Guess::Interpolate,
             options: NewtonOptions::default(),
             observer: None,
+            fallbacks: true,
         }
     }
 
@@ -199,6 +200,8 @@ pub struct Solve<'a, S, const D: usize, const M: usize> {
     pub(crate) guess: Guess<'a, D, M>,
     pub(crate) options: NewtonOptions,
     pub(crate) observer: Option<Observer<'a>>,
+    /// Whether [`Solve::solve`] may try other starts after the default guess fails.
+    pub(crate) fallbacks: bool,
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
@@ -228,6 +231,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
     /// Iteration limit.
     pub fn max_iterations(mut self, max_iterations: usize) -> Self {
         self.options.max_iterations = max_iterations;
+        self
+    }
+
+    /// Whether [`Solve::solve`] may try other starts when Newton from the default guess
+    /// ([`Guess::Interpolate`]) fails or ends at a saddle (default `true`; see
+    /// [`crate::Start`]). `false` is plain Newton from the guess.
+    pub fn fallbacks(mut self, fallbacks: bool) -> Self {
+        self.fallbacks = fallbacks;
         self
     }
 

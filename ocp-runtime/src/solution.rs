@@ -10,6 +10,7 @@ use crate::certificate::{Certificate, certify};
 use crate::discretisation::{Discretisation, StageValues};
 use crate::engine::{History, SolveReport, Termination};
 use crate::error::{ModelError, SolveError};
+use crate::fallback::Start;
 use crate::problem::Problem;
 use crate::scheme::Scheme;
 use crate::state::{State, Vector};
@@ -72,6 +73,10 @@ pub struct Solution<const D: usize, const M: usize> {
     pub termination: Termination,
     /// The second-order test: a certified local minimum, a saddle, or inconclusive.
     pub certificate: Certificate,
+    /// Which start gave the solution (the guess, or a fallback of [`crate::Solve::solve`]).
+    pub start: Start,
+    /// Newton iterations of the attempts that failed before it (0 from the guess).
+    pub failed_iterations: usize,
     /// Interior control points of every step (empty for the two-point schemes).
     stages: Vec<StageValues<D>>,
     /// Controls at the `s + 1` control points of every step (dense output).
@@ -221,6 +226,8 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             final_residual: report.residual,
             termination: report.termination,
             certificate,
+            start: Start::Guess,
+            failed_iterations: 0,
             stages,
             knot_controls,
         })

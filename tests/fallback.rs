@@ -1,0 +1,139 @@
+//! Starts other than the default guess: a path of q alone and the inverse-dynamics costate,
+//! and the fallbacks of `Solve::solve` (against plain Newton and against continuation).
+
+use std::f64::consts::PI;
+
+use ocp::models::{DoubleIntegrator, OrbitTransfer};
+use ocp::prelude::*;
+use ocp::{ContinuationOptions, Guess, SolveError, Start, continuation};
+
+/// A torque-driven pendulum `q̈ = −sin q + u`.
+pub struct Pendulum;
+
+#[ocp_system]
+impl Pendulum {
+    fn drift<S: Scalar>(&self, q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [-q[0].sin()]
+    }
+    fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+}
+
+/// The guess itself, as the last iterate of a solve allowed no iteration: `(q_k, λ_k)`.
+fn guess_nodes(solve: ocp::Solve<'_, DoubleIntegrator<1>, 1, 1>) -> Vec<(f64, f64)> {
+    match solve.max_iterations(0).solve() {
+        Err(SolveError::NotConverged { last_iterate, .. }) => last_iterate
+            .values()
+            .chunks(2)
+            .map(|c| (c[0], c[1]))
+            .collect(),
+        other => panic!("expected the guess back, got {other:?}"),
+    }
+}
+
+#[test]
+fn inverse_dynamics_gives_the_costate_of_the_path() {
+    // q̈ = u from rest at 0 to rest at 1 in T = 1: q = 3t² − 2t³, λ = u = 6 − 12t.
+    let model = DoubleIntegrator {
+        weight: 0.0,
+        q_target: [0.0],
+        v_target: [0.0],
+    };
+    let n = 20;
+    let problem = Problem::new(&model, 1.0, n)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]));
+    let path = |t: f64| [t * t * (3.0 - 2.0 * t)];
+    for (name, guess, tol) in [
+        ("interpolant", Guess::InverseDynamics, 1e-12),
+        ("path", Guess::path(&path), 1e-6),
+    ] {
+        let nodes = guess_nodes(problem.initial_guess(guess));
+        for (k, (q, lam)) in nodes.iter().enumerate() {
+            let t = k as f64 / n as f64;
+            assert!((q - path(t)[0]).abs() < 1e-14, "{name}: q at {t}");
+            assert!(
+                (lam - (6.0 - 12.0 * t)).abs() < tol,
+                "{name}: λ at {t}: {lam}"
+            );
+        }
+    }
+    // The default guess keeps λ = 0.
+    let nodes = guess_nodes(problem.solver());
+    assert!(nodes.iter().all(|&(_, lam)| lam == 0.0));
+    // From the exact costate Newton has less to do.
+    let from_zero = problem.solve().expect("from λ = 0");
+    let from_costate = problem.initial_guess(Guess::InverseDynamics).solve();
+    let from_costate = from_costate.expect("from the costate");
+    assert!(from_costate.iterations() <= from_zero.iterations());
+    assert!((from_costate.cost() - from_zero.cost()).abs() < 1e-12);
+}
+
+#[test]
+fn a_failed_default_start_falls_back_to_the_inverse_dynamics_costate() {
+    let model = Pendulum;
+    let problem = Problem::new(&model, 10.0, 200)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([PI], [0.0]));
+    let plain = problem.solver().fallbacks(false).solve();
+    assert!(
+        matches!(plain, Err(SolveError::NotConverged { .. })),
+        "{plain:?}"
+    );
+    let sol = problem.solve().expect("a fallback converges");
+    assert_eq!(sol.start, Start::InverseDynamics);
+    assert!(sol.failed_iterations > 0);
+    assert!(sol.certificate().is_minimum());
+    // The same answer as plain Newton from that start.
+    let direct = problem
+        .initial_guess(Guess::InverseDynamics)
+        .solve()
+        .expect("direct");
+    assert_eq!(direct.start, Start::Guess);
+    assert!((direct.cost() - sol.cost()).abs() < 1e-14);
+}
+
+#[test]
+fn grid_sequencing_reaches_the_transfer_continuation_reaches() {
+    let (n, r_target) = (200, 4.0);
+    let transfer = OrbitTransfer {
+        r_target,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    let problem = transfer.polar_problem(&model, n);
+    assert!(problem.solver().fallbacks(false).solve().is_err());
+    let sol = problem.solve().expect("grid sequencing");
+    assert!(
+        matches!(sol.start, Start::GridSequencing { .. }),
+        "{:?}",
+        sol.start
+    );
+    assert!(sol.certificate().is_minimum());
+    // Continuation in r_T from the transfer that converges from the default guess.
+    let path = continuation(
+        2.0,
+        r_target,
+        ContinuationOptions::default(),
+        |r, previous: Option<&Solution<2, 1>>| {
+            let transfer = OrbitTransfer {
+                r_target: r,
+                revolutions: 0.5,
+            };
+            let problem = transfer.polar_problem(&model, n);
+            match previous {
+                Some(sol) => problem.initial_guess(Guess::Solution(sol)).solve(),
+                None => problem.solve(),
+            }
+        },
+        |_| {},
+    )
+    .expect("continuation");
+    assert!(
+        (sol.cost() - path.cost()).abs() < 1e-10,
+        "{} vs {}",
+        sol.cost(),
+        path.cost()
+    );
+}
