@@ -71,7 +71,7 @@ fn inverse_dynamics_gives_the_costate_of_the_path() {
 }
 
 #[test]
-fn a_failed_default_start_falls_back_to_the_inverse_dynamics_costate() {
+fn a_failed_default_start_falls_back_to_a_certified_minimum() {
     let model = Pendulum;
     let problem = Problem::new(&model, 10.0, 200)
         .initial([0.0], [0.0])
@@ -82,20 +82,74 @@ fn a_failed_default_start_falls_back_to_the_inverse_dynamics_costate() {
         "{plain:?}"
     );
     let sol = problem.solve().expect("a fallback converges");
-    assert_eq!(sol.start, Start::InverseDynamics);
+    assert_ne!(sol.start, Start::Guess);
     assert!(sol.failed_iterations > 0);
     assert!(sol.certificate().is_minimum());
-    // The same answer as plain Newton from that start.
-    let direct = problem
-        .initial_guess(Guess::InverseDynamics)
-        .solve()
-        .expect("direct");
-    assert_eq!(direct.start, Start::Guess);
+    // The same answer as that attempt on its own.
+    let direct = match sol.start {
+        Start::InertiaControl => problem.solver().inertia_control(true),
+        Start::InverseDynamics { inertia_control } => problem
+            .initial_guess(Guess::InverseDynamics)
+            .inertia_control(inertia_control),
+        other => panic!("{other:?}"),
+    };
+    let direct = direct.fallbacks(false).solve().expect("direct");
     assert!((direct.cost() - sol.cost()).abs() < 1e-14);
 }
 
 #[test]
-fn grid_sequencing_reaches_the_transfer_continuation_reaches() {
+fn inertia_control_leaves_a_saddle_for_a_minimum_and_changes_nothing_at_a_minimum() {
+    let model = Pendulum;
+    let n = 100;
+    let problem = Problem::new(&model, 6.0, n)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([PI], [0.0]));
+    // A guess from which plain Newton ends at a saddle (the mountain pass between two
+    // minima), from the family q = πs + a sin(kπs), λ = 0.
+    let guess = |k: f64, a: f64| {
+        let guess = (0..=n).map(|i| {
+            let s = i as f64 / n as f64;
+            let q = PI * s + a * (k * PI * s).sin();
+            ocp::State::new(ocp::Vector::from([q]), ocp::Vector::zeros())
+        });
+        Guess::States(guess.collect())
+    };
+    let family = (1..=4).flat_map(|k| [-2.0, -1.0, 1.0, 2.0].map(|a| (k as f64, a)));
+    let (plain, (k, a)) = family
+        .filter_map(|(k, a)| {
+            let plain = problem.initial_guess(guess(k, a)).fallbacks(false).solve();
+            plain.ok().map(|sol| (sol, (k, a)))
+        })
+        .find(|(sol, _)| matches!(sol.certificate().extremal, ocp::Extremal::Saddle { .. }))
+        .expect("a guess that leads plain Newton to a saddle");
+    let saddle_guess = || guess(k, a);
+    let sol = problem
+        .initial_guess(saddle_guess())
+        .solve()
+        .expect("default");
+    assert!(sol.certificate().is_minimum(), "{:?}", sol.certificate());
+    assert!(sol.cost() < plain.cost());
+    // Where the Hessian has the inertia of a minimum all along, the steps are plain Newton.
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let polar = transfer.polar_model();
+    for scheme in [Scheme::Midpoint, Scheme::Gauss3] {
+        let problem = transfer.polar_problem(&polar, 200).scheme(scheme);
+        let plain = problem.solver().fallbacks(false).solve().expect("plain");
+        let controlled = problem
+            .solver()
+            .inertia_control(true)
+            .solve()
+            .expect("controlled");
+        assert_eq!(plain.iterations(), controlled.iterations());
+        assert!((plain.cost() - controlled.cost()).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn the_fallbacks_reach_the_transfer_continuation_reaches() {
     let (n, r_target) = (200, 4.0);
     let transfer = OrbitTransfer {
         r_target,
@@ -104,12 +158,8 @@ fn grid_sequencing_reaches_the_transfer_continuation_reaches() {
     let model = transfer.polar_model();
     let problem = transfer.polar_problem(&model, n);
     assert!(problem.solver().fallbacks(false).solve().is_err());
-    let sol = problem.solve().expect("grid sequencing");
-    assert!(
-        matches!(sol.start, Start::GridSequencing { .. }),
-        "{:?}",
-        sol.start
-    );
+    let sol = problem.solve().expect("a fallback");
+    assert_ne!(sol.start, Start::Guess);
     assert!(sol.certificate().is_minimum());
     // Continuation in r_T from the transfer that converges from the default guess.
     let path = continuation(

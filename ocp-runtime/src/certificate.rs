@@ -151,10 +151,6 @@ impl<const D: usize> Layout<D> {
     fn bandwidth(&self) -> usize {
         (4 * D - 1).max(self.size() - self.last() - 1)
     }
-
-    fn block_starts(&self) -> Vec<usize> {
-        (0..self.steps).map(|j| 2 * D * j).collect()
-    }
 }
 
 /// Adds a symmetric pair of entries reported once per triangle, averaged (the step jets are
@@ -171,6 +167,80 @@ fn add_symmetric(band: &mut SymmetricBand, i: Option<usize>, j: Option<usize>, v
     }
 }
 
+/// The Hessian of the discrete action in the nodes (the steps' interior stages condensed),
+/// assembled from step jets, with storage for its elimination (allocated once per grid).
+#[derive(Clone, Debug)]
+pub(crate) struct ActionHessian {
+    band: SymmetricBand,
+}
+
+impl ActionHessian {
+    /// Storage for every final condition on a grid of `steps` steps with `multipliers`
+    /// terminal multipliers.
+    pub fn with_capacity<const D: usize>(steps: usize, multipliers: usize) -> Self {
+        let steps = steps.max(1);
+        // The largest layout: every final component free.
+        let (n, bw) = (
+            2 * D * (steps + 1) + 2 * D + multipliers,
+            4 * D + multipliers,
+        );
+        Self {
+            band: SymmetricBand::zeros(n, bw, 2 * D),
+        }
+    }
+
+    /// The inertia a strict local minimum has in the nodes, `(n_q, n_λ + n_ν, 0)` without
+    /// the interior stages.
+    pub fn minimum<S: System<D, M>, const D: usize, const M: usize>(
+        problem: &Problem<'_, S, D, M>,
+    ) -> Inertia {
+        let layout = Layout::<D>::new(&problem.fin, problem.steps, problem.multipliers());
+        let n = problem.steps;
+        Inertia {
+            positive: (n - 1) * D + layout.free_q + layout.free_w,
+            negative: (n + 1) * D + layout.multipliers,
+            zero: 0,
+        }
+    }
+
+    /// The inertia of `H + δE` for the step jets `jets` and the end `(y_N, p⁺_N, ν)`, `E` the
+    /// identity on the `q` and free final-velocity unknowns (the primal ones); `None` when a
+    /// pivot block is singular or the storage does not fit the problem.
+    pub fn inertia<S: System<D, M>, const D: usize, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        jets: &[StepJet<D>],
+        end: (&State<D>, &State<D>, &[f64]),
+        delta: f64,
+    ) -> Option<Inertia> {
+        let layout = Layout::new(&problem.fin, problem.steps, problem.multipliers());
+        let band = &mut self.band;
+        if jets.len() != layout.steps || !band.reset(layout.size(), layout.bandwidth(), 2 * D) {
+            return None;
+        }
+        for (k, jet) in jets.iter().enumerate() {
+            for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                add_step_block(band, &layout, (k + a, k + b), &jet.jac[a][b]);
+            }
+        }
+        problem.fin.terminal_hessian(problem.model, end, |a, b, v| {
+            add_symmetric(band, layout.end(a), layout.end(b), v)
+        });
+        let tiny = 1e3 * f64::EPSILON * band.max_abs();
+        if delta != 0.0 {
+            let primal = (1..=layout.steps).flat_map(|k| (0..D).map(move |i| (k, i)));
+            for (k, i) in primal {
+                add_symmetric(band, layout.node(k, 0, i), layout.node(k, 0, i), delta);
+            }
+            for i in 0..D {
+                let w = layout.end(EndUnknown::Velocity(i));
+                add_symmetric(band, w, w, delta);
+            }
+        }
+        band.inertia((2 * D, layout.steps - 1), tiny).ok()
+    }
+}
+
 /// The certificate of the discrete trajectory `states` (with its interior `stages`, empty for
 /// the two-point schemes) and terminal multipliers `nu`.
 pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
@@ -180,45 +250,38 @@ pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
     nu: &[f64],
 ) -> Certificate {
     let n = problem.steps;
-    let layout = Layout::new(&problem.fin, n, problem.multipliers());
     let interior = problem.scheme.interior_points() * D * n;
+    let nodes = ActionHessian::minimum(problem);
     let minimum = Inertia {
-        positive: (n - 1) * D + layout.free_q + layout.free_w + interior,
-        negative: (n + 1) * D + interior + layout.multipliers,
+        positive: nodes.positive + interior,
+        negative: nodes.negative + interior,
         zero: 0,
     };
     let inertia = (states.len() == n + 1)
-        .then(|| hessian_inertia(problem, &layout, (states, stages, nu)))
+        .then(|| hessian_inertia(problem, (states, stages, nu)))
         .flatten();
     Certificate::from_inertia(inertia, minimum)
 }
 
-/// The inertia of the uncondensed Hessian of `S̃`, or `None` (singular, or a model error).
+/// The inertia of the uncondensed Hessian of `S̃`, or `None` (singular, or a model error):
+/// the condensed one plus the interior stages' (Haynsworth).
 fn hessian_inertia<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
-    layout: &Layout<D>,
     (states, stages, nu): (&[State<D>], &[StageValues<D>], &[f64]),
 ) -> Option<Inertia> {
     let disc = problem.discretisation();
-    let mut band = SymmetricBand::zeros(layout.size(), layout.bandwidth());
     let mut stage_inertia = Inertia::default();
-    let mut last = StepJet::zeros();
-    for k in 0..layout.steps {
+    let mut jets = Vec::with_capacity(problem.steps);
+    for k in 0..problem.steps {
         let (y0, y1) = (&states[k], &states[k + 1]);
         let mut st = stages.get(k).copied().unwrap_or_default();
-        let jet = disc.step_jet_from(y0, y1, &mut st).ok()?;
+        jets.push(disc.step_jet_from(y0, y1, &mut st).ok()?);
         stage_inertia += disc.interior_inertia(y0, y1, &st).ok()??;
-        for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-            add_step_block(&mut band, layout, (k + a, k + b), &jet.jac[a][b]);
-        }
-        last = jet;
     }
-    let end = (&states[layout.steps], &last.d2, nu);
-    problem.fin.terminal_hessian(problem.model, end, |a, b, v| {
-        add_symmetric(&mut band, layout.end(a), layout.end(b), v)
-    });
-    let tiny = 1e3 * f64::EPSILON * band.max_abs();
-    let condensed = band.inertia(&layout.block_starts(), tiny).ok()?;
+    let last = jets.last()?.d2;
+    let end = (&states[problem.steps], &last, nu);
+    let mut hessian = ActionHessian::with_capacity::<D>(problem.steps, problem.multipliers());
+    let condensed = hessian.inertia(problem, &jets, end, 0.0)?;
     Some(condensed + stage_inertia)
 }
 

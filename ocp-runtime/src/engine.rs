@@ -63,6 +63,11 @@ pub struct NewtonOptions {
     pub max_iterations: usize,
     /// Smallest line-search step before the step is taken anyway (default `2⁻²⁰`).
     pub min_step: f64,
+    /// Inertia-controlled steps (full discretisation): where the Hessian of the discrete
+    /// action lacks the inertia of a minimum, its primal diagonal is shifted until it has it
+    /// and the step is searched on the ℓ1 merit `cost + ν‖C‖₁` (MATH.md §9); elsewhere the
+    /// plain Newton step. Default `false`.
+    pub inertia_control: bool,
 }
 
 impl Default for NewtonOptions {
@@ -71,6 +76,7 @@ impl Default for NewtonOptions {
             tolerance: 1e-12,
             max_iterations: 100,
             min_step: 1.0 / 1_048_576.0,
+            inertia_control: false,
         }
     }
 }
@@ -166,6 +172,9 @@ pub(crate) struct Direction {
     /// `max_j |Δ_j| / (tol + 10³ ε |x_j|)`: at most 1 when the correction is at round-off
     /// (∞ when the residual is not at its floor, where it is not needed).
     pub step_ratio: f64,
+    /// Whether the Hessian was shifted to the inertia of a minimum (then the step is searched
+    /// on the merit function instead of `‖F‖₂`).
+    pub regularised: bool,
 }
 
 impl Direction {
@@ -195,6 +204,7 @@ impl Direction {
             step_norm,
             floor_ratio,
             step_ratio,
+            regularised: false,
         })
     }
 }
@@ -227,6 +237,18 @@ pub(crate) trait Driver {
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError>;
     /// The trial point becomes the current iterate.
     fn accept(&mut self);
+    /// The ℓ1 merit parts `(cost, ‖C‖₁)` of the current iterate (`trial = false`) or of the
+    /// trial point: the discrete cost and the ℓ1 norm of the rows that are constraints of the
+    /// direct transcription (the dynamics and the fixed ends); `None` for a driver without
+    /// inertia-controlled steps, or where the cost cannot be evaluated.
+    fn merit(&self, _trial: bool) -> Option<(f64, f64)> {
+        None
+    }
+    /// `max |λ + Δλ|` (and `|ν + Δν|`): the multipliers of the constraints after a full step,
+    /// which the penalty weight of the merit must exceed.
+    fn multiplier_bound(&self) -> f64 {
+        0.0
+    }
     /// The current iterate, flat (for [`SolveError::NotConverged`]).
     fn iterate(&self) -> Iterate;
 }
@@ -250,6 +272,7 @@ pub(crate) fn run<'o>(
     let mut iteration = 0;
     let mut previous = f64::INFINITY;
     let mut failed_searches = 0;
+    let mut penalty = 0.0;
     loop {
         let res = driver.residual();
         driver.history().record(res);
@@ -275,15 +298,25 @@ pub(crate) fn run<'o>(
             return Ok(report(iteration, Termination::RoundOff, driver.history()));
         }
         let f0 = driver.residual_norm();
-        let (alpha, f1) = backtracking(f0, options.min_step, |alpha| driver.trial(alpha))
-            .map_err(|e| e.at_iteration(iteration))?;
-        if f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
+        let on_merit = if direction.regularised {
+            merit_search(driver, options.min_step, &mut penalty)
+        } else {
+            None
+        };
+        let (alpha, f1) = match on_merit {
+            Some(found) => found,
+            None => backtracking(f0, options.min_step, |alpha| driver.trial(alpha))
+                .map_err(|e| e.at_iteration(iteration))?,
+        };
+        if on_merit.is_none() && f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
             return Ok(report(iteration, Termination::Stagnation, driver.history()));
         }
         // A line search that ends at the smallest step without any decrease, several times
         // in a row, means the linearisation no longer describes F: more iterations of the
-        // same kind cannot help, and each one costs a full line search.
-        failed_searches = if f1 >= f0 { failed_searches + 1 } else { 0 };
+        // same kind cannot help, and each one costs a full line search. (A step that
+        // decreased the merit made progress, whatever it did to ‖F‖.)
+        let failed = on_merit.is_none() && f1 >= f0;
+        failed_searches = if failed { failed_searches + 1 } else { 0 };
         if failed_searches >= FAILED_SEARCHES {
             return Err(SolveError::NotConverged {
                 iterations: iteration + 1,
@@ -390,6 +423,45 @@ fn backtracking(
         };
         if f1 <= (1.0 - 1e-4 * alpha) * f0 || alpha <= min_step {
             return outcome.map(|(f1, _)| (alpha, f1));
+        }
+        alpha *= 0.5;
+    }
+}
+
+/// Armijo backtracking on the ℓ1 merit `φ_ν = cost + ν‖C‖₁` along an inertia-controlled
+/// direction: with the Hessian shifted to the inertia of a minimum, the direction descends on
+/// `φ_ν` once the penalty `ν` exceeds the multipliers (kept at least `2 max |λ + Δλ|`, never
+/// lowered). The directional derivative of the cost is a forward difference. Returns the
+/// accepted `α` and the trial's `‖F‖₂` (the trial stays in place), or `None` when the
+/// direction does not descend or no step decreases `φ_ν` (then the caller searches on
+/// `‖F‖₂`).
+fn merit_search(driver: &mut impl Driver, min_step: f64, penalty: &mut f64) -> Option<(f64, f64)> {
+    let f0 = driver.residual_norm();
+    let (cost0, violation0) = driver.merit(false)?;
+    *penalty = penalty.max(2.0 * driver.multiplier_bound());
+    let eps = 1e-7;
+    driver.trial(eps).ok()?;
+    let (cost_eps, _) = driver.merit(true)?;
+    let slope = (cost_eps - cost0) / eps - *penalty * violation0;
+    if !(slope < 0.0 && slope.is_finite()) {
+        return None;
+    }
+    let phi0 = cost0 + *penalty * violation0;
+    let mut alpha = 1.0;
+    loop {
+        if let Ok((f1, _)) = driver.trial(alpha) {
+            // Either measure of progress will do: the merit, or the residual (Armijo).
+            if f1 <= (1.0 - 1e-4 * alpha) * f0 {
+                return Some((alpha, f1));
+            }
+            if let Some((cost, violation)) = driver.merit(true) {
+                if cost + *penalty * violation <= phi0 + 1e-4 * alpha * slope {
+                    return Some((alpha, f1));
+                }
+            }
+        }
+        if alpha <= min_step {
+            return None;
         }
         alpha *= 0.5;
     }

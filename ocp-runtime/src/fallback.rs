@@ -1,14 +1,24 @@
-//! What the full-discretisation solve does when Newton from the default guess fails or ends
-//! at a saddle: other starts, tried in turn, each a complete Newton solve.
+//! What the full-discretisation solve does when Newton fails or ends at a saddle: other
+//! attempts, tried in turn, each a complete Newton solve.
 //!
-//! 1. [`Guess::InverseDynamics`]: the same interpolant with the costate from inverse dynamics
-//!    instead of `λ = 0` (measured: `λ = 0` is the better start where little control is
-//!    needed — the orbit transfers, where the interpolant is far from a free motion —, the
-//!    inverse dynamics where the interpolant is a plausible motion — swing-ups).
-//! 2. Grid sequencing: the problem on a grid `2^L` times coarser (at least 8 steps), then on
-//!    each finer grid warm-started from the last (`Guess::Solution` resamples), up to `N`.
+//! 1. The same guess with inertia-controlled steps ([`crate::NewtonOptions::inertia_control`]):
+//!    they do not converge to saddles and often get further from a poor guess, but on the
+//!    problems where plain Newton converges they usually take more iterations, so they come
+//!    second (plain Newton first keeps those solves as they were).
+//! 2. From the default guess only:
+//!    - [`Guess::InverseDynamics`]: the same interpolant with the costate from inverse
+//!      dynamics instead of `λ = 0` (measured: `λ = 0` is the better start where little
+//!      control is needed — the orbit transfers, where the interpolant is far from a free
+//!      motion —, the inverse dynamics where the interpolant is a plausible motion —
+//!      swing-ups), plain and then inertia-controlled;
+//!    - grid sequencing: the problem on a grid `2^L` times coarser (at least 8 steps; with
+//!      these fallbacks), then on each finer grid warm-started from the last
+//!      (`Guess::Solution` resamples), up to `N`.
 //!
-//! A solve that converged to a certified saddle keeps it unless a fallback finds a certified
+//! A warm start ([`Guess::Solution`], [`Guess::Current`]) gets no fallbacks: a failure there
+//! is information (a continuation shortens its step on it).
+//!
+//! A solve that converged to a certified saddle keeps it unless an attempt finds a certified
 //! minimum of no greater cost.
 
 use crate::error::SolveError;
@@ -21,12 +31,17 @@ use crate::system::System;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Start {
-    /// Newton from the solve's guess.
+    /// Newton from the solve's guess, with the solve's settings.
     #[default]
     Guess,
-    /// Newton from [`Guess::InverseDynamics`], after the default guess failed or ended at a
-    /// saddle.
-    InverseDynamics,
+    /// Inertia-controlled Newton from the solve's guess, after plain Newton failed or ended
+    /// at a saddle.
+    InertiaControl,
+    /// Newton from [`Guess::InverseDynamics`] (inertia-controlled or not).
+    InverseDynamics {
+        /// Whether the steps were inertia-controlled.
+        inertia_control: bool,
+    },
     /// Grid sequencing: first solved on `coarsest` steps, then refined `levels` times by
     /// doubling (warm-started each time).
     GridSequencing {
@@ -40,13 +55,51 @@ pub enum Start {
 /// Refinements of grid sequencing (the coarsest grid is `N / 2^LEVELS`, at least 8 steps).
 const LEVELS: u32 = 3;
 
+/// What the attempts so far found: the best solution (a minimum, else a saddle) and the
+/// iterations of the attempts that did not give it.
+struct Outcome<const D: usize, const M: usize> {
+    first: Result<Solution<D, M>, SolveError>,
+    spent: usize,
+}
+
+impl<const D: usize, const M: usize> Outcome<D, M> {
+    /// Whether an attempt has found a certified minimum (or, for a problem without a verdict,
+    /// any solution that is not a saddle).
+    fn done(&self) -> bool {
+        matches!(&self.first, Ok(sol) if !is_saddle(sol))
+    }
+
+    /// Takes the result of another attempt, labelled `start`.
+    fn offer(&mut self, attempt: Result<Solution<D, M>, SolveError>, start: Start) {
+        let better = match (&self.first, &attempt) {
+            (_, Err(_)) => false,
+            (Err(_), Ok(_)) => true,
+            (Ok(old), Ok(new)) => !is_saddle(new) && new.cost() <= old.cost(),
+        };
+        if better {
+            let mut new = attempt.unwrap_or_else(|_| unreachable!());
+            new.start = start;
+            let old = core::mem::replace(&mut self.first, Ok(new));
+            self.spent += iterations(&old);
+        } else {
+            self.spent += iterations(&attempt);
+        }
+    }
+
+    fn finish(self) -> Result<Solution<D, M>, SolveError> {
+        self.first.map(|mut sol| {
+            sol.failed_iterations += self.spent;
+            sol
+        })
+    }
+}
+
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
     /// Solves the discrete optimality system by Newton's method on the full discretisation.
     ///
-    /// From the default guess ([`Guess::Interpolate`]) and with [`Solve::fallbacks`] on (the
-    /// default), a start that fails or ends at a certified saddle is followed by the
-    /// fallbacks of [`crate::Start`]; [`Solution::start`] says which one gave the answer,
-    /// [`Solution::failed_iterations`] what the failed attempts cost.
+    /// With [`Solve::fallbacks`] on (the default), a start that fails or ends at a certified
+    /// saddle is followed by the attempts of [`crate::Start`]; [`Solution::start`] says which
+    /// one gave the answer, [`Solution::failed_iterations`] what the others cost.
     ///
     /// # Errors
     /// Any [`SolveError`]: an invalid problem, no convergence, a singular Jacobian, a model
@@ -54,77 +107,73 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
     /// fallback fails too).
     pub fn solve(&mut self) -> Result<Solution<D, M>, SolveError> {
         let first = self.solve_from_guess();
-        let may_retry = self.fallbacks && matches!(self.guess, Guess::Interpolate);
-        match first {
-            Ok(sol) if !may_retry || !is_saddle(&sol) => Ok(sol),
-            Err(e) if !may_retry || matches!(e, SolveError::InvalidProblem { .. }) => Err(e),
-            first => {
-                let mut spent = spent_iterations(&first);
-                let found = self.fallback_solve(&mut spent);
-                let better = match (&first, &found) {
-                    (Ok(saddle), Some(min)) => min.cost() <= saddle.cost(),
-                    (Err(_), Some(_)) => true,
-                    (_, None) => false,
-                };
-                match (first, found) {
-                    (_, Some(mut sol)) if better => {
-                        sol.failed_iterations = spent;
-                        Ok(sol)
-                    }
-                    (first, _) => first,
-                }
+        let warm = matches!(self.guess, Guess::Solution(_) | Guess::Current);
+        if !self.fallbacks || warm || matches!(first, Err(SolveError::InvalidProblem { .. })) {
+            return first;
+        }
+        let mut outcome = Outcome { first, spent: 0 };
+        let default_guess = matches!(self.guess, Guess::Interpolate);
+        if !self.options.inertia_control && !outcome.done() {
+            let attempt = self.attempt(self.guess.clone(), true).solve_from_guess();
+            outcome.offer(attempt, Start::InertiaControl);
+        }
+        for inertia_control in [false, true] {
+            if default_guess && !outcome.done() {
+                let mut attempt = self.attempt(Guess::InverseDynamics, inertia_control);
+                let start = Start::InverseDynamics { inertia_control };
+                outcome.offer(attempt.solve_from_guess(), start);
             }
         }
-    }
-
-    /// The fallbacks in turn: the first certified minimum (or, when the default guess failed
-    /// outright, the first solution). Adds the iterations of failed attempts to `spent`.
-    fn fallback_solve(&mut self, spent: &mut usize) -> Option<Solution<D, M>> {
-        let mut attempt = self.attempt(Guess::InverseDynamics);
-        match attempt.solve_from_guess() {
-            Ok(mut sol) if !is_saddle(&sol) => {
-                sol.start = crate::Start::InverseDynamics;
-                return Some(sol);
+        if default_guess && !outcome.done() {
+            if let Some((attempt, start)) = self.grid_sequence() {
+                outcome.offer(attempt, start);
             }
-            other => *spent += spent_iterations(&other),
         }
-        self.grid_sequence(spent)
+        outcome.finish()
     }
 
     /// Grid sequencing from `N / 2^LEVELS` steps (at least 8; none for smaller grids).
-    fn grid_sequence(&mut self, spent: &mut usize) -> Option<Solution<D, M>> {
+    fn grid_sequence(&mut self) -> Option<(Result<Solution<D, M>, SolveError>, Start)> {
         let n = self.problem.steps;
         let levels = (1..=LEVELS).rev().find(|&l| n >> l >= 8)?;
         let coarsest = n >> levels;
-        let mut coarse = self.attempt(Guess::Interpolate);
-        coarse.problem.steps = coarsest;
-        let mut sol = coarse
-            .solve()
-            .map_err(|e| *spent += iterations_of(&e))
-            .ok()?;
+        let mut coarse = self.attempt(Guess::Interpolate, self.options.inertia_control);
+        (coarse.problem.steps, coarse.fallbacks) = (coarsest, true);
+        let mut sol = coarse.solve();
+        let mut spent = 0;
         for level in (0..levels).rev() {
-            let mut finer = self.attempt(Guess::Solution(&sol));
-            finer.problem.steps = if level == 0 { n } else { n >> level };
-            *spent += sol.iterations() + sol.failed_iterations;
-            sol = finer
-                .solve_from_guess()
-                .map_err(|e| *spent += iterations_of(&e))
-                .ok()?;
+            let previous = sol.ok()?;
+            spent += previous.iterations() + previous.failed_iterations;
+            let mut finer = self.attempt(Guess::Solution(&previous), false);
+            finer.problem.steps = n >> level;
+            sol = finer.solve_from_guess();
+            if sol.is_err() {
+                let mut again = self.attempt(Guess::Solution(&previous), true);
+                again.problem.steps = n >> level;
+                sol = again.solve_from_guess();
+            }
         }
-        sol.start = crate::Start::GridSequencing {
-            coarsest,
-            levels: levels as usize,
-        };
-        (!is_saddle(&sol)).then_some(sol)
+        let sol = sol.map(|mut sol| {
+            sol.failed_iterations += spent;
+            sol
+        });
+        let levels = levels as usize;
+        Some((sol, Start::GridSequencing { coarsest, levels }))
     }
 
-    /// A solve of the same problem with the same settings from `guess`, reporting to the same
-    /// observer, without fallbacks.
-    fn attempt<'b>(&'b mut self, guess: Guess<'b, D, M>) -> Solve<'b, S, D, M> {
+    /// A solve of the same problem with the same settings from `guess` (inertia-controlled
+    /// or not), reporting to the same observer, without fallbacks.
+    fn attempt<'b>(
+        &'b mut self,
+        guess: Guess<'b, D, M>,
+        inertia_control: bool,
+    ) -> Solve<'b, S, D, M> {
+        let mut options = self.options;
+        options.inertia_control = inertia_control;
         Solve {
             problem: self.problem,
             guess,
-            options: self.options,
+            options,
             observer: self.observer.as_deref_mut().map(|o| o as _),
             fallbacks: false,
         }
@@ -135,22 +184,16 @@ fn is_saddle<const D: usize, const M: usize>(sol: &Solution<D, M>) -> bool {
     matches!(sol.certificate().extremal, crate::Extremal::Saddle { .. })
 }
 
-/// Newton iterations an error reports (0 for errors without a count).
-fn iterations_of(e: &SolveError) -> usize {
-    match e {
-        SolveError::NotConverged { iterations, .. } => *iterations,
-        SolveError::SingularJacobian { iteration, .. }
-        | SolveError::NonFiniteResidual { iteration, .. }
-        | SolveError::Model { iteration, .. } => *iteration,
-        _ => 0,
-    }
-}
-
-fn spent_iterations<const D: usize, const M: usize>(
-    r: &Result<Solution<D, M>, SolveError>,
-) -> usize {
+/// Newton iterations an attempt took (0 for errors without a count).
+fn iterations<const D: usize, const M: usize>(r: &Result<Solution<D, M>, SolveError>) -> usize {
     match r {
-        Ok(sol) => sol.iterations(),
-        Err(e) => iterations_of(e),
+        Ok(sol) => sol.iterations() + sol.failed_iterations,
+        Err(SolveError::NotConverged { iterations, .. }) => *iterations,
+        Err(
+            SolveError::SingularJacobian { iteration, .. }
+            | SolveError::NonFiniteResidual { iteration, .. }
+            | SolveError::Model { iteration, .. },
+        ) => *iteration,
+        Err(_) => 0,
     }
 }

@@ -4,14 +4,15 @@
 
 use alloc::{vec, vec::Vec};
 
-use crate::boundary::{FinalRows, Initial};
+use crate::boundary::{Final, FinalRows, Initial};
+use crate::certificate::ActionHessian;
 use crate::discretisation::{
     Discretisation, NEWTON_STAGE_TOLERANCE, StageResponse, StageValues, StepJet,
 };
 use crate::engine::{self, Direction, Driver, History, STAGNATION_FACTOR, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
-use crate::kkt::{BandLu, Kkt, KktSolver, Part};
+use crate::kkt::{BandLu, Kkt, KktSolver, Part, Regularisation};
 use crate::problem::{Problem, Solve};
 use crate::scheme::MAX_INTERIOR;
 use crate::solution::{Solution, Trajectory};
@@ -49,6 +50,8 @@ pub struct Workspace<const D: usize> {
     responses: Vec<StageResponse<D>>,
     trial_responses: Vec<StageResponse<D>>,
     solver: BandLu,
+    /// The symmetric Hessian of the discrete action, for inertia-controlled steps.
+    hessian: ActionHessian,
     pub(crate) history: History,
 }
 
@@ -86,6 +89,7 @@ impl<const D: usize> Workspace<D> {
             responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
             trial_responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
             solver: BandLu::new::<D>(steps, multipliers),
+            hessian: ActionHessian::with_capacity::<D>(steps, multipliers),
             history: History::default(),
         }
     }
@@ -161,6 +165,11 @@ pub(crate) struct FullDriver<'w, 'a, S, const D: usize, const M: usize> {
     /// the next direction once accepted (a higher-order step solves its stages with second
     /// derivatives either way).
     first_order_trials: bool,
+    /// The problem (for the inertia of its Hessian).
+    problem: Problem<'a, S, D, M>,
+    /// Whether steps are inertia-controlled, and the last primal shift `δ` (0: none).
+    inertia_control: bool,
+    last_shift: f64,
 }
 
 impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> FullDriver<'w, 'a, S, D, M> {
@@ -172,6 +181,9 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> FullDriver<'w, 'a,
             first_order_trials: problem.scheme.interior_points() == 0
                 || ws.trial_jets.len() != ws.jets.len(),
             linearised: false,
+            problem: *problem,
+            inertia_control: false,
+            last_shift: 0.0,
             ws,
         }
     }
@@ -287,6 +299,64 @@ fn row_floors<const D: usize>(
     });
 }
 
+/// `‖C‖₁` over the rows of `residual` that are constraints of the direct transcription: the
+/// initial rows, the `λ` rows of the DEL equations (the discrete dynamics), the final rows of
+/// fixed components and the terminal constraints `ψ = 0` (not the stationarity rows in `q`
+/// and the free final velocity).
+fn constraint_violation<const D: usize>(fin: &Final<D>, n: usize, residual: &[f64]) -> f64 {
+    let d2 = 2 * D;
+    let l1 = |rows: &[f64]| rows.iter().map(|r| r.abs()).sum::<f64>();
+    let mut sum = l1(&residual[..d2]);
+    for k in 1..n {
+        sum += l1(&residual[d2 * k + D..d2 * (k + 1)]);
+    }
+    let (q_free, v_free) = fin.free_components();
+    for i in 0..D {
+        if !q_free[i] {
+            sum += residual[d2 * n + i].abs();
+        }
+        if !v_free[i] {
+            sum += residual[d2 * n + D + i].abs();
+        }
+    }
+    sum + l1(&residual[d2 * (n + 1)..])
+}
+
+/// The smallest shift `δ` of the Hessian's primal diagonal (from `δ₀ = 10⁻⁴ h`, growing by
+/// 100 the first time and by 8 after, starting at a third of the last one: IPOPT's rule)
+/// that gives it
+/// the inertia of a minimum at the current linearisation (in `ws.jets`): 0 when it has it
+/// already, or when no shift up to `10¹⁰ h` does (then the plain Newton step is taken).
+fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    ws: &mut Workspace<D>,
+    last: &mut f64,
+) -> f64 {
+    let n = problem.steps;
+    let minimum = ActionHessian::minimum(problem);
+    let end = (&ws.x[n], &ws.momenta[n], &ws.nu[..]);
+    let mut has_minimum_inertia =
+        |delta: f64| ws.hessian.inertia(problem, &ws.jets, end, delta) == Some(minimum);
+    if has_minimum_inertia(0.0) {
+        *last = 0.0;
+        return 0.0;
+    }
+    let h = problem.step();
+    let (mut delta, growth) = if *last == 0.0 {
+        (1e-4 * h, 100.0)
+    } else {
+        ((*last / 3.0).max(1e-8 * h), 8.0)
+    };
+    while delta <= 1e10 * h {
+        if has_minimum_inertia(delta) {
+            *last = delta;
+            return delta;
+        }
+        delta *= growth;
+    }
+    0.0
+}
+
 impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, '_, S, D, M> {
     fn history(&mut self) -> &mut History {
         &mut self.ws.history
@@ -336,9 +406,20 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             )?;
             self.linearised = true;
         }
+        let shift = if self.inertia_control {
+            primal_shift(&self.problem, ws, &mut self.last_shift)
+        } else {
+            0.0
+        };
+        let (q_free, v_free) = self.fin.free_components();
         let kkt = Kkt {
             jets: &ws.jets,
             fin: &ws.fin_rows,
+            regularisation: (shift > 0.0).then_some(Regularisation {
+                delta: shift,
+                q_free,
+                v_free,
+            }),
         };
         let steps = ws.jets.len();
         ws.solver
@@ -375,6 +456,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         if far {
             direction.floor_ratio = f64::INFINITY;
         }
+        direction.regularised = shift > 0.0;
         Ok(direction)
     }
 
@@ -399,6 +481,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
             step_norm,
             floor_ratio: f64::INFINITY,
             step_ratio: f64::INFINITY,
+            regularised: false,
         })
     }
 
@@ -458,6 +541,41 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         }
     }
 
+    fn merit(&self, trial: bool) -> Option<(f64, f64)> {
+        let ws = &*self.ws;
+        let (x, stages, momenta, residual) = if trial {
+            (
+                &ws.trial_x,
+                &ws.trial_stages,
+                &ws.trial_momenta,
+                &ws.trial_residual,
+            )
+        } else {
+            (&ws.x, &ws.stages, &ws.momenta, &ws.residual)
+        };
+        let n = x.len() - 1;
+        let mut cost = 0.0;
+        for k in 0..n {
+            let step = stages.get(k).copied().unwrap_or_default();
+            cost += (self.disc)
+                .step_cost_and_controls(&x[k], &x[k + 1], &step, |_, _| {})
+                .ok()?;
+        }
+        cost += (self.disc.model()).terminal_cost(&x[n].q, &(-momenta[n].lam));
+        cost.is_finite()
+            .then(|| (cost, constraint_violation(&self.fin, n, residual)))
+    }
+
+    fn multiplier_bound(&self) -> f64 {
+        let ws = &*self.ws;
+        let lam = ws.x.iter().enumerate().fold(0.0_f64, |m, (k, y)| {
+            let dlam = &ws.delta[2 * D * k + D..2 * D * (k + 1)];
+            (y.lam.iter().zip(dlam)).fold(m, |m, (l, d)| m.max((l + d).abs()))
+        });
+        let off = 2 * D * ws.x.len();
+        (ws.nu.iter().zip(&ws.delta[off..])).fold(lam, |m, (v, d)| m.max((v + d).abs()))
+    }
+
     fn iterate(&self) -> Iterate {
         let states = self
             .ws
@@ -510,6 +628,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             }
         }
         let mut driver = FullDriver::new(&problem, ws);
+        driver.inertia_control = self.options.inertia_control;
         engine::run(&mut driver, &self.options, self.observer.as_deref_mut())
     }
 }

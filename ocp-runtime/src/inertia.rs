@@ -176,21 +176,39 @@ fn pivot_2x2(a: &mut [f64], n: usize, k: usize, tiny: f64) -> Result<Inertia, Si
     })
 }
 
-/// A symmetric `n × n` band matrix with half-bandwidth `bw` (lower triangle stored by rows).
+/// A symmetric `n × n` band matrix with half-bandwidth `bw` (lower triangle stored by rows),
+/// with the dense window its elimination works in (allocated once).
 #[derive(Clone, Debug)]
 pub(crate) struct SymmetricBand {
     n: usize,
     bw: usize,
     data: Vec<f64>,
+    window: Vec<f64>,
 }
 
 impl SymmetricBand {
-    pub fn zeros(n: usize, bw: usize) -> Self {
+    /// The zero matrix, eliminated in pivot blocks of at most `block` unknowns (the final
+    /// block may be larger: it is at most `bw + 1`).
+    pub fn zeros(n: usize, bw: usize, block: usize) -> Self {
+        let m = (block + bw).max(bw + 1).min(n);
         Self {
             n,
             bw,
             data: vec![0.0; n * (bw + 1)],
+            window: vec![0.0; m * m],
         }
+    }
+
+    /// Makes it the zero `n × n` matrix of half-bandwidth `bw`, if that fits the storage
+    /// (with pivot blocks of at most `block` unknowns).
+    pub fn reset(&mut self, n: usize, bw: usize, block: usize) -> bool {
+        let m = (block + bw).max(bw + 1).min(n);
+        if n * (bw + 1) > self.data.len() || m * m > self.window.len() {
+            return false;
+        }
+        (self.n, self.bw) = (n, bw);
+        self.data[..n * (bw + 1)].fill(0.0);
+        true
     }
 
     fn index(&self, i: usize, j: usize) -> Option<usize> {
@@ -215,31 +233,40 @@ impl SymmetricBand {
 
     /// Largest `|K_ij|`.
     pub fn max_abs(&self) -> f64 {
-        self.data.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+        let used = &self.data[..self.n * (self.bw + 1)];
+        used.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
     }
 
-    /// The inertia, eliminating the pivot blocks `[starts[b], starts[b + 1])` in turn (the
-    /// last one runs to `n`); a pivot smaller than `tiny` makes it [`SingularPivot`].
-    pub fn inertia(mut self, starts: &[usize], tiny: f64) -> Result<Inertia, SingularPivot> {
+    /// The inertia, eliminating `pairs` pivot blocks of `block` unknowns in turn and then the
+    /// rest as one block; a pivot smaller than `tiny` makes it [`SingularPivot`]. The matrix
+    /// is overwritten (by Schur complements).
+    pub fn inertia(
+        &mut self,
+        (block, pairs): (usize, usize),
+        tiny: f64,
+    ) -> Result<Inertia, SingularPivot> {
         let mut total = Inertia::default();
-        let mut window = Vec::new();
-        for (b, &start) in starts.iter().enumerate() {
-            let end = starts.get(b + 1).copied().unwrap_or(self.n);
-            // Rows coupled to the block: within bw of its last column.
-            let last = if b + 1 == starts.len() {
-                self.n
+        for b in 0..=pairs {
+            let start = b * block;
+            let (end, last) = if b == pairs {
+                (self.n, self.n)
             } else {
-                (end + self.bw).min(self.n)
+                // Rows coupled to the block: within bw of its last column.
+                ((b + 1) * block, ((b + 1) * block + self.bw).min(self.n))
             };
             let m = last - start;
-            window.clear();
-            window.extend((0..m * m).map(|e| self.get(start + e / m, start + e % m)));
-            total += eliminate(&mut window, m, end - start, tiny)?;
+            if m * m > self.window.len() {
+                return Err(SingularPivot);
+            }
+            for e in 0..m * m {
+                self.window[e] = self.get(start + e / m, start + e % m);
+            }
+            total += eliminate(&mut self.window[..m * m], m, end - start, tiny)?;
             // The Schur complement back into the band (it stays inside it).
             for i in end..last {
                 for j in end..=i {
                     if let Some(k) = self.index(i, j) {
-                        self.data[k] = window[(i - start) * m + (j - start)];
+                        self.data[k] = self.window[(i - start) * m + (j - start)];
                     }
                 }
             }
@@ -276,7 +303,7 @@ mod tests {
             let (blocks, bs) = (3 + trial % 5, 2 + trial % 3);
             let n = blocks * bs + trial % 4;
             let bw = 2 * bs - 1;
-            let mut band = SymmetricBand::zeros(n, bw);
+            let mut band = SymmetricBand::zeros(n, bw, bs);
             let mut dense = DMatrix::<f64>::zeros(n, n);
             for i in 0..n {
                 for j in i.saturating_sub(bw)..=i {
@@ -291,9 +318,8 @@ mod tests {
                     dense[(j, i)] = v;
                 }
             }
-            let starts: Vec<usize> = (0..blocks).map(|b| b * bs).collect();
             let expected = eigen_inertia(&dense);
-            match band.inertia(&starts, 1e-12) {
+            match band.inertia((bs, blocks - 1), 1e-12) {
                 Ok(found) => assert_eq!(found, expected, "trial {trial}"),
                 Err(SingularPivot) => panic!("trial {trial}: a random block was singular"),
             }
@@ -303,13 +329,13 @@ mod tests {
     #[test]
     fn singular_matrices_are_reported() {
         // [[0, 0], [0, 1]]: the first pivot block (size 1) is singular.
-        let mut band = SymmetricBand::zeros(2, 1);
+        let mut band = SymmetricBand::zeros(2, 1, 1);
         band.add(1, 1, 1.0);
-        assert_eq!(band.inertia(&[0, 1], 1e-14), Err(SingularPivot));
+        assert_eq!(band.inertia((1, 1), 1e-14), Err(SingularPivot));
         // [[0, 1], [1, 0]] as one block: a 2 × 2 pivot, one of each sign.
-        let mut band = SymmetricBand::zeros(2, 1);
+        let mut band = SymmetricBand::zeros(2, 1, 2);
         band.add(1, 0, 1.0);
-        let found = band.inertia(&[0], 1e-14);
+        let found = band.inertia((2, 0), 1e-14);
         assert_eq!(
             found,
             Ok(Inertia {

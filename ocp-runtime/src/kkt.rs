@@ -38,6 +38,19 @@ pub(crate) struct Kkt<'s, const D: usize> {
     pub jets: &'s [StepJet<D>],
     /// The final rows at `(y_N, p⁺_N, ν)`.
     pub fin: &'s FinalRows<D>,
+    /// `δ` on the primal diagonal (see [`Regularisation`]), or none.
+    pub regularisation: Option<Regularisation<D>>,
+}
+
+/// `δ` added to the Hessian of the discrete action on its primal unknowns — `q_1 … q_N` (free
+/// components at `N`) and the free final velocities `w = −p⁺_{λ,N}` —, written in the rows of
+/// the Newton system: `+δ Δq_{k,i}` in the `q` rows of node `k` and in the free final `q` rows,
+/// `+δ Δw_i = −δ Δp⁺_{λ,N,i}` in the free final velocity rows (MATH.md §9).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Regularisation<const D: usize> {
+    pub delta: f64,
+    pub q_free: [bool; D],
+    pub v_free: [bool; D],
 }
 
 impl<const D: usize> Kkt<'_, D> {
@@ -79,6 +92,41 @@ impl<const D: usize> Kkt<'_, D> {
             }
         }
         self.final_entries(&mut |row, col, value| f(Part::Entry { row, col, value }));
+        if let Some(r) = &self.regularisation {
+            self.regularisation_entries(r, &mut |row, col, value| {
+                f(Part::Entry { row, col, value })
+            });
+        }
+    }
+
+    /// The entries of a [`Regularisation`].
+    fn regularisation_entries(&self, r: &Regularisation<D>, f: &mut impl FnMut(usize, usize, f64)) {
+        let n = self.jets.len();
+        let d2 = 2 * D;
+        for k in 1..n {
+            for i in 0..D {
+                f(d2 * k + i, d2 * k + i, r.delta);
+            }
+        }
+        let last = &self.jets[n - 1];
+        for i in 0..D {
+            if r.q_free[i] {
+                f(d2 * n + i, d2 * n + i, r.delta);
+            }
+            if r.v_free[i] {
+                // ∂p⁺_{λ,N,i}/∂(y_{N−1}, y_N): the λ rows of jac[1][·].
+                for (b, block) in last.jac[1].iter().enumerate() {
+                    for c in 0..2 {
+                        for j in 0..D {
+                            let v = block.0[1][c][(i, j)];
+                            if v != 0.0 {
+                                f(d2 * n + D + i, d2 * (n - 1 + b) + c * D + j, -r.delta * v);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// The final rows through `∂(y_N, p⁺_N)/∂(y_{N−1}, y_N) = [[0, I], [jac[1][0], jac[1][1]]]`,

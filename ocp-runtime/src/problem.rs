@@ -234,6 +234,12 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         self
     }
 
+    /// Inertia-controlled Newton steps ([`NewtonOptions::inertia_control`]).
+    pub fn inertia_control(mut self, on: bool) -> Self {
+        self.options.inertia_control = on;
+        self
+    }
+
     /// Whether [`Solve::solve`] may try other starts when Newton from the default guess
     /// ([`Guess::Interpolate`]) fails or ends at a saddle (default `true`; see
     /// [`crate::Start`]). `false` is plain Newton from the guess.
