@@ -23,6 +23,8 @@ mod state;
 mod system;
 
 // The problem and how it is solved.
+#[cfg(feature = "std")]
+mod batch;
 mod boundary;
 #[cfg(feature = "alloc")]
 mod continuation;
@@ -50,6 +52,8 @@ mod error;
 /// a model or a caller can name its types without depending on a matching version.
 pub use nalgebra;
 
+#[cfg(feature = "std")]
+pub use batch::{Batch, BatchResult, solve_batch};
 pub use boundary::{Condition, Final, Initial};
 #[cfg(feature = "alloc")]
 pub use continuation::{ContinuationError, ContinuationOptions, Stage, continuation};

@@ -1,0 +1,315 @@
+//! Many solves at once: a batch of problems on a pool of worker threads, with warm starts
+//! along chains of neighbouring problems (the rows of a parameter sweep).
+//!
+//! The pool is `std::thread::scope` and one atomic counter that hands out chains. A job here
+//! is a whole Newton solve (a millisecond or more), so claiming work through one shared
+//! counter costs nothing measurable beside it, and scoped threads let the jobs borrow the
+//! caller's models and data. A work-stealing pool such as rayon pays off for fine-grained
+//! tasks; for coarse-grained solves it would only lengthen the dependency tree.
+//!
+//! Results come back in input order (result `i` belongs to job `i`) whatever the number of
+//! threads, and they do not depend on it: a job's solve sees only its own problem and, in a
+//! chain, the solutions before it in that chain, which one worker computes in order.
+
+use std::num::NonZeroUsize;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::thread;
+
+use crate::engine::NewtonOptions;
+use crate::error::SolveError;
+use crate::full::Workspace;
+use crate::guess::Guess;
+use crate::problem::Problem;
+use crate::solution::{Solution, Trajectory};
+use crate::system::System;
+
+/// The outcome of one job of a batch.
+pub type BatchResult<const D: usize, const M: usize> = Result<Solution<D, M>, SolveError>;
+
+/// How a batch of problems is solved: the number of worker threads, the length of the
+/// warm-start chains and the Newton settings of every solve.
+///
+/// ```
+/// use ocp::models::DoubleIntegrator;
+/// use ocp::{Batch, Final, Problem};
+///
+/// // q̈ = u from rest at 0 to rest at x in T = 1: J = 6 x².
+/// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+/// let targets: Vec<f64> = (1..=6).map(f64::from).collect();
+/// let results = Batch::new(0) // all available threads
+///     .chains(3) // jobs 0–2 and 3–5: each warm-starts from the one before it
+///     .solve(&targets, |&&x| {
+///         Problem::new(&model, 1.0, 50)
+///             .initial([0.0], [0.0])
+///             .final_conditions(Final::fixed([x], [0.0]))
+///     });
+/// for (x, result) in targets.iter().zip(&results) {
+///     let cost = result.as_ref().map_err(Clone::clone)?.cost();
+///     assert!((cost - 6.0 * x * x).abs() < 1e-3 * cost);
+/// }
+/// # Ok::<(), ocp::SolveError>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Batch {
+    threads: usize,
+    chain: usize,
+    options: NewtonOptions,
+    stack_size: Option<usize>,
+}
+
+impl Batch {
+    /// A batch on `threads` worker threads (0: [`thread::available_parallelism`]); the jobs
+    /// are independent (chains of length 1) and solved with the default Newton settings.
+    pub fn new(threads: usize) -> Self {
+        Self {
+            threads,
+            chain: 1,
+            options: NewtonOptions::default(),
+            stack_size: None,
+        }
+    }
+
+    /// Consecutive runs of `length` jobs form a chain (the last one may be shorter): one
+    /// worker solves a chain in order, and every job after the first starts from the latest
+    /// converged solution of its chain ([`Guess::Solution`]), or from the default guess
+    /// ([`Guess::Interpolate`]) if that solve fails or no job of the chain has converged
+    /// yet; when both fail, the job's result is the error from the default guess. Chains are
+    /// distributed over the threads. `length` 0 or 1: independent jobs.
+    pub fn chains(mut self, length: usize) -> Self {
+        self.chain = length.max(1);
+        self
+    }
+
+    /// The Newton settings of every solve.
+    pub fn options(mut self, options: NewtonOptions) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// The stack size of the spawned workers in bytes (default: the standard library's,
+    /// 2 MiB unless `RUST_MIN_STACK` says otherwise; the calling thread is a worker too).
+    pub fn stack_size(mut self, bytes: usize) -> Self {
+        self.stack_size = Some(bytes);
+        self
+    }
+
+    /// The number of workers a batch of `jobs` jobs runs on: the requested threads (all
+    /// available ones for 0), at most one per chain, at least one.
+    pub fn workers(&self, jobs: usize) -> usize {
+        let threads = match self.threads {
+            0 => thread::available_parallelism().map_or(1, NonZeroUsize::get),
+            n => n,
+        };
+        threads.min(jobs.div_ceil(self.chain)).max(1)
+    }
+
+    /// Solves the problem `problem(&job)` of every job, by Newton on the full discretisation,
+    /// and returns the outcomes in the order of `jobs`. Each worker keeps one
+    /// [`Workspace`] and reuses it while the grid (steps, multipliers, stage storage) stays
+    /// the same.
+    ///
+    /// The closure runs on the worker threads, so it and the jobs are shared between them
+    /// (`Sync`; a model the problems borrow must be `Sync`). The problems may borrow what
+    /// outlives the call: the models, and the jobs themselves when they are references (the
+    /// items of `&[T]`). If the closure or a model function panics, the panic reaches the
+    /// caller once the other workers have stopped (they finish the chain they are on and take
+    /// no new one); the results of the other jobs are lost with it.
+    pub fn solve<'a, J, S, F, const D: usize, const M: usize>(
+        &self,
+        jobs: impl IntoIterator<Item = J>,
+        problem: F,
+    ) -> Vec<BatchResult<D, M>>
+    where
+        J: Sync,
+        S: System<D, M> + 'a,
+        F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
+    {
+        let jobs: Vec<J> = jobs.into_iter().collect();
+        let chains: Vec<&[J]> = jobs.chunks(self.chain).collect();
+        let mut done = self.run_chains(&chains, &problem);
+        // Every chain index was claimed exactly once: sorting restores the input order.
+        done.sort_unstable_by_key(|(index, _)| *index);
+        done.into_iter().flat_map(|(_, results)| results).collect()
+    }
+
+    /// Solves every chain on the pool; returns `(chain index, its results)` in any order.
+    fn run_chains<'a, J, S, F, const D: usize, const M: usize>(
+        &self,
+        chains: &[&[J]],
+        problem: &F,
+    ) -> Vec<(usize, Vec<BatchResult<D, M>>)>
+    where
+        J: Sync,
+        S: System<D, M> + 'a,
+        F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
+    {
+        let next = AtomicUsize::new(0);
+        let abort = AtomicBool::new(false);
+        let work = || {
+            let _guard = AbortOnPanic(&abort);
+            let mut workspace = None;
+            let mut done = Vec::new();
+            while !abort.load(Ordering::Relaxed) {
+                let index = next.fetch_add(1, Ordering::Relaxed);
+                let Some(chain) = chains.get(index) else {
+                    break;
+                };
+                done.push((index, self.solve_chain(chain, problem, &mut workspace)));
+            }
+            done
+        };
+        let workers = self.workers(chains.iter().map(|c| c.len()).sum());
+        if workers == 1 {
+            return work();
+        }
+        thread::scope(|scope| {
+            // A worker that cannot be spawned is no loss of work: the others, and the
+            // calling thread, claim its chains. (`work` only borrows, so each thread gets a
+            // copy of it.)
+            let handles: Vec<_> = (1..workers)
+                .filter_map(|i| self.builder(i).spawn_scoped(scope, work).ok())
+                .collect();
+            let mut done = work();
+            for handle in handles {
+                match handle.join() {
+                    Ok(more) => done.extend(more),
+                    Err(panic) => std::panic::resume_unwind(panic),
+                }
+            }
+            done
+        })
+    }
+
+    /// The builder of spawned worker `index`.
+    fn builder(&self, index: usize) -> thread::Builder {
+        let builder = thread::Builder::new().name(format!("ocp-batch-{index}"));
+        match self.stack_size {
+            Some(bytes) => builder.stack_size(bytes),
+            None => builder,
+        }
+    }
+
+    /// The jobs of one chain, in order, each warm-started from the latest converged solution
+    /// before it and solved again from the default guess if that fails.
+    fn solve_chain<'a, J, S, F, const D: usize, const M: usize>(
+        &self,
+        chain: &[J],
+        problem: &F,
+        workspace: &mut Option<Reusable<D>>,
+    ) -> Vec<BatchResult<D, M>>
+    where
+        S: System<D, M> + 'a,
+        F: Fn(&J) -> Problem<'a, S, D, M>,
+    {
+        let mut results: Vec<BatchResult<D, M>> = Vec::with_capacity(chain.len());
+        let mut latest: Option<usize> = None;
+        for job in chain {
+            let problem = problem(job);
+            let previous = latest.and_then(|i| results[i].as_ref().ok());
+            let warm = previous.map(|sol| self.solve_one(problem, Guess::Solution(sol), workspace));
+            let result = match warm {
+                Some(Ok(sol)) => Ok(sol),
+                _ => self.solve_one(problem, Guess::Interpolate, workspace),
+            };
+            if result.is_ok() {
+                latest = Some(results.len());
+            }
+            results.push(result);
+        }
+        results
+    }
+
+    /// One solve from `guess` in the worker's workspace, made anew only when the problem
+    /// does not fit the one it holds.
+    fn solve_one<S: System<D, M>, const D: usize, const M: usize>(
+        &self,
+        problem: Problem<'_, S, D, M>,
+        guess: Guess<'_, D, M>,
+        workspace: &mut Option<Reusable<D>>,
+    ) -> BatchResult<D, M> {
+        let mut solve = problem.options(self.options).initial_guess(guess);
+        // An invalid problem is reported before a workspace is made for it.
+        solve.validate()?;
+        let ws = Reusable::fitting(workspace, &problem);
+        let report = solve.solve_in(ws)?;
+        let trajectory = Trajectory {
+            states: &ws.x,
+            momenta: &ws.momenta,
+            nu: &ws.nu,
+            stages: &ws.stages,
+        };
+        Solution::new(&problem, trajectory, &report, &ws.history)
+    }
+}
+
+/// Solves every job on `threads` worker threads (0: all available) and returns the outcomes
+/// in the order of `jobs`: [`Batch::solve`] of `Batch::new(threads)`, independent jobs with
+/// the default settings.
+///
+/// ```
+/// use ocp::models::{OrbitPolar, OrbitTransfer};
+///
+/// // The polar transfer to three target radii at the Hohmann time, on two threads.
+/// let model = OrbitPolar { mu: 1.0 };
+/// let radii = [1.5, 2.0, 2.5];
+/// let results = ocp::solve_batch(radii, 2, |&r_target| {
+///     OrbitTransfer { r_target, revolutions: 0.5 }.polar_problem(&model, 60)
+/// });
+/// assert_eq!(results.len(), 3);
+/// let costs: Vec<f64> = results.iter().map(|r| r.as_ref().map_or(f64::NAN, |s| s.cost())).collect();
+/// assert!(costs[0] < costs[1] && costs[1] < costs[2]);
+/// ```
+pub fn solve_batch<'a, J, S, F, const D: usize, const M: usize>(
+    jobs: impl IntoIterator<Item = J>,
+    threads: usize,
+    problem: F,
+) -> Vec<BatchResult<D, M>>
+where
+    J: Sync,
+    S: System<D, M> + 'a,
+    F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
+{
+    Batch::new(threads).solve(jobs, problem)
+}
+
+/// A worker's workspace with what it was made for beyond its grid.
+struct Reusable<const D: usize> {
+    workspace: Workspace<D>,
+    /// Whether it has the stage storage of the schemes with interior points.
+    interior: bool,
+}
+
+impl<const D: usize> Reusable<D> {
+    /// The workspace in `slot` if it fits `problem` (same steps, multipliers and kind of
+    /// scheme), else a new one for it, kept in `slot` for the jobs after it.
+    fn fitting<'w, S: System<D, M>, const M: usize>(
+        slot: &'w mut Option<Self>,
+        problem: &Problem<'_, S, D, M>,
+    ) -> &'w mut Workspace<D> {
+        let interior = problem.scheme.interior_points() > 0;
+        let fits = slot.as_ref().is_some_and(|r| {
+            r.workspace.steps() == problem.steps()
+                && r.workspace.multipliers() == problem.multipliers()
+                && r.interior == interior
+        });
+        if !fits {
+            *slot = None;
+        }
+        let reusable = slot.get_or_insert_with(|| Self {
+            workspace: problem.workspace(),
+            interior,
+        });
+        &mut reusable.workspace
+    }
+}
+
+/// Tells the other workers to take no new chain when the worker holding it unwinds.
+struct AbortOnPanic<'a>(&'a AtomicBool);
+
+impl Drop for AbortOnPanic<'_> {
+    fn drop(&mut self) {
+        if thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+}
