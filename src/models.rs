@@ -356,3 +356,225 @@ impl WeightedOscillator {
         [[S::from(2.0), S::from(0.5)], [S::from(0.5), S::one()]]
     }
 }
+
+/// A cart on a rail with a pendulum hinged on it, pushed by one horizontal force `u` on the
+/// cart (under-actuated: d = 2, m = 1). `q = (x, θ)`: cart position and pole angle from the
+/// downward vertical (θ = 0 hanging, θ = π upright); the pole is a massless rod of length `l`
+/// with a point mass `m` at its end, the cart has mass `M`.
+///
+/// From `T = ½ (M + m) ẋ² + m l ẋ θ̇ cos θ + ½ m l² θ̇²` and `V = −m g l cos θ`:
+///
+/// ```text
+/// (M + m) ẍ + m l cos θ θ̈ − m l θ̇² sin θ = u
+/// m l cos θ ẍ + m l² θ̈ + m g l sin θ     = 0
+/// ```
+///
+/// so with `D = M + m sin² θ`
+///
+/// ```text
+/// ẍ = [ m sin θ (l θ̇² + g cos θ) + u ] / D
+/// θ̈ = −[ m l θ̇² sin θ cos θ + (M + m) g sin θ + u cos θ ] / (l D)
+/// ```
+///
+/// The rail is homogeneous: the translation `ξ = ∂_x` is a symmetry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CartPole {
+    /// Cart mass `M`.
+    pub cart_mass: f64,
+    /// Mass `m` at the end of the pole.
+    pub pole_mass: f64,
+    /// Pole length `l`.
+    pub length: f64,
+    /// Gravitational acceleration `g`.
+    pub gravity: f64,
+}
+
+impl CartPole {
+    /// Mechanical energy `½ (M + m) ẋ² + m l ẋ θ̇ cos θ + ½ m l² θ̇² − m g l cos θ`, conserved
+    /// when `u = 0`.
+    pub fn energy<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> S {
+        let (cart, pole) = (S::from(self.cart_mass), S::from(self.pole_mass));
+        let (l, g, half) = (S::from(self.length), S::from(self.gravity), S::from(0.5));
+        let [xd, thd] = v;
+        let c = q[1].cos();
+        half * (cart + pole) * xd * xd + pole * l * xd * thd * c + half * pole * l * l * thd * thd
+            - pole * g * l * c
+    }
+}
+
+#[ocp_system]
+impl CartPole {
+    /// `f = (m sin θ (l θ̇² + g cos θ) / D, −(m l θ̇² sin θ cos θ + (M + m) g sin θ) / (l D))`.
+    fn drift<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        let (cart, pole, l, g) = (self.cart_mass, self.pole_mass, self.length, self.gravity);
+        let (s, c) = q[1].sin_cos();
+        let thd = v[1];
+        let d = cart + pole * s * s;
+        [
+            pole * s * (l * thd * thd + g * c) / d,
+            -(pole * l * thd * thd * s * c + (cart + pole) * g * s) / (l * d),
+        ]
+    }
+
+    /// `ρ = (1/D, −cos θ / (l D))ᵀ`.
+    fn anchor<S: Scalar>(&self, q: [S; 2]) -> [[S; 1]; 2] {
+        let (s, c) = q[1].sin_cos();
+        let d = self.cart_mass + self.pole_mass * s * s;
+        [[d.recip()], [-c / (self.length * d)]]
+    }
+
+    /// Translation of the cart along the rail: `ξ = ∂_x`.
+    #[symmetry]
+    fn translation<S: Scalar>(&self, _q: [S; 2]) -> [S; 2] {
+        [S::one(), S::zero()]
+    }
+}
+
+/// The physical parameters of a planar chain of two rigid links in a vertical plane, hinged
+/// at a fixed shoulder: `q = (θ₁, θ₂)` with θ₁ the first link's angle from the downward
+/// vertical and θ₂ the elbow angle relative to the first link (`q = 0` hanging).
+///
+/// Link i has mass `mᵢ`, length `lᵢ`, its centre of mass at `cᵢ` from its inner joint and the
+/// moment of inertia `Iᵢ` about its centre of mass. Lagrange's equations
+/// `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ` have
+///
+/// ```text
+/// M₁₁ = I₁ + I₂ + m₁ c₁² + m₂ (l₁² + c₂² + 2 l₁ c₂ cos θ₂)
+/// M₁₂ = I₂ + m₂ (c₂² + l₁ c₂ cos θ₂),   M₂₂ = I₂ + m₂ c₂²
+/// C q̇ = (−h (2 θ̇₁ θ̇₂ + θ̇₂²), h θ̇₁²),    h = m₂ l₁ c₂ sin θ₂
+/// G   = (m₁ g c₁ sin θ₁ + m₂ g (l₁ sin θ₁ + c₂ sin(θ₁ + θ₂)), m₂ g c₂ sin(θ₁ + θ₂))
+/// ```
+///
+/// and `τ = (shoulder torque, elbow torque)`: the drift is `f = −M⁻¹ (C q̇ + G)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoLinkParameters {
+    /// Link masses `(m₁, m₂)`.
+    pub mass: [f64; 2],
+    /// Link lengths `(l₁, l₂)`.
+    pub length: [f64; 2],
+    /// Distance of each link's centre of mass from its inner joint, `(c₁, c₂)`.
+    pub centre_of_mass: [f64; 2],
+    /// Moments of inertia about the centres of mass, `(I₁, I₂)`.
+    pub inertia: [f64; 2],
+    /// Gravitational acceleration `g`.
+    pub gravity: f64,
+}
+
+impl TwoLinkParameters {
+    /// Two uniform rods of mass 1 kg and length 1 m (`c = l/2`, `I = m l²/12`), `g = 9.81`.
+    pub const UNIFORM_RODS: TwoLinkParameters = TwoLinkParameters {
+        mass: [1.0, 1.0],
+        length: [1.0, 1.0],
+        centre_of_mass: [0.5, 0.5],
+        inertia: [1.0 / 12.0, 1.0 / 12.0],
+        gravity: 9.81,
+    };
+
+    /// The mass matrix `M(θ₂)` (it depends on the elbow angle only).
+    pub fn mass_matrix<S: Scalar>(&self, elbow: S) -> [[S; 2]; 2] {
+        let [m1, m2] = self.mass.map(S::from);
+        let [l1, _] = self.length.map(S::from);
+        let [c1, c2] = self.centre_of_mass.map(S::from);
+        let [i1, i2] = self.inertia.map(S::from);
+        let coupling = m2 * l1 * c2 * elbow.cos();
+        let m22 = i2 + m2 * c2 * c2;
+        let m12 = m22 + coupling;
+        let m11 = i1 + m1 * c1 * c1 + m2 * l1 * l1 + m22 + S::from(2.0) * coupling;
+        [[m11, m12], [m12, m22]]
+    }
+
+    /// `M(θ₂)⁻¹` in closed form (`det M ≥ (I₁ + m₁c₁²)(I₂ + m₂c₂²) + I₂ m₂ l₁² > 0` for
+    /// positive masses and inertias).
+    pub fn inverse_mass_matrix<S: Scalar>(&self, elbow: S) -> [[S; 2]; 2] {
+        let [[a, b], [_, d]] = self.mass_matrix(elbow);
+        let det = a * d - b * b;
+        [[d / det, -b / det], [-b / det, a / det]]
+    }
+
+    /// `C(q, q̇) q̇ + G(q)`: the velocity and gravity forces, left of the equals sign.
+    pub fn bias_forces<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        let [m1, m2] = self.mass.map(S::from);
+        let [l1, _] = self.length.map(S::from);
+        let [c1, c2] = self.centre_of_mass.map(S::from);
+        let g = S::from(self.gravity);
+        let [w1, w2] = v;
+        let h = m2 * l1 * c2 * q[1].sin();
+        let outer = m2 * g * c2 * (q[0] + q[1]).sin();
+        [
+            -h * (S::from(2.0) * w1 * w2 + w2 * w2) + (m1 * c1 + m2 * l1) * g * q[0].sin() + outer,
+            h * w1 * w1 + outer,
+        ]
+    }
+
+    /// The drift `f = −M⁻¹ (C q̇ + G)`.
+    pub fn drift<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        let [[a, b], [_, d]] = self.inverse_mass_matrix(q[1]);
+        let [r1, r2] = self.bias_forces(q, v);
+        [-(a * r1 + b * r2), -(b * r1 + d * r2)]
+    }
+
+    /// Mechanical energy `½ q̇ᵀ M q̇ + V` with
+    /// `V = −m₁ g c₁ cos θ₁ − m₂ g (l₁ cos θ₁ + c₂ cos(θ₁ + θ₂))`, conserved when `τ = 0`.
+    pub fn energy<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> S {
+        let [[a, b], [_, d]] = self.mass_matrix(q[1]);
+        let [w1, w2] = v;
+        let kinetic = S::from(0.5) * (a * w1 * w1 + S::from(2.0) * b * w1 * w2 + d * w2 * w2);
+        let [m1, m2] = self.mass.map(S::from);
+        let [l1, _] = self.length.map(S::from);
+        let [c1, c2] = self.centre_of_mass.map(S::from);
+        let g = S::from(self.gravity);
+        kinetic - (m1 * c1 + m2 * l1) * g * q[0].cos() - m2 * g * c2 * (q[0] + q[1]).cos()
+    }
+
+    /// The joint positions `(elbow, tip)` in the plane, y up, shoulder at the origin.
+    pub fn joints<S: Scalar>(&self, q: [S; 2]) -> [[S; 2]; 2] {
+        let [l1, l2] = self.length.map(S::from);
+        let outer = q[0] + q[1];
+        let elbow = [l1 * q[0].sin(), -l1 * q[0].cos()];
+        [elbow, [elbow[0] + l2 * outer.sin(), elbow[1] - l2 * outer.cos()]]
+    }
+}
+
+/// The acrobot: a two-link chain ([`TwoLinkParameters`]) with a free shoulder and one torque
+/// `u` at the elbow (under-actuated: d = 2, m = 1):
+/// `M(q) q̈ + C(q, q̇) q̇ + G(q) = (0, u)`, i.e. `f = −M⁻¹ (C q̇ + G)`, `ρ = M⁻¹ (0, 1)ᵀ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Acrobot {
+    /// The links.
+    pub links: TwoLinkParameters,
+}
+
+#[ocp_system]
+impl Acrobot {
+    /// `f = −M⁻¹ (C q̇ + G)`.
+    fn drift<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        self.links.drift(q, v)
+    }
+
+    /// `ρ = M⁻¹ (0, 1)ᵀ`, the second column of `M⁻¹`.
+    fn anchor<S: Scalar>(&self, q: [S; 2]) -> [[S; 1]; 2] {
+        let [[_, b], [_, d]] = self.links.inverse_mass_matrix(q[1]);
+        [[b], [d]]
+    }
+}
+
+/// A fully actuated planar two-link arm ([`TwoLinkParameters`]) with a torque at each joint
+/// (d = m = 2): `M(q) q̈ + C(q, q̇) q̇ + G(q) = u`, i.e. `f = −M⁻¹ (C q̇ + G)`, `ρ = M⁻¹`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoLinkArm {
+    /// The links.
+    pub links: TwoLinkParameters,
+}
+
+#[ocp_system]
+impl TwoLinkArm {
+    /// `f = −M⁻¹ (C q̇ + G)`.
+    fn drift<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        self.links.drift(q, v)
+    }
+
+    /// `ρ = M⁻¹`: shoulder torque in column 0, elbow torque in column 1.
+    fn anchor<S: Scalar>(&self, q: [S; 2]) -> [[S; 2]; 2] {
+        self.links.inverse_mass_matrix(q[1])
+    }
+}
