@@ -531,7 +531,10 @@ impl TwoLinkParameters {
         let [l1, l2] = self.length.map(S::from);
         let outer = q[0] + q[1];
         let elbow = [l1 * q[0].sin(), -l1 * q[0].cos()];
-        [elbow, [elbow[0] + l2 * outer.sin(), elbow[1] - l2 * outer.cos()]]
+        [
+            elbow,
+            [elbow[0] + l2 * outer.sin(), elbow[1] - l2 * outer.cos()],
+        ]
     }
 }
 
@@ -576,5 +579,28 @@ impl TwoLinkArm {
     /// `ρ = M⁻¹`: shoulder torque in column 0, elbow torque in column 1.
     fn anchor<S: Scalar>(&self, q: [S; 2]) -> [[S; 2]; 2] {
         self.links.inverse_mass_matrix(q[1])
+    }
+}
+
+/// The pendubot: a two-link chain ([`TwoLinkParameters`]) with one torque `u` at the shoulder
+/// and a free elbow (under-actuated: d = 2, m = 1):
+/// `M(q) q̈ + C(q, q̇) q̇ + G(q) = (u, 0)`, i.e. `f = −M⁻¹ (C q̇ + G)`, `ρ = M⁻¹ (1, 0)ᵀ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pendubot {
+    /// The links.
+    pub links: TwoLinkParameters,
+}
+
+#[ocp_system]
+impl Pendubot {
+    /// `f = −M⁻¹ (C q̇ + G)`.
+    fn drift<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        self.links.drift(q, v)
+    }
+
+    /// `ρ = M⁻¹ (1, 0)ᵀ`, the first column of `M⁻¹`.
+    fn anchor<S: Scalar>(&self, q: [S; 2]) -> [[S; 1]; 2] {
+        let [[a, _], [b, _]] = self.links.inverse_mass_matrix(q[1]);
+        [[a], [b]]
     }
 }

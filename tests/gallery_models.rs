@@ -6,7 +6,7 @@
 //!   `ΔE = Σ uᵢ Δqᵢ` over the actuated coordinates (this checks the anchor ρ = M⁻¹B).
 //! - The hanging configuration at rest is an equilibrium: `f = 0`.
 
-use ocp::models::{Acrobot, CartPole, TwoLinkArm, TwoLinkParameters};
+use ocp::models::{Acrobot, CartPole, Pendubot, TwoLinkArm, TwoLinkParameters};
 use ocp::{System, Vector, simulate};
 
 const CART_POLE: CartPole = CartPole {
@@ -78,7 +78,10 @@ fn energy_balance_error<S: System<2, M>, const M: usize>(
 
 fn assert_hanging_equilibrium<S: System<2, M>, const M: usize>(model: &S) {
     let f = model.drift(&Vector::from([0.0, 0.0]), &Vector::from([0.0, 0.0]));
-    assert!(f.amax() == 0.0, "hanging at rest is not an equilibrium: f = {f}");
+    assert!(
+        f.amax() == 0.0,
+        "hanging at rest is not an equilibrium: f = {f}"
+    );
 }
 
 #[test]
@@ -102,6 +105,17 @@ fn acrobot_conserves_energy_and_balances_work() {
     let free = energy_balance_error(&model, energy, [0.0], [0.0, 0.0]);
     let pushed = energy_balance_error(&model, energy, [0.9], [0.0, 0.9]);
     eprintln!("acrobot energy error: free {free:.1e}, pushed {pushed:.1e}");
+    assert!(free < 1e-8 && pushed < 1e-8, "{free:e} {pushed:e}");
+    assert_hanging_equilibrium(&model);
+}
+
+#[test]
+fn pendubot_conserves_energy_and_balances_work() {
+    let model = Pendubot { links: LINKS };
+    let energy = |q: &Vector<2>, v: &Vector<2>| two_link_energy(&LINKS, q, v);
+    let free = energy_balance_error(&model, energy, [0.0], [0.0, 0.0]);
+    let pushed = energy_balance_error(&model, energy, [1.4], [1.4, 0.0]);
+    eprintln!("pendubot energy error: free {free:.1e}, pushed {pushed:.1e}");
     assert!(free < 1e-8 && pushed < 1e-8, "{free:e} {pushed:e}");
     assert_hanging_equilibrium(&model);
 }

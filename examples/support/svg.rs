@@ -55,77 +55,143 @@ fn bounds(panel: &Panel) -> (f64, f64, f64, f64) {
 
 /// Panels side by side, each `size` pixels square.
 pub fn render(panels: &[Panel], size: f64) -> String {
+    render_grid(panels, size, panels.len().max(1))
+}
+
+/// Panels in rows of `columns`, each `size` pixels square. A series with an empty name is
+/// drawn without a legend entry (the snapshots of a mechanism).
+pub fn render_grid(panels: &[Panel], size: f64, columns: usize) -> String {
     let (margin, w) = (75.0, size);
-    let total = panels.len() as f64 * (w + margin) + margin;
+    let columns = columns.max(1);
+    let rows = panels.len().div_ceil(columns).max(1);
+    let total = columns.min(panels.len().max(1)) as f64 * (w + margin) + margin;
     let mut s = String::new();
     let _ = writeln!(
         s,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{total}" height="{h}" font-family="sans-serif" font-size="12">"#,
-        h = w + 2.0 * margin
+        h = rows as f64 * (w + margin) + margin
     );
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     for (i, panel) in panels.iter().enumerate() {
-        let ox = margin + i as f64 * (w + margin);
-        let oy = margin;
-        let (x0, x1, y0, y1) = bounds(panel);
-        let px = |x: f64| ox + (x - x0) / (x1 - x0) * w;
-        let py = |y: f64| oy + w - (y - y0) / (y1 - y0) * w;
+        let ox = margin + (i % columns) as f64 * (w + margin);
+        let oy = margin + (i / columns) as f64 * (w + margin);
+        draw_panel(&mut s, panel, (ox, oy), w);
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// One panel with its frame, title, axis labels, ranges and series, its top left corner at
+/// `(ox, oy)`.
+fn draw_panel(s: &mut String, panel: &Panel, (ox, oy): (f64, f64), w: f64) {
+    let (x0, x1, y0, y1) = bounds(panel);
+    let px = |x: f64| ox + (x - x0) / (x1 - x0) * w;
+    let py = |y: f64| oy + w - (y - y0) / (y1 - y0) * w;
+    let _ = writeln!(
+        s,
+        r#"<rect x="{ox}" y="{oy}" width="{w}" height="{w}" fill="none" stroke="black"/>"#
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle" font-size="14">{}</text>"#,
+        ox + w / 2.0,
+        oy - 18.0,
+        panel.title
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+        ox + w / 2.0,
+        oy + w + 35.0,
+        panel.x_label
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{x}" y="{y}" text-anchor="middle" transform="rotate(-90 {x} {y})">{}</text>"#,
+        panel.y_label,
+        x = ox - 60.0,
+        y = oy + w / 2.0
+    );
+    for (v, anchor, pos) in [(x0, "start", ox), (x1, "end", ox + w)] {
         let _ = writeln!(
             s,
-            r#"<rect x="{ox}" y="{oy}" width="{w}" height="{w}" fill="none" stroke="black"/>"#
+            r#"<text x="{pos}" y="{}" text-anchor="{anchor}">{v:.3}</text>"#,
+            oy + w + 15.0
         );
+    }
+    for (v, pos) in [(y0, oy + w), (y1, oy + 10.0)] {
         let _ = writeln!(
             s,
-            r#"<text x="{}" y="{}" text-anchor="middle" font-size="14">{}</text>"#,
-            ox + w / 2.0,
-            oy - 18.0,
-            panel.title
+            r#"<text x="{}" y="{pos}" text-anchor="end">{v:.2e}</text>"#,
+            ox - 3.0
         );
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-            ox + w / 2.0,
-            oy + w + 35.0,
-            panel.x_label
-        );
-        let _ = writeln!(
-            s,
-            r#"<text x="{x}" y="{y}" text-anchor="middle" transform="rotate(-90 {x} {y})">{}</text>"#,
-            panel.y_label,
-            x = ox - 60.0,
-            y = oy + w / 2.0
-        );
-        for (v, anchor, pos) in [(x0, "start", ox), (x1, "end", ox + w)] {
-            let _ = writeln!(
-                s,
-                r#"<text x="{pos}" y="{}" text-anchor="{anchor}">{v:.3}</text>"#,
-                oy + w + 15.0
-            );
+    }
+    let mut legend = 0;
+    for (name, colour, pts) in &panel.series {
+        let mut path = String::new();
+        for &(x, y) in pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+            let _ = write!(path, "{:.2},{:.2} ", px(x), py(y));
         }
-        for (v, pos) in [(y0, oy + w), (y1, oy + 10.0)] {
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{pos}" text-anchor="end">{v:.2e}</text>"#,
-                ox - 3.0
-            );
-        }
-        for (j, (name, colour, pts)) in panel.series.iter().enumerate() {
-            let mut path = String::new();
-            for &(x, y) in pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
-                let _ = write!(path, "{:.2},{:.2} ", px(x), py(y));
-            }
-            let _ = writeln!(
-                s,
-                r#"<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{path}"/>"#
-            );
+        let _ = writeln!(
+            s,
+            r#"<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{path}"/>"#
+        );
+        if !name.is_empty() {
             let _ = writeln!(
                 s,
                 r#"<text x="{}" y="{}" fill="{colour}">{name}</text>"#,
                 ox + 8.0,
-                oy + 18.0 + 15.0 * j as f64
+                oy + 18.0 + 15.0 * legend as f64
             );
+            legend += 1;
         }
     }
-    s.push_str("</svg>\n");
-    s
+}
+
+/// Colours from light to dark, for snapshots of a mechanism at increasing times.
+pub const SNAPSHOT_COLOURS: [&str; 8] = [
+    "#c6dbef", "#9ecae1", "#6baed6", "#4292c6", "#2171b5", "#08519c", "#08306b", "#000000",
+];
+
+/// The colour of snapshot `i` of `count` (light early, dark late).
+pub fn snapshot_colour(i: usize, count: usize) -> &'static str {
+    let last = SNAPSHOT_COLOURS.len() - 1;
+    let k = if count <= 1 {
+        last
+    } else {
+        (i * last + (count - 1) / 2) / (count - 1)
+    };
+    SNAPSHOT_COLOURS[k.min(last)]
+}
+
+/// `log₁₀ y` against the index (for Newton residual histories); non-positive values are
+/// left out.
+pub fn log10_by_index(values: &[f64]) -> Vec<(f64, f64)> {
+    values
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v > 0.0)
+        .map(|(k, v)| (k as f64, v.log10()))
+        .collect()
+}
+
+/// Polylines of a mechanism at increasing times as unnamed series, light to dark.
+pub fn snapshots(figures: Vec<Vec<(f64, f64)>>) -> Vec<Series> {
+    let count = figures.len();
+    figures
+        .into_iter()
+        .enumerate()
+        .map(|(i, pts)| (String::new(), snapshot_colour(i, count), pts))
+        .collect()
+}
+
+/// A panel of curves against time (or any abscissa), scaled to fill the square.
+pub fn curves(title: &str, x_label: &str, y_label: &str, series: Vec<Series>) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        series,
+        equal_axes: false,
+    }
 }

@@ -1,0 +1,201 @@
+//! Pendubot swing-up: a double pendulum (two uniform 1 kg, 1 m rods) with one motor at the
+//! shoulder and a free elbow goes from hanging at rest to balancing upright at rest,
+//! θ = (π, 0), in T = 2 s with minimal ∫ ½ u². Under-actuated (d = 2, m = 1).
+//!
+//! ```text
+//! cargo run --release --example pendubot -- [--steps N] [--scheme NAME] [--horizon T] [--json] [--out DIR]
+//! ```
+//!
+//! Prints a summary, writes `pendubot.csv` and `pendubot.svg` to `DIR` (default
+//! `target/pendubot`), and with `--json` prints one JSON object as the last line. A horizon
+//! from which Newton does not find the swing-up (e.g. `--horizon 2.5`) is reached by
+//! continuation in T from 2 s.
+
+#[path = "support/gallery.rs"]
+mod gallery;
+#[path = "support/svg.rs"]
+mod svg;
+
+use std::error::Error;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use ocp::models::{Pendubot, TwoLinkParameters};
+use ocp::prelude::*;
+use ocp::{ContinuationOptions, continuation};
+
+const NAME: &str = "pendubot";
+const DEFAULT_HORIZON: f64 = 2.0;
+const UPRIGHT: [f64; 2] = [PI, 0.0];
+const MODEL: Pendubot = Pendubot {
+    links: TwoLinkParameters::UNIFORM_RODS,
+};
+
+/// From hanging at rest to upright at rest in `horizon`.
+fn problem(steps: usize, scheme: Scheme, horizon: f64) -> Problem<'static, Pendubot, 2, 1> {
+    Problem::new(&MODEL, horizon, steps)
+        .scheme(scheme)
+        .initial([0.0, 0.0], [0.0, 0.0])
+        .final_conditions(Final::fixed(UPRIGHT, [0.0, 0.0]))
+}
+
+/// The swing-up from the default guess; if Newton does not converge from there, by
+/// continuation in the horizon from T = 2 s (where it does), each stage warm-started from the
+/// last (resampled in t/T).
+fn solve(
+    args: &gallery::Args,
+    horizon: f64,
+) -> Result<(Solution<2, 1>, gallery::Route), Box<dyn Error>> {
+    let (cold, cold_history) = gallery::recording_residuals(|record| {
+        problem(args.steps, args.scheme, horizon)
+            .on_iteration(record)
+            .solve()
+    });
+    if let Ok(sol) = cold {
+        let route = gallery::default_route(&sol, cold_history);
+        return Ok((sol, route));
+    }
+    println!("  default guess: Newton did not converge; continuing in T from {DEFAULT_HORIZON}");
+    let mut path = vec![];
+    let sol = continuation(
+        DEFAULT_HORIZON,
+        horizon,
+        ContinuationOptions {
+            initial_step: 0.1,
+            ..Default::default()
+        },
+        |t, previous| {
+            let p = problem(args.steps, args.scheme, t);
+            match previous {
+                Some(prev) => p.initial_guess(Guess::Solution(prev)).solve(),
+                None => p.solve(),
+            }
+        },
+        |stage| match &stage.outcome {
+            Ok((iterations, cost)) => {
+                let t = stage.parameter;
+                println!("    T = {t:.4}: {iterations} iterations, J = {cost:.6}");
+                path.push((t, *cost));
+            }
+            Err(_) => println!(
+                "    T = {:.4}: no convergence, shorter step",
+                stage.parameter
+            ),
+        },
+    )?;
+    let route = gallery::Route {
+        description: format!(
+            "continuation in T from {DEFAULT_HORIZON} s: {} stages",
+            path.len()
+        ),
+        default_guess_converged: false,
+        stages: path.len(),
+        path,
+        cold_history,
+    };
+    Ok((sol, route))
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let args = gallery::args_or_exit(NAME, 200, true);
+    let horizon = args.horizon.unwrap_or(DEFAULT_HORIZON);
+    let start = Instant::now();
+    let (sol, route) = solve(&args, horizon)?;
+    let solve_seconds = start.elapsed().as_secs_f64();
+    let n = sol.steps();
+    let misses = gallery::replay_misses(&sol, &MODEL, &[n, 4 * n, 16 * n])?;
+    let rows = gallery::refinement_study(&MODEL, &sol, gallery::RK4_PER_STEP, |steps, fine| {
+        let guess = Guess::Solution(fine);
+        problem(steps, args.scheme, horizon)
+            .initial_guess(guess)
+            .solve()
+    })?;
+    println!(
+        "pendubot swing-up: two uniform rods 1 kg, 1 m, g = {}, shoulder motor only; hanging → upright at rest, T = {horizon}",
+        MODEL.links.gravity
+    );
+    gallery::print_solve(&sol, &route, solve_seconds);
+    let peak = sol.controls.iter().fold(0.0_f64, |a, u| a.max(u[0].abs()));
+    println!("  peak shoulder torque |u| {peak:.3} N·m");
+    gallery::print_replay(&misses, &rows);
+    let picture = svg::render_grid(&panels(&sol, &route, &rows), 260.0, 3);
+    gallery::write_outputs(&args.out, NAME, &sol, &picture)?;
+    if args.json {
+        gallery::json_base(NAME, &sol, &route, solve_seconds)
+            .number("peak_torque", peak)
+            .replay(&misses, &rows)
+            .print();
+    }
+    Ok(())
+}
+
+/// The pendulum at nine instants, the torque, the angles, the mechanical energy, the Newton
+/// residuals and the replay miss against N.
+fn panels(
+    sol: &Solution<2, 1>,
+    route: &gallery::Route,
+    rows: &[gallery::GridRow],
+) -> Vec<svg::Panel> {
+    let links = MODEL.links;
+    let horizon = sol.horizon;
+    let figure = |t: f64| {
+        let q = sol.q_at(t);
+        let [elbow, tip] = links.joints([q[0], q[1]]);
+        vec![(0.0, 0.0), (elbow[0], elbow[1]), (tip[0], tip[1])]
+    };
+    let mut mechanism = svg::snapshots((0..9).map(|i| figure(horizon * i as f64 / 8.0)).collect());
+    let tip_path = (0..=200)
+        .map(|i| {
+            let q = sol.q_at(horizon * i as f64 / 200.0);
+            let [_, tip] = links.joints([q[0], q[1]]);
+            (tip[0], tip[1])
+        })
+        .collect();
+    mechanism.push(("tip".into(), "orange", tip_path));
+    let u = (sol.control_times.iter().zip(&sol.controls))
+        .map(|(t, u)| (*t, u[0]))
+        .collect();
+    let angle = |i: usize| {
+        (0..=sol.steps())
+            .map(|k| (sol.times[k], sol.q(k)[i]))
+            .collect()
+    };
+    let energy = (0..=sol.steps())
+        .map(|k| {
+            let (q, v) = (sol.q(k), sol.v(k));
+            (sol.times[k], links.energy([q[0], q[1]], [v[0], v[1]]))
+        })
+        .collect();
+    vec![
+        svg::Panel {
+            title: "swing-up, t = 0 (light) … T (dark)".into(),
+            x_label: "x [m]".into(),
+            y_label: "y [m]".into(),
+            series: mechanism,
+            equal_axes: true,
+        },
+        svg::curves(
+            "shoulder torque u(t)",
+            "t [s]",
+            "u [N·m]",
+            vec![("u".into(), "darkgreen", u)],
+        ),
+        svg::curves(
+            "joint angles",
+            "t [s]",
+            "θ [rad]",
+            vec![
+                ("θ₁ shoulder".into(), "crimson", angle(0)),
+                ("θ₂ elbow".into(), "steelblue", angle(1)),
+            ],
+        ),
+        svg::curves(
+            "mechanical energy",
+            "t [s]",
+            "E [J]",
+            vec![("E".into(), "purple", energy)],
+        ),
+        gallery::residual_panel(sol, route),
+        gallery::miss_panel(rows, sol.scheme.order()),
+    ]
+}
