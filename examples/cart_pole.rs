@@ -57,11 +57,14 @@ fn solve(
             .on_iteration(record)
             .solve()
     });
-    if let Ok(sol) = cold {
-        let route = gallery::default_route(&sol, cold_history);
-        return Ok((sol, route));
-    }
-    println!("  default guess: Newton did not converge; continuing in θ_T from 0");
+    let error = match cold {
+        Ok(sol) => {
+            let route = gallery::default_route(&sol, cold_history);
+            return Ok((sol, route));
+        }
+        Err(error) => error,
+    };
+    gallery::print_cold_failure(&error, "continuing in θ_T from 0");
     let mut path = vec![];
     let sol = continuation(
         0.0,

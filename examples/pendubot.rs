@@ -51,11 +51,15 @@ fn solve(
             .on_iteration(record)
             .solve()
     });
-    if let Ok(sol) = cold {
-        let route = gallery::default_route(&sol, cold_history);
-        return Ok((sol, route));
-    }
-    println!("  default guess: Newton did not converge; continuing in T from {DEFAULT_HORIZON}");
+    let error = match cold {
+        Ok(sol) => {
+            let route = gallery::default_route(&sol, cold_history);
+            return Ok((sol, route));
+        }
+        Err(error) => error,
+    };
+    let next = format!("continuing in T from {DEFAULT_HORIZON}");
+    gallery::print_cold_failure(&error, &next);
     let mut path = vec![];
     let sol = continuation(
         DEFAULT_HORIZON,

@@ -53,11 +53,14 @@ fn solve(args: &gallery::Args) -> Result<(Solution<2, 2>, gallery::Route), Box<d
             .on_iteration(record)
             .solve()
     });
-    if let Ok(sol) = cold {
-        let route = gallery::default_route(&sol, cold_history);
-        return Ok((sol, route));
-    }
-    println!("  default guess: Newton did not converge; continuing in g from 0");
+    let error = match cold {
+        Ok(sol) => {
+            let route = gallery::default_route(&sol, cold_history);
+            return Ok((sol, route));
+        }
+        Err(error) => error,
+    };
+    gallery::print_cold_failure(&error, "continuing in g from 0");
     let mut path = vec![];
     let sol = continuation(
         0.0,

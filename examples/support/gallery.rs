@@ -407,3 +407,8 @@ pub fn replay_misses<S: System<D, M>, const D: usize, const M: usize>(
         .map(|&k| Ok((k, replay_miss(sol, model, k)?)))
         .collect()
 }
+
+/// Prints why the solve from the default guess failed and what comes next.
+pub fn print_cold_failure(error: &SolveError, next: &str) {
+    println!("  default guess: {error}; {next}");
+}
