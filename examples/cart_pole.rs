@@ -148,80 +148,78 @@ fn print_summary(sol: &Solution<2, 1>, route: &gallery::Route, seconds: f64, noe
     );
 }
 
-/// The pole at nine instants, the force, the coordinates, the Noether drift, the Newton
-/// residuals and the replay miss against N.
+/// The cart and pole at nine instants, the force, the coordinates, the Noether drift, the
+/// Newton residuals and the replay miss against N.
 fn panels(
     sol: &Solution<2, 1>,
     route: &gallery::Route,
     rows: &[gallery::GridRow],
 ) -> Vec<svg::Panel> {
-    let l = MODEL.length;
-    let figure = |t: f64| {
-        let q = sol.q_at(t);
-        let (x, theta) = (q[0], q[1]);
-        let (w, h) = (0.12, 0.06);
-        let tip = (x + l * theta.sin(), -l * theta.cos());
-        vec![
-            (x - w, -h),
-            (x + w, -h),
-            (x + w, h),
-            (x - w, h),
-            (x - w, -h),
-            (x - w, 0.0),
-            (x, 0.0),
-            tip,
-        ]
-    };
-    let instants: Vec<f64> = (0..9).map(|i| sol.horizon * i as f64 / 8.0).collect();
-    let mut mechanism = svg::snapshots(instants.iter().map(|&t| figure(t)).collect());
-    let tip_path = (0..=200)
-        .map(|i| {
-            let q = sol.q_at(sol.horizon * i as f64 / 200.0);
-            (q[0] + l * q[1].sin(), -l * q[1].cos())
-        })
-        .collect();
-    mechanism.push(("pole tip".into(), "orange", tip_path));
-    mechanism.push(("rail".into(), "gray", vec![(-1.0, -0.07), (1.0, -0.07)]));
-    let u = (sol.control_times.iter().zip(&sol.controls))
-        .map(|(t, u)| (*t, u[0]))
-        .collect();
-    let x = (0..=sol.steps())
-        .map(|k| (sol.times[k], sol.q(k)[0]))
-        .collect();
-    let theta = (0..=sol.steps())
-        .map(|k| (sol.times[k], sol.q(k)[1]))
-        .collect();
-    let i0 = sol.momentum_maps[0][0];
-    let drift = (sol.times.iter().zip(&sol.momentum_maps[0]))
-        .map(|(t, i)| (*t, i - i0))
-        .collect();
     vec![
-        svg::Panel {
-            title: "swing-up, t = 0 (light) … T (dark)".into(),
-            x_label: "x [m]".into(),
-            y_label: "height [m]".into(),
-            series: mechanism,
-            equal_axes: true,
-        },
+        snapshots(sol),
         svg::curves(
             "force on the cart u(t)",
             "t [s]",
             "u [N]",
-            vec![("u".into(), "darkgreen", u)],
+            vec![("u".into(), "darkgreen", gallery::control(sol, 0))],
         ),
         svg::curves(
             "coordinates",
             "t [s]",
             "x [m], θ [rad]",
-            vec![("x".into(), "steelblue", x), ("θ".into(), "crimson", theta)],
+            vec![
+                ("x".into(), "steelblue", gallery::coordinate(sol, 0)),
+                ("θ".into(), "crimson", gallery::coordinate(sol, 1)),
+            ],
         ),
         svg::curves(
             "Noether drift (rail translation)",
             "t [s]",
             "I_k − I_0",
-            vec![("I − I_0".into(), "purple", drift)],
+            vec![("I − I_0".into(), "purple", gallery::noether_drift(sol, 0))],
         ),
         gallery::residual_panel(sol, route),
         gallery::miss_panel(rows, sol.scheme.order()),
     ]
+}
+
+/// The cart (a box on the rail) and the pole at nine instants, light to dark, with the path
+/// of the pole's tip.
+fn snapshots(sol: &Solution<2, 1>) -> svg::Panel {
+    let l = MODEL.length;
+    let tip = |t: f64| {
+        let q = sol.q_at(t);
+        (q[0] + l * q[1].sin(), -l * q[1].cos())
+    };
+    let figure = |t: f64| {
+        let x = sol.q_at(t)[0];
+        let (w, h) = (0.12, 0.06);
+        let cart = [
+            (x - w, -h),
+            (x + w, -h),
+            (x + w, h),
+            (x - w, h),
+            (x - w, -h),
+        ];
+        // Back along the box's left side to the hinge, then up the pole.
+        let mut figure = cart.to_vec();
+        figure.extend([(x - w, 0.0), (x, 0.0), tip(t)]);
+        figure
+    };
+    let figures = (0..9)
+        .map(|i| figure(sol.horizon * i as f64 / 8.0))
+        .collect();
+    let mut series = svg::snapshots(figures);
+    let tip_path = (0..=200)
+        .map(|i| tip(sol.horizon * i as f64 / 200.0))
+        .collect();
+    series.push(("pole tip".into(), "orange", tip_path));
+    series.push(("rail".into(), "gray", vec![(-1.0, -0.07), (1.0, -0.07)]));
+    svg::Panel {
+        title: "swing-up, t = 0 (light) … T (dark)".into(),
+        x_label: "x [m]".into(),
+        y_label: "height [m]".into(),
+        series,
+        equal_axes: true,
+    }
 }

@@ -104,16 +104,8 @@ fn panels(
 ) -> Result<Vec<svg::Panel>, SolveError> {
     let mut free = vec![];
     let start = (Vector::from(START.0), Vector::from(START.1));
-    ocp::simulate(
-        &MODEL,
-        start,
-        HORIZON,
-        400,
-        |_| Vector::zeros(),
-        |_, _, q, _| {
-            free.push([q[0], q[1], q[2]]);
-        },
-    )?;
+    let record = |_: usize, _: f64, q: &Vector<3>, _: &Vector<3>| free.push([q[0], q[1], q[2]]);
+    ocp::simulate(&MODEL, start, HORIZON, 400, |_| Vector::zeros(), record)?;
     // The step polynomials between the nodes (the grid is coarse for a high-order scheme).
     let controlled: Vec<[f64; 3]> = (0..=400)
         .map(|i| {
@@ -121,53 +113,29 @@ fn panels(
             [q[0], q[1], q[2]]
         })
         .collect();
-    let target = MODEL.q_target;
-    let projection = |title: &str, (a, b): (usize, usize), labels: (&str, &str)| {
-        let view = |path: &[[f64; 3]]| path.iter().map(|p| (p[a], p[b])).collect();
-        let marker = |p: [f64; 3]| {
-            let r = 0.04;
-            vec![
-                (p[a] - r, p[b]),
-                (p[a] + r, p[b]),
-                (p[a], p[b]),
-                (p[a], p[b] - r),
-                (p[a], p[b] + r),
-            ]
-        };
-        svg::Panel {
-            title: title.into(),
-            x_label: labels.0.into(),
-            y_label: labels.1.into(),
-            series: vec![
-                ("controlled".into(), "crimson", view(&controlled)),
-                ("free (u = 0)".into(), "gray", view(&free)),
-                ("target q_T".into(), "black", marker(target)),
-                ("sun".into(), "orange", marker([0.0; 3])),
-            ],
-            equal_axes: true,
-        }
-    };
+    let orbits = [&controlled[..], &free[..]];
     let colours = ["crimson", "steelblue", "darkgreen"];
     let control = (0..3)
         .map(|a| {
-            let pts = (sol.control_times.iter().zip(&sol.controls))
-                .map(|(t, u)| (*t, u[a]))
-                .collect();
-            (format!("u_{}", ["x", "y", "z"][a]), colours[a], pts)
+            (
+                format!("u_{}", ["x", "y", "z"][a]),
+                colours[a],
+                gallery::control(sol, a),
+            )
         })
         .collect();
     let drift = (0..3)
         .map(|i| {
-            let i0 = sol.momentum_maps[i][0];
-            let pts = (sol.times.iter().zip(&sol.momentum_maps[i]))
-                .map(|(t, m)| (*t, m - i0))
-                .collect();
-            (sol.symmetry_names[i].to_string(), colours[i], pts)
+            (
+                sol.symmetry_names[i].to_string(),
+                colours[i],
+                gallery::noether_drift(sol, i),
+            )
         })
         .collect();
     Ok(vec![
-        projection("orbit from above", (0, 1), ("x", "y")),
-        projection("orbit from the side", (0, 2), ("x", "z")),
+        projection("orbit from above", orbits, (0, 1), ("x", "y")),
+        projection("orbit from the side", orbits, (0, 2), ("x", "z")),
         svg::curves("control u(t)", "t", "u", control),
         svg::curves(
             "Noether drift of the three rotations",
@@ -178,4 +146,32 @@ fn panels(
         gallery::residual_panel(sol, route),
         gallery::miss_panel(rows, sol.scheme.order()),
     ])
+}
+
+/// The controlled and the free orbit projected on the coordinates `(a, b)`, with crosses at
+/// the target and at the attracting centre.
+fn projection(
+    title: &str,
+    [controlled, free]: [&[[f64; 3]]; 2],
+    (a, b): (usize, usize),
+    (x_label, y_label): (&str, &str),
+) -> svg::Panel {
+    let view = |path: &[[f64; 3]]| path.iter().map(|p| (p[a], p[b])).collect();
+    let cross = |p: [f64; 3]| {
+        let r = 0.04;
+        let (x, y) = (p[a], p[b]);
+        vec![(x - r, y), (x + r, y), (x, y), (x, y - r), (x, y + r)]
+    };
+    svg::Panel {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        series: vec![
+            ("controlled".into(), "crimson", view(controlled)),
+            ("free (u = 0)".into(), "gray", view(free)),
+            ("target q_T".into(), "black", cross(MODEL.q_target)),
+            ("centre".into(), "orange", cross([0.0; 3])),
+        ],
+        equal_axes: true,
+    }
 }

@@ -141,29 +141,7 @@ fn panels(
     rows: &[gallery::GridRow],
 ) -> Vec<svg::Panel> {
     let links = MODEL.links;
-    let horizon = sol.horizon;
-    let figure = |t: f64| {
-        let q = sol.q_at(t);
-        let [elbow, tip] = links.joints([q[0], q[1]]);
-        vec![(0.0, 0.0), (elbow[0], elbow[1]), (tip[0], tip[1])]
-    };
-    let mut mechanism = svg::snapshots((0..9).map(|i| figure(horizon * i as f64 / 8.0)).collect());
-    let tip_path = (0..=200)
-        .map(|i| {
-            let q = sol.q_at(horizon * i as f64 / 200.0);
-            let [_, tip] = links.joints([q[0], q[1]]);
-            (tip[0], tip[1])
-        })
-        .collect();
-    mechanism.push(("tip".into(), "orange", tip_path));
-    let u = (sol.control_times.iter().zip(&sol.controls))
-        .map(|(t, u)| (*t, u[0]))
-        .collect();
-    let angle = |i: usize| {
-        (0..=sol.steps())
-            .map(|k| (sol.times[k], sol.q(k)[i]))
-            .collect()
-    };
+    let title = "swing-up, t = 0 (light) … T (dark)";
     let energy = (0..=sol.steps())
         .map(|k| {
             let (q, v) = (sol.q(k), sol.v(k));
@@ -171,26 +149,20 @@ fn panels(
         })
         .collect();
     vec![
-        svg::Panel {
-            title: "swing-up, t = 0 (light) … T (dark)".into(),
-            x_label: "x [m]".into(),
-            y_label: "y [m]".into(),
-            series: mechanism,
-            equal_axes: true,
-        },
+        gallery::two_link_snapshots(title, &links, sol.horizon, |t| sol.q_at(t)),
         svg::curves(
             "shoulder torque u(t)",
             "t [s]",
             "u [N·m]",
-            vec![("u".into(), "darkgreen", u)],
+            vec![("u".into(), "darkgreen", gallery::control(sol, 0))],
         ),
         svg::curves(
             "joint angles",
             "t [s]",
             "θ [rad]",
             vec![
-                ("θ₁ shoulder".into(), "crimson", angle(0)),
-                ("θ₂ elbow".into(), "steelblue", angle(1)),
+                ("θ₁ shoulder".into(), "crimson", gallery::coordinate(sol, 0)),
+                ("θ₂ elbow".into(), "steelblue", gallery::coordinate(sol, 1)),
             ],
         ),
         svg::curves(

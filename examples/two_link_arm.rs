@@ -146,52 +146,16 @@ fn panels(
     route: &gallery::Route,
     rows: &[gallery::GridRow],
 ) -> Vec<svg::Panel> {
-    let links = MODEL.links;
-    let figure = |t: f64| {
-        let q = sol.q_at(t);
-        let [elbow, tip] = links.joints([q[0], q[1]]);
-        vec![(0.0, 0.0), (elbow[0], elbow[1]), (tip[0], tip[1])]
-    };
-    let mut mechanism = svg::snapshots((0..9).map(|i| figure(HORIZON * i as f64 / 8.0)).collect());
-    let tip_path = (0..=200)
-        .map(|i| {
-            let q = sol.q_at(HORIZON * i as f64 / 200.0);
-            let [_, tip] = links.joints([q[0], q[1]]);
-            (tip[0], tip[1])
-        })
-        .collect();
-    mechanism.push(("hand".into(), "orange", tip_path));
-    let control = |a: usize| {
-        (sol.control_times.iter().zip(&sol.controls))
-            .map(|(t, u)| (*t, u[a]))
-            .collect()
-    };
-    let angle = |i: usize| {
-        (0..=sol.steps())
-            .map(|k| (sol.times[k], sol.q(k)[i]))
-            .collect()
-    };
-    let continuation_panel = svg::curves(
-        "continuation in g (accepted stages)",
-        "g [m/s²]",
-        "J",
-        vec![("J(g)".into(), "purple", route.path.clone())],
-    );
+    let title = "swing, t = 0 (light) … T (dark)";
     vec![
-        svg::Panel {
-            title: "swing, t = 0 (light) … T (dark)".into(),
-            x_label: "x [m]".into(),
-            y_label: "y [m]".into(),
-            series: mechanism,
-            equal_axes: true,
-        },
+        gallery::two_link_snapshots(title, &MODEL.links, HORIZON, |t| sol.q_at(t)),
         svg::curves(
             "joint torques u(t)",
             "t [s]",
             "u [N·m]",
             vec![
-                ("u₁ shoulder".into(), "darkgreen", control(0)),
-                ("u₂ elbow".into(), "steelblue", control(1)),
+                ("u₁ shoulder".into(), "darkgreen", gallery::control(sol, 0)),
+                ("u₂ elbow".into(), "steelblue", gallery::control(sol, 1)),
             ],
         ),
         svg::curves(
@@ -199,11 +163,16 @@ fn panels(
             "t [s]",
             "θ [rad]",
             vec![
-                ("θ₁".into(), "crimson", angle(0)),
-                ("θ₂".into(), "steelblue", angle(1)),
+                ("θ₁".into(), "crimson", gallery::coordinate(sol, 0)),
+                ("θ₂".into(), "steelblue", gallery::coordinate(sol, 1)),
             ],
         ),
-        continuation_panel,
+        svg::curves(
+            "continuation in g (accepted stages)",
+            "g [m/s²]",
+            "J",
+            vec![("J(g)".into(), "purple", route.path.clone())],
+        ),
         gallery::residual_panel(sol, route),
         gallery::miss_panel(rows, sol.scheme.order()),
     ]

@@ -412,3 +412,66 @@ pub fn replay_misses<S: System<D, M>, const D: usize, const M: usize>(
 pub fn print_cold_failure(error: &SolveError, next: &str) {
     println!("  default guess: {error}; {next}");
 }
+
+/// A chain of two links at nine instants from t = 0 (light) to T (dark), shoulder at the
+/// origin, with the path of its tip; `q_at` is the solution's configuration at time t.
+pub fn two_link_snapshots(
+    title: &str,
+    links: &ocp::models::TwoLinkParameters,
+    horizon: f64,
+    q_at: impl Fn(f64) -> Vector<2>,
+) -> svg::Panel {
+    let joints = |t: f64| {
+        let q = q_at(t);
+        links.joints([q[0], q[1]])
+    };
+    let figures = (0..9)
+        .map(|i| {
+            let [elbow, tip] = joints(horizon * i as f64 / 8.0);
+            vec![(0.0, 0.0), (elbow[0], elbow[1]), (tip[0], tip[1])]
+        })
+        .collect();
+    let mut series = svg::snapshots(figures);
+    let tip_path = (0..=200)
+        .map(|i| {
+            let [_, tip] = joints(horizon * i as f64 / 200.0);
+            (tip[0], tip[1])
+        })
+        .collect();
+    series.push(("tip".into(), "orange", tip_path));
+    svg::Panel {
+        title: title.into(),
+        x_label: "x [m]".into(),
+        y_label: "y [m]".into(),
+        series,
+        equal_axes: true,
+    }
+}
+
+/// Component `i` of the node coordinates against time.
+pub fn coordinate<const D: usize, const M: usize>(
+    sol: &Solution<D, M>,
+    i: usize,
+) -> Vec<(f64, f64)> {
+    (0..=sol.steps())
+        .map(|k| (sol.times[k], sol.q(k)[i]))
+        .collect()
+}
+
+/// Control component `a` against time, at the scheme's quadrature nodes.
+pub fn control<const D: usize, const M: usize>(sol: &Solution<D, M>, a: usize) -> Vec<(f64, f64)> {
+    (sol.control_times.iter().zip(&sol.controls))
+        .map(|(t, u)| (*t, u[a]))
+        .collect()
+}
+
+/// `I_k − I_0` of symmetry `i` against time.
+pub fn noether_drift<const D: usize, const M: usize>(
+    sol: &Solution<D, M>,
+    i: usize,
+) -> Vec<(f64, f64)> {
+    let first = sol.momentum_maps[i][0];
+    (sol.times.iter().zip(&sol.momentum_maps[i]))
+        .map(|(t, m)| (*t, m - first))
+        .collect()
+}

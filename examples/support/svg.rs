@@ -85,8 +85,39 @@ pub fn render_grid(panels: &[Panel], size: f64, columns: usize) -> String {
 /// `(ox, oy)`.
 fn draw_panel(s: &mut String, panel: &Panel, (ox, oy): (f64, f64), w: f64) {
     let (x0, x1, y0, y1) = bounds(panel);
+    draw_frame(s, panel, (ox, oy), w, (x0, x1, y0, y1));
     let px = |x: f64| ox + (x - x0) / (x1 - x0) * w;
     let py = |y: f64| oy + w - (y - y0) / (y1 - y0) * w;
+    let mut legend = 0;
+    for (name, colour, pts) in &panel.series {
+        let mut path = String::new();
+        for &(x, y) in pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+            let _ = write!(path, "{:.2},{:.2} ", px(x), py(y));
+        }
+        let _ = writeln!(
+            s,
+            r#"<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{path}"/>"#
+        );
+        if !name.is_empty() {
+            let _ = writeln!(
+                s,
+                r#"<text x="{}" y="{}" fill="{colour}">{name}</text>"#,
+                ox + 8.0,
+                oy + 18.0 + 15.0 * legend as f64
+            );
+            legend += 1;
+        }
+    }
+}
+
+/// The frame, the title, the axis labels and the ranges `(x0, x1, y0, y1)` of a panel.
+fn draw_frame(
+    s: &mut String,
+    panel: &Panel,
+    (ox, oy): (f64, f64),
+    w: f64,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) {
     let _ = writeln!(
         s,
         r#"<rect x="{ox}" y="{oy}" width="{w}" height="{w}" fill="none" stroke="black"/>"#
@@ -125,26 +156,6 @@ fn draw_panel(s: &mut String, panel: &Panel, (ox, oy): (f64, f64), w: f64) {
             r#"<text x="{}" y="{pos}" text-anchor="end">{v:.2e}</text>"#,
             ox - 3.0
         );
-    }
-    let mut legend = 0;
-    for (name, colour, pts) in &panel.series {
-        let mut path = String::new();
-        for &(x, y) in pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
-            let _ = write!(path, "{:.2},{:.2} ", px(x), py(y));
-        }
-        let _ = writeln!(
-            s,
-            r#"<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{path}"/>"#
-        );
-        if !name.is_empty() {
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{}" fill="{colour}">{name}</text>"#,
-                ox + 8.0,
-                oy + 18.0 + 15.0 * legend as f64
-            );
-            legend += 1;
-        }
     }
 }
 
