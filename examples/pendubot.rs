@@ -1,0 +1,177 @@
+//! Pendubot swing-up: a double pendulum (two uniform 1 kg, 1 m rods) with one motor at the
+//! shoulder and a free elbow goes from hanging at rest to balancing upright at rest,
+//! θ = (π, 0), in T = 2 s with minimal ∫ ½ u². Under-actuated (d = 2, m = 1).
+//!
+//! ```text
+//! cargo run --release --example pendubot -- [--steps N] [--scheme NAME] [--horizon T] [--json] [--out DIR]
+//! ```
+//!
+//! Prints a summary, writes `pendubot.csv` and `pendubot.svg` to `DIR` (default
+//! `target/pendubot`), and with `--json` prints one JSON object as the last line. A horizon
+//! from which Newton does not find the swing-up (e.g. `--horizon 2.5`) is reached by
+//! continuation in T from 2 s.
+
+#[path = "support/gallery.rs"]
+mod gallery;
+#[path = "support/svg.rs"]
+mod svg;
+
+use std::error::Error;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use ocp::models::{Pendubot, TwoLinkParameters};
+use ocp::prelude::*;
+use ocp::{ContinuationOptions, continuation};
+
+const NAME: &str = "pendubot";
+const DEFAULT_HORIZON: f64 = 2.0;
+const UPRIGHT: [f64; 2] = [PI, 0.0];
+const MODEL: Pendubot = Pendubot {
+    links: TwoLinkParameters::UNIFORM_RODS,
+};
+
+/// From hanging at rest to upright at rest in `horizon`.
+fn problem(steps: usize, scheme: Scheme, horizon: f64) -> Problem<'static, Pendubot, 2, 1> {
+    Problem::new(&MODEL, horizon, steps)
+        .scheme(scheme)
+        .initial([0.0, 0.0], [0.0, 0.0])
+        .final_conditions(Final::fixed(UPRIGHT, [0.0, 0.0]))
+}
+
+/// The swing-up from the default guess; if Newton does not converge from there, by
+/// continuation in the horizon from T = 2 s (where it does), each stage warm-started from the
+/// last (resampled in t/T).
+fn solve(
+    args: &gallery::Args,
+    horizon: f64,
+) -> Result<(Solution<2, 1>, gallery::Route), Box<dyn Error>> {
+    let (cold, cold_history) = gallery::recording_residuals(|record| {
+        problem(args.steps, args.scheme, horizon)
+            .on_iteration(record)
+            .solve()
+    });
+    let error = match cold {
+        Ok(sol) => {
+            let route = gallery::default_route(&sol, cold_history);
+            return Ok((sol, route));
+        }
+        Err(error) => error,
+    };
+    let next = format!("continuing in T from {DEFAULT_HORIZON}");
+    gallery::print_cold_failure(&error, &next);
+    let mut path = vec![];
+    let sol = continuation(
+        DEFAULT_HORIZON,
+        horizon,
+        ContinuationOptions {
+            initial_step: 0.1,
+            ..Default::default()
+        },
+        |t, previous| {
+            let p = problem(args.steps, args.scheme, t);
+            match previous {
+                Some(prev) => p.initial_guess(Guess::Solution(prev)).solve(),
+                None => p.solve(),
+            }
+        },
+        |stage| match &stage.outcome {
+            Ok((iterations, cost)) => {
+                let t = stage.parameter;
+                println!("    T = {t:.4}: {iterations} iterations, J = {cost:.6}");
+                path.push((t, *cost));
+            }
+            Err(_) => println!(
+                "    T = {:.4}: no convergence, shorter step",
+                stage.parameter
+            ),
+        },
+    )?;
+    let route = gallery::Route {
+        description: format!(
+            "continuation in T from {DEFAULT_HORIZON} s: {} stages",
+            path.len()
+        ),
+        default_guess_converged: false,
+        stages: path.len(),
+        path,
+        cold_history,
+    };
+    Ok((sol, route))
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let args = gallery::args_or_exit(NAME, 200, true);
+    let horizon = args.horizon.unwrap_or(DEFAULT_HORIZON);
+    let start = Instant::now();
+    let (sol, route) = solve(&args, horizon)?;
+    let solve_seconds = start.elapsed().as_secs_f64();
+    let n = sol.steps();
+    let misses = gallery::replay_misses(&sol, &MODEL, &[n, 4 * n, 16 * n])?;
+    let rows = gallery::refinement_study(&MODEL, &sol, gallery::RK4_PER_STEP, |steps, fine| {
+        let guess = Guess::Solution(fine);
+        problem(steps, args.scheme, horizon)
+            .initial_guess(guess)
+            .solve()
+    })?;
+    println!(
+        "pendubot swing-up: two uniform rods 1 kg, 1 m, g = {}, shoulder motor only; hanging → upright at rest, T = {horizon}",
+        MODEL.links.gravity
+    );
+    gallery::print_solve(&sol, &route, solve_seconds);
+    let peak = sol.controls.iter().fold(0.0_f64, |a, u| a.max(u[0].abs()));
+    println!("  peak shoulder torque |u| {peak:.3} N·m");
+    gallery::print_replay(&misses, &rows);
+    let picture = svg::render_grid(&panels(&sol, &route, &rows), 260.0, 3);
+    gallery::write_outputs(&args.out, NAME, &sol, &picture)?;
+    if args.json {
+        gallery::json_base(NAME, &sol, &route, solve_seconds)
+            .number("peak_torque", peak)
+            .replay(&misses, &rows)
+            .print();
+    }
+    Ok(())
+}
+
+/// The pendulum at nine instants, the torque, the angles, the mechanical energy, the Newton
+/// residuals and the replay miss against N.
+fn panels(
+    sol: &Solution<2, 1>,
+    route: &gallery::Route,
+    rows: &[gallery::GridRow],
+) -> Vec<svg::Panel> {
+    let links = MODEL.links;
+    let title = "swing-up, t = 0 (light) … T (dark)";
+    let energy = (0..=sol.steps())
+        .map(|k| {
+            let (q, v) = (sol.q(k), sol.v(k));
+            (sol.times[k], links.energy([q[0], q[1]], [v[0], v[1]]))
+        })
+        .collect();
+    vec![
+        gallery::two_link_snapshots(title, &links, sol.horizon, |t| sol.q_at(t)),
+        svg::curves(
+            "shoulder torque u(t)",
+            "t [s]",
+            "u [N·m]",
+            vec![("u".into(), "darkgreen", gallery::control(sol, 0))],
+        ),
+        svg::curves(
+            "joint angles",
+            "t [s]",
+            "θ [rad]",
+            vec![
+                ("θ₁ shoulder".into(), "crimson", gallery::coordinate(sol, 0)),
+                ("θ₂ elbow".into(), "steelblue", gallery::coordinate(sol, 1)),
+            ],
+        ),
+        svg::curves(
+            "mechanical energy",
+            "t [s]",
+            "E [J]",
+            vec![("E".into(), "purple", energy)],
+        ),
+        gallery::residual_panel(sol, route),
+        gallery::miss_panel(rows, sol.scheme.order()),
+    ]
+}
