@@ -72,8 +72,9 @@ impl Batch {
     /// Consecutive runs of `length` jobs form a chain (the last one may be shorter): one
     /// worker solves a chain in order, and every job after the first starts from the latest
     /// converged solution of its chain ([`Guess::Solution`]), or from the default guess
-    /// ([`Guess::Interpolate`]) if that solve fails or no job of the chain has converged
-    /// yet; when both fail, the job's result is the error from the default guess. Chains are
+    /// ([`Guess::Interpolate`], with the fallbacks of [`crate::Solve::solve`]) if that solve
+    /// fails or no job of the chain has converged yet; when both fail, the job's result is
+    /// the error from the default guess. Chains are
     /// distributed over the threads. `length` 0 or 1: independent jobs.
     pub fn chains(mut self, length: usize) -> Self {
         self.chain = length.max(1);
@@ -209,7 +210,11 @@ impl Batch {
             let warm = previous.map(|sol| self.solve_one(problem, Guess::Solution(sol), workspace));
             let result = match warm {
                 Some(Ok(sol)) => Ok(sol),
-                _ => self.solve_one(problem, Guess::Interpolate, workspace),
+                _ => {
+                    // From the default guess with the fallbacks of `Solve::solve` after it.
+                    let first = self.solve_one(problem, Guess::Interpolate, workspace);
+                    problem.options(self.options).fall_back(first)
+                }
             };
             if result.is_ok() {
                 latest = Some(results.len());

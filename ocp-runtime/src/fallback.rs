@@ -107,6 +107,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
     /// fallback fails too).
     pub fn solve(&mut self) -> Result<Solution<D, M>, SolveError> {
         let first = self.solve_from_guess();
+        self.fall_back(first)
+    }
+
+    /// The fallbacks of [`Solve::solve`] after its first attempt ended in `first`.
+    pub(crate) fn fall_back(
+        &mut self,
+        first: Result<Solution<D, M>, SolveError>,
+    ) -> Result<Solution<D, M>, SolveError> {
         let warm = matches!(self.guess, Guess::Solution(_) | Guess::Current);
         if !self.fallbacks || warm || matches!(first, Err(SolveError::InvalidProblem { .. })) {
             return first;
