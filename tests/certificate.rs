@@ -149,7 +149,8 @@ fn pendulum_extremals(problem: &Problem<'_, Pendulum, 1, 1>) -> Vec<Solution<1, 
                 State::new(Vector::from([q]), Vector::zeros())
             })
             .collect();
-        let Ok(sol) = problem.initial_guess(Guess::States(guess)).solve() else {
+        let mut solve = problem.initial_guess(Guess::States(guess)).fallbacks(false);
+        let Ok(sol) = solve.solve() else {
             continue;
         };
         if !extremals
