@@ -6,6 +6,7 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 
 use ocp::prelude::*;
+use ocp::Start;
 
 use super::svg;
 
@@ -93,12 +94,21 @@ pub fn default_route<const D: usize, const M: usize>(
     sol: &Solution<D, M>,
     cold_history: Vec<f64>,
 ) -> Route {
-    Route {
-        description: format!(
+    let description = match sol.start {
+        Start::Guess => format!(
             "from the default guess (cubic q, λ = 0) in {} Newton iterations",
             sol.iterations()
         ),
-        default_guess_converged: true,
+        start => format!(
+            "by the solve's fallback {start:?} in {} Newton iterations, after {} in the attempts \
+             before it (plain Newton from the default guess first)",
+            sol.iterations(),
+            sol.failed_iterations
+        ),
+    };
+    Route {
+        description,
+        default_guess_converged: sol.start == Start::Guess,
         stages: 0,
         path: vec![],
         cold_history,
