@@ -5,8 +5,8 @@
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
-use ocp::prelude::*;
 use ocp::Start;
+use ocp::prelude::*;
 
 use super::svg;
 

@@ -292,8 +292,11 @@ fn add_step_block<const D: usize>(
     (a, b): (usize, usize),
     block: &Block<D>,
 ) {
+    // The unknowns of both nodes once, not per entry.
+    let unknowns =
+        |k: usize| [0, 1].map(|part| core::array::from_fn::<_, D, _>(|i| layout.node(k, part, i)));
+    let (rows, cols) = (unknowns(a), unknowns(b));
     for (r, c, i, j) in Block::<D>::entries() {
-        let (row, col) = (layout.node(a, r, i), layout.node(b, c, j));
-        add_symmetric(band, row, col, block.0[r][c][(i, j)]);
+        add_symmetric(band, rows[r][i], cols[c][j], block.0[r][c][(i, j)]);
     }
 }

@@ -227,8 +227,25 @@ impl SymmetricBand {
         }
     }
 
-    fn get(&self, i: usize, j: usize) -> f64 {
-        self.index(i, j).map_or(0.0, |k| self.data[k])
+    /// The dense symmetric `m × m` block at `(start, start)` into the window: each stored row
+    /// segment copied once and mirrored.
+    fn fill_window(&mut self, start: usize, m: usize) {
+        let w = self.bw + 1;
+        for r in 0..m {
+            let i = start + r;
+            // Columns max(start, i − bw) ..= i of row i.
+            let first = (i.saturating_sub(self.bw)).max(start);
+            let row = &self.data[i * w + (first + self.bw - i)..i * w + w];
+            for (c, &v) in (first - start..=r).zip(row) {
+                self.window[r * m + c] = v;
+                self.window[c * m + r] = v;
+            }
+            // Outside the band (left of it): zero.
+            for c in 0..first - start {
+                self.window[r * m + c] = 0.0;
+                self.window[c * m + r] = 0.0;
+            }
+        }
     }
 
     /// Largest `|K_ij|`.
@@ -258,9 +275,7 @@ impl SymmetricBand {
             if m * m > self.window.len() {
                 return Err(SingularPivot);
             }
-            for e in 0..m * m {
-                self.window[e] = self.get(start + e / m, start + e % m);
-            }
+            self.fill_window(start, m);
             total += eliminate(&mut self.window[..m * m], m, end - start, tiny)?;
             // The Schur complement back into the band (it stays inside it).
             for i in end..last {
