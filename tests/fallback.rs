@@ -187,3 +187,45 @@ fn the_fallbacks_reach_the_transfer_continuation_reaches() {
         path.cost()
     );
 }
+
+#[test]
+fn multi_start_returns_the_best_certified_minimum_whatever_the_threads() {
+    let model = Pendulum;
+    let n = 60;
+    let problem = Problem::new(&model, 10.0, n)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([PI], [0.0]));
+    let guesses: Vec<Guess<'_, 1, 1>> = (1..=3)
+        .flat_map(|k| [-2.0, -1.0, 1.0, 2.0].map(|a| (k, a)))
+        .map(|(k, a)| {
+            let states = (0..=n).map(|i| {
+                let s = i as f64 / n as f64;
+                let q = PI * s + a * (k as f64 * PI * s).sin();
+                ocp::State::new(ocp::Vector::from([q]), ocp::Vector::zeros())
+            });
+            Guess::States(states.collect())
+        })
+        .collect();
+    let one = ocp::Batch::new(1).multi_start(&problem, &guesses);
+    let two = ocp::Batch::new(2).multi_start(&problem, &guesses);
+    assert_eq!(one.extremals, two.extremals);
+    assert!(one.extremals.len() >= 2, "{:?}", one.extremals);
+    let total: usize = one.extremals.iter().map(|e| e.count).sum();
+    assert_eq!(total + one.failures, guesses.len());
+    let best = one.best.expect("a solution");
+    assert!(best.certificate().is_minimum());
+    // The least cost among the certified minima found, and each one reproducible alone.
+    let least = one
+        .extremals
+        .iter()
+        .filter(|e| e.extremal == ocp::Extremal::Minimum)
+        .map(|e| e.cost)
+        .fold(f64::INFINITY, f64::min);
+    assert!((best.cost() - least).abs() <= 1e-8 * least);
+    for e in &one.extremals {
+        let alone = problem
+            .initial_guess(guesses[e.first_guess].clone())
+            .solve();
+        assert_eq!(alone.expect("reproducible").cost(), e.cost);
+    }
+}

@@ -15,6 +15,7 @@ use std::num::NonZeroUsize;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::thread;
 
+use crate::certificate::Extremal;
 use crate::engine::NewtonOptions;
 use crate::error::SolveError;
 use crate::full::Workspace;
@@ -144,33 +145,56 @@ impl Batch {
         S: System<D, M> + 'a,
         F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
     {
+        let workers = self.workers(chains.iter().map(|c| c.len()).sum());
+        self.pool(
+            chains,
+            workers,
+            |workspace: &mut Option<Reusable<D>>, chain| {
+                self.solve_chain(chain, problem, workspace)
+            },
+        )
+    }
+
+    /// `work(state, item)` for every item on `workers` threads (the calling one included),
+    /// each thread with its own `state` (starting from `W::default()`); returns
+    /// `(item index, result)` in any order.
+    fn pool<T, R, W>(
+        &self,
+        items: &[T],
+        workers: usize,
+        work: impl Fn(&mut W, &T) -> R + Sync,
+    ) -> Vec<(usize, R)>
+    where
+        T: Sync,
+        R: Send,
+        W: Default,
+    {
         let next = AtomicUsize::new(0);
         let abort = AtomicBool::new(false);
-        let work = || {
+        let worker = || {
             let _guard = AbortOnPanic(&abort);
-            let mut workspace = None;
+            let mut state = W::default();
             let mut done = Vec::new();
             while !abort.load(Ordering::Relaxed) {
                 let index = next.fetch_add(1, Ordering::Relaxed);
-                let Some(chain) = chains.get(index) else {
+                let Some(item) = items.get(index) else {
                     break;
                 };
-                done.push((index, self.solve_chain(chain, problem, &mut workspace)));
+                done.push((index, work(&mut state, item)));
             }
             done
         };
-        let workers = self.workers(chains.iter().map(|c| c.len()).sum());
-        if workers == 1 {
-            return work();
+        if workers <= 1 {
+            return worker();
         }
         thread::scope(|scope| {
             // A worker that cannot be spawned is no loss of work: the others, and the
-            // calling thread, claim its chains. (`work` only borrows, so each thread gets a
+            // calling thread, claim its items. (`worker` only borrows, so each thread gets a
             // copy of it.)
             let handles: Vec<_> = (1..workers)
-                .filter_map(|i| self.builder(i).spawn_scoped(scope, work).ok())
+                .filter_map(|i| self.builder(i).spawn_scoped(scope, worker).ok())
                 .collect();
-            let mut done = work();
+            let mut done = worker();
             for handle in handles {
                 match handle.join() {
                     Ok(more) => done.extend(more),
@@ -179,6 +203,30 @@ impl Batch {
             }
             done
         })
+    }
+
+    /// Multi-start: solves `problem` from every guess (with the fallbacks of
+    /// [`crate::Solve::solve`]) on the pool and sorts what they reach into distinct extremals
+    /// (costs equal to 10⁻⁸ relative, the same certificate); the best is the certified minimum
+    /// of least cost (or, without one, the solution of least cost). Deterministic: the
+    /// outcome does not depend on the number of threads.
+    pub fn multi_start<S, const D: usize, const M: usize>(
+        &self,
+        problem: &Problem<'_, S, D, M>,
+        guesses: &[Guess<'_, D, M>],
+    ) -> MultiStart<D, M>
+    where
+        S: System<D, M> + Sync,
+    {
+        let workers = self.workers(guesses.len()).min(guesses.len()).max(1);
+        let mut done = self.pool(guesses, workers, |_: &mut (), guess| {
+            problem
+                .options(self.options)
+                .initial_guess(guess.clone())
+                .solve()
+        });
+        done.sort_unstable_by_key(|(index, _)| *index);
+        MultiStart::from_outcomes(done.into_iter().map(|(_, r)| r))
     }
 
     /// The builder of spawned worker `index`.
@@ -275,6 +323,67 @@ where
     F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
 {
     Batch::new(threads).solve(jobs, problem)
+}
+
+/// What a multi-start found ([`Batch::multi_start`]).
+#[derive(Clone, Debug)]
+pub struct MultiStart<const D: usize, const M: usize> {
+    /// The certified minimum of least cost, else the solution of least cost (`None` when no
+    /// guess converged).
+    pub best: Option<Solution<D, M>>,
+    /// The distinct extremals reached, by increasing cost.
+    pub extremals: Vec<ExtremalFound>,
+    /// How many guesses failed.
+    pub failures: usize,
+}
+
+/// One extremal a multi-start reached.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExtremalFound {
+    /// Its cost.
+    pub cost: f64,
+    /// Its second-order verdict.
+    pub extremal: Extremal,
+    /// How many guesses reached it.
+    pub count: usize,
+    /// The first guess (index) that reached it.
+    pub first_guess: usize,
+}
+
+impl<const D: usize, const M: usize> MultiStart<D, M> {
+    fn from_outcomes(outcomes: impl Iterator<Item = BatchResult<D, M>>) -> Self {
+        let mut found = Self {
+            best: None,
+            extremals: Vec::new(),
+            failures: 0,
+        };
+        for (guess, outcome) in outcomes.enumerate() {
+            let Ok(sol) = outcome else {
+                found.failures += 1;
+                continue;
+            };
+            let extremal = sol.certificate().extremal;
+            let same = |e: &&mut ExtremalFound| {
+                e.extremal == extremal
+                    && (e.cost - sol.cost()).abs() <= 1e-8 * e.cost.abs().max(1e-300)
+            };
+            match found.extremals.iter_mut().find(same) {
+                Some(e) => e.count += 1,
+                None => found.extremals.push(ExtremalFound {
+                    cost: sol.cost(),
+                    extremal,
+                    count: 1,
+                    first_guess: guess,
+                }),
+            }
+            let rank = |s: &Solution<D, M>| (!s.certificate().is_minimum(), s.cost());
+            if found.best.as_ref().is_none_or(|b| rank(&sol) < rank(b)) {
+                found.best = Some(sol);
+            }
+        }
+        found.extremals.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        found
+    }
 }
 
 /// A worker's workspace with what it was made for beyond its grid.

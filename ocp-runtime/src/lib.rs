@@ -59,7 +59,7 @@ mod inertia;
 pub use nalgebra;
 
 #[cfg(feature = "std")]
-pub use batch::{Batch, BatchResult, solve_batch};
+pub use batch::{Batch, BatchResult, ExtremalFound, MultiStart, solve_batch};
 pub use boundary::{Condition, Final, Initial};
 #[cfg(feature = "alloc")]
 pub use certificate::{Certificate, Extremal};
