@@ -256,6 +256,13 @@ fn print_summary(args: &Args, transfer: &OrbitTransfer, sol: &Solution<2, 1>, re
         sol.residual(),
         sol.termination()
     );
+    if sol.start != ocp::Start::Guess {
+        println!(
+            "  reached by the solve's fallback {:?}, after {} iterations of plain Newton and other attempts",
+            sol.start, sol.failed_iterations
+        );
+    }
+    println!("  second-order certificate: {:?}", sol.certificate().extremal);
     println!("  solve time {:.3} ms", report.solve_seconds * 1e3);
     println!(
         "  final-condition error {:.2e} (r, ṙ, φ̇ at T)",
@@ -369,13 +376,16 @@ fn print_json(args: &Args, transfer: &OrbitTransfer, sol: &Solution<2, 1>, repor
     } = report;
     let rt = args.r_target;
     println!(
-        "{{\"problem\":\"{problem}\",\"scheme\":\"{}\",\"steps\":{},\"r_target\":{rt},\"revolutions\":{},\"horizon\":{},\"cost\":{},\"iterations\":{},\"residual\":{:e},\"solve_seconds\":{solve_seconds},\"continuation_stages\":{continuation_stages},\"final_error\":{final_error:e},\"noether_drift\":{noether_drift:e},\"final_angle\":{final_angle}}}",
+        "{{\"problem\":\"{problem}\",\"scheme\":\"{}\",\"steps\":{},\"r_target\":{rt},\"revolutions\":{},\"horizon\":{},\"cost\":{},\"iterations\":{},\"failed_iterations\":{},\"start\":\"{:?}\",\"certificate\":\"{:?}\",\"residual\":{:e},\"solve_seconds\":{solve_seconds},\"continuation_stages\":{continuation_stages},\"final_error\":{final_error:e},\"noether_drift\":{noether_drift:e},\"final_angle\":{final_angle}}}",
         sol.scheme.name(),
         sol.steps(),
         args.revolutions,
         transfer.horizon(),
         sol.cost(),
         sol.iterations(),
+        sol.failed_iterations,
+        sol.start,
+        sol.certificate().extremal,
         sol.residual(),
     );
 }
