@@ -262,7 +262,10 @@ fn print_summary(args: &Args, transfer: &OrbitTransfer, sol: &Solution<2, 1>, re
             sol.start, sol.failed_iterations
         );
     }
-    println!("  second-order certificate: {:?}", sol.certificate().extremal);
+    println!(
+        "  second-order certificate: {:?}",
+        sol.certificate().extremal
+    );
     println!("  solve time {:.3} ms", report.solve_seconds * 1e3);
     println!(
         "  final-condition error {:.2e} (r, ṙ, φ̇ at T)",

@@ -231,7 +231,9 @@ fn a_panicking_closure_reaches_the_caller() {
     let outcome = std::panic::catch_unwind(|| {
         solve_batch(0..8, 2, |&i: &i32| {
             assert!(i != 5, "job 5 refuses");
-            Problem::new(&model, 1.0, 10).final_conditions(Final::fixed([1.0], [0.0]))
+            Problem::new(&model, 1.0, 10)
+                .initial([0.0], [0.0])
+                .final_conditions(Final::fixed([1.0], [0.0]))
         })
     });
     assert!(outcome.is_err());

@@ -43,7 +43,7 @@ fn shifting_a_workspace_by_the_whole_horizon_or_more_does_not_panic() {
 fn continuation_options_that_cannot_terminate_are_errors() {
     let solve = |_: f64, _: Option<&ocp::Solution<1, 1>>| {
         let model = integrator1();
-        Problem::new(&model, 1.0, 4).solve()
+        Problem::new(&model, 1.0, 4).initial([0.0], [0.0]).solve()
     };
     let base = ContinuationOptions::default();
     let bad = [
@@ -114,6 +114,7 @@ fn an_out_of_range_final_component_is_an_invalid_problem() {
         Final::free().fix_v(2, 1.0),
     ] {
         let err = Problem::new(&model, 1.0, 10)
+            .initial([0.0, 0.0], [0.0, 0.0])
             .final_conditions(fin)
             .solve()
             .unwrap_err();
@@ -127,7 +128,7 @@ fn an_out_of_range_final_component_is_an_invalid_problem() {
 #[test]
 fn an_empty_solution_answers_without_panicking() {
     let model = integrator1();
-    let mut sol = Problem::new(&model, 1.0, 4).solve().unwrap();
+    let mut sol = (Problem::new(&model, 1.0, 4).initial([0.0], [0.0]).solve()).unwrap();
     sol.states.clear();
     assert_eq!(sol.steps(), 0);
     assert_eq!(sol.state_at(0.5), State::zeros());

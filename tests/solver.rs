@@ -414,6 +414,10 @@ fn invalid_problems_are_caught_before_any_work() {
         assert!(invalid(p.solve().unwrap_err()).contains("horizon"));
     }
     assert!(invalid(Problem::new(&model, 1.0, 1).solve().unwrap_err()).contains("N = 2"));
+    // No initial state given: an error, not a silent q(0) = q̇(0) = 0.
+    let unset = Problem::new(&model, 1.0, 10).final_conditions(*base().final_state());
+    assert!(invalid(unset.solve().unwrap_err()).contains(".initial(q0, v0)"));
+    assert!(invalid(unset.solve_single_shooting().unwrap_err()).contains("initial state"));
     assert!(
         invalid(
             base()

@@ -25,6 +25,9 @@ pub struct Problem<'a, S, const D: usize, const M: usize> {
     pub(crate) steps: usize,
     pub(crate) scheme: Scheme,
     pub(crate) initial: Initial<D>,
+    /// Whether [`Problem::initial`] was called (solving without an initial state is an error,
+    /// not a silent `q(0) = q̇(0) = 0`).
+    initial_given: bool,
     pub(crate) fin: Final<D>,
 }
 
@@ -37,7 +40,9 @@ impl<S, const D: usize, const M: usize> Copy for Problem<'_, S, D, M> {}
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     /// A problem on `[0, horizon]` with `steps` grid intervals (`T > 0`, `N ≥ 2`; checked at
-    /// solve time). Defaults: midpoint scheme, `q(0) = 0`, `q̇(0) = 0`, final state free.
+    /// solve time). Defaults: midpoint scheme, final state free. The initial state has no
+    /// default: set it with [`Problem::initial`] (a solve without it is an
+    /// [`SolveError::InvalidProblem`]).
     pub fn new(model: &'a S, horizon: f64, steps: usize) -> Self {
         Self {
             model,
@@ -45,6 +50,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             steps,
             scheme: Scheme::Midpoint,
             initial: Initial::new([0.0; D], [0.0; D]),
+            initial_given: false,
             fin: Final::free(),
         }
     }
@@ -58,6 +64,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     /// The initial state `q(0)`, `q̇(0)`.
     pub fn initial(mut self, q0: [f64; D], v0: [f64; D]) -> Self {
         self.initial = Initial::new(q0, v0);
+        self.initial_given = true;
         self
     }
 
@@ -121,6 +128,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         }
         if !(self.step() > 0.0 && self.step().is_finite()) {
             return invalid("the step h = T/N must be positive and finite");
+        }
+        if !self.initial_given {
+            return invalid("the initial state is not set: call .initial(q0, v0)");
         }
         if !self.initial.is_finite() {
             return invalid("the initial state is not finite");
