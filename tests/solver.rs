@@ -568,3 +568,36 @@ fn non_finite_residuals_and_model_failures_are_reported_with_their_node() {
     // From a sound guess it solves.
     assert!(problem(1.0).solve().is_ok());
 }
+
+/// A solve set up in a helper function that takes the previous solution by value: no borrow of
+/// it has to outlive the helper.
+fn refined<'a>(
+    transfer: &OrbitTransfer,
+    model: &'a ocp::models::OrbitPolar,
+    previous: ocp::Solution<2, 1>,
+    steps: usize,
+) -> ocp::Solve<'a, ocp::models::OrbitPolar, 2, 1> {
+    transfer
+        .polar_problem(model, steps)
+        .initial_guess(Guess::from(previous))
+}
+
+#[test]
+fn an_owned_solution_warm_starts_like_a_borrowed_one() {
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    let coarse = transfer.polar_problem(&model, 50).solve().expect("coarse");
+    let borrowed = transfer
+        .polar_problem(&model, 200)
+        .initial_guess(Guess::Solution(&coarse))
+        .solve()
+        .expect("borrowed");
+    let owned = refined(&transfer, &model, coarse, 200)
+        .solve()
+        .expect("owned");
+    assert_eq!(owned.iterations(), borrowed.iterations());
+    assert_eq!(owned.cost(), borrowed.cost());
+}

@@ -15,7 +15,7 @@
 //!      these fallbacks), then on each finer grid warm-started from the last
 //!      (`Guess::Solution` resamples), up to `N`.
 //!
-//! A warm start ([`Guess::Solution`], [`Guess::Current`]) gets no fallbacks: a failure there
+//! A warm start ([`Guess::Solution`], [`Guess::Owned`], [`Guess::Current`]) gets no fallbacks: a failure there
 //! is information (a continuation shortens its step on it).
 //!
 //! A solve that converged to a certified saddle keeps it unless an attempt finds a certified
@@ -115,7 +115,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         &mut self,
         first: Result<Solution<D, M>, SolveError>,
     ) -> Result<Solution<D, M>, SolveError> {
-        let warm = matches!(self.guess, Guess::Solution(_) | Guess::Current);
+        let warm = self.guess.solution().is_some() || matches!(self.guess, Guess::Current);
         if !self.fallbacks || warm || matches!(first, Err(SolveError::InvalidProblem { .. })) {
             return first;
         }

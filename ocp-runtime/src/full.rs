@@ -617,8 +617,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             }
             self.guess.multipliers(&mut ws.nu);
             // A previous solution on the same grid and scheme also gives its stages.
-            match &self.guess {
-                Guess::Solution(sol)
+            match self.guess.solution() {
+                Some(sol)
                     if sol.scheme == problem.scheme
                         && sol.stage_values().len() == ws.stages.len() =>
                 {

@@ -31,6 +31,11 @@ pub enum Guess<'a, const D: usize, const M: usize> {
     /// `t/T`), with its multipliers.
     #[cfg(feature = "alloc")]
     Solution(&'a Solution<D, M>),
+    /// A previous solution, owned (`Guess::from(solution)`): the same warm start as
+    /// [`Guess::Solution`] without a borrow to keep alive, e.g. for a solve set up in a helper
+    /// function or kept next to its problem.
+    #[cfg(feature = "alloc")]
+    Owned(alloc::boxed::Box<Solution<D, M>>),
     /// Whatever the workspace holds (the previous solve in it): the warm start of repeated
     /// solves, allocation-free.
     Current,
@@ -43,6 +48,13 @@ pub enum Guess<'a, const D: usize, const M: usize> {
     ),
 }
 
+#[cfg(feature = "alloc")]
+impl<const D: usize, const M: usize> From<Solution<D, M>> for Guess<'_, D, M> {
+    fn from(solution: Solution<D, M>) -> Self {
+        Guess::Owned(alloc::boxed::Box::new(solution))
+    }
+}
+
 impl<const D: usize, const M: usize> core::fmt::Debug for Guess<'_, D, M> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
@@ -53,6 +65,8 @@ impl<const D: usize, const M: usize> core::fmt::Debug for Guess<'_, D, M> {
             Guess::States(states) => write!(f, "States({} states)", states.len()),
             #[cfg(feature = "alloc")]
             Guess::Solution(sol) => write!(f, "Solution({} steps)", sol.steps()),
+            #[cfg(feature = "alloc")]
+            Guess::Owned(sol) => write!(f, "Owned({} steps)", sol.steps()),
             Guess::Current => f.write_str("Current"),
             #[cfg(not(feature = "alloc"))]
             Guess::Unreachable(never, _) => match *never {},
@@ -93,9 +107,11 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
             Guess::States(states) if !states.iter().all(State::is_finite) => {
                 Err("the guess is not finite")
             }
-            #[cfg(feature = "alloc")]
-            Guess::Solution(sol) if sol.states.len() < 2 => Err("the guess solution is empty"),
-            _ => Ok(()),
+            _ => match self.solution() {
+                #[cfg(feature = "alloc")]
+                Some(sol) if sol.states.len() < 2 => Err("the guess solution is empty"),
+                _ => Ok(()),
+            },
         }
     }
 
@@ -111,6 +127,8 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
             Guess::States(states) => states[k],
             #[cfg(feature = "alloc")]
             Guess::Solution(sol) => sol.state_at_fraction(k as f64 / problem.steps as f64),
+            #[cfg(feature = "alloc")]
+            Guess::Owned(sol) => sol.state_at_fraction(k as f64 / problem.steps as f64),
             Guess::Interpolate | Guess::Current => interpolated_state(problem, k, false),
             Guess::InverseDynamics => interpolated_state(problem, k, true),
             Guess::Path(path) => path_state(problem, *path, k),
@@ -119,11 +137,27 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
         }
     }
 
+    /// The previous solution of a warm start ([`Guess::Solution`], [`Guess::Owned`]).
+    #[cfg(feature = "alloc")]
+    pub fn solution(&self) -> Option<&Solution<D, M>> {
+        match self {
+            Guess::Solution(sol) => Some(sol),
+            Guess::Owned(sol) => Some(sol),
+            _ => None,
+        }
+    }
+
+    /// No solution without `alloc`.
+    #[cfg(not(feature = "alloc"))]
+    pub(crate) fn solution(&self) -> Option<&()> {
+        None
+    }
+
     /// Terminal multipliers of the guess (zero unless it is a solution).
     pub(crate) fn multipliers(&self, nu: &mut [f64]) {
         nu.fill(0.0);
         #[cfg(feature = "alloc")]
-        if let Guess::Solution(sol) = self {
+        if let Some(sol) = self.solution() {
             let m = nu.len().min(sol.multipliers.len());
             nu[..m].copy_from_slice(&sol.multipliers[..m]);
         }
@@ -137,7 +171,7 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
         k: usize,
     ) -> (State<D>, State<D>) {
         #[cfg(feature = "alloc")]
-        if let (Guess::Solution(sol), 0) = (self, k) {
+        if let (Some(sol), 0) = (self.solution(), k) {
             return problem.initial.start(&sol.states[0].lam, &sol.momenta[0].q);
         }
         let (mut y0, y1) = (self.state(problem, k), self.state(problem, k + 1));
