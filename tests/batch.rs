@@ -20,7 +20,8 @@ fn small_grid() -> Grid {
 }
 
 /// The sweep's rows solved one cell after another on this thread, with the warm starts of
-/// `Batch::chains` written out: from the latest converged cell of the row, else cold.
+/// `Batch::chains` written out: from the latest converged cell of the row, else cold (the
+/// sweep turns the fallbacks of `solve()` off).
 fn sequential_rows(grid: &Grid) -> Vec<Result<Solution<2, 1>, SolveError>> {
     let model = OrbitPolar { mu: 1.0 };
     let mut out = Vec::new();
@@ -36,7 +37,7 @@ fn sequential_rows(grid: &Grid) -> Vec<Result<Solution<2, 1>, SolveError>> {
             });
             let result = match warm {
                 Some(Ok(sol)) => Ok(sol),
-                _ => problem.options(sweep::options()).solve(),
+                _ => problem.options(sweep::options()).fallbacks(false).solve(),
             };
             if let Ok(sol) = &result {
                 latest = Some(sol.clone());

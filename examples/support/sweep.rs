@@ -155,8 +155,11 @@ pub fn solve_rows(grid: &Grid, rows: &[usize], threads: usize) -> Vec<Cell> {
     let jobs: Vec<(usize, usize)> = (rows.iter())
         .flat_map(|&row| (0..grid.cols()).map(move |col| (row, col)))
         .collect();
+    // Without the fallbacks of `solve()`: they recover about 1 % more cells (the shortest
+    // transfers to the outer radii) at four times the cost of the whole map.
     let results = Batch::new(threads)
         .chains(grid.cols())
+        .fallbacks(false)
         .options(options())
         .solve(&jobs, |&&cell| grid.problem(&model, cell));
     jobs.iter()

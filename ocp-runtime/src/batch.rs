@@ -56,6 +56,7 @@ pub struct Batch {
     chain: usize,
     options: NewtonOptions,
     stack_size: Option<usize>,
+    fallbacks: bool,
 }
 
 impl Batch {
@@ -67,6 +68,7 @@ impl Batch {
             chain: 1,
             options: NewtonOptions::default(),
             stack_size: None,
+            fallbacks: true,
         }
     }
 
@@ -85,6 +87,14 @@ impl Batch {
     /// The Newton settings of every solve.
     pub fn options(mut self, options: NewtonOptions) -> Self {
         self.options = options;
+        self
+    }
+
+    /// Whether a cold start that fails (or ends at a saddle) gets the fallbacks of
+    /// [`crate::Solve::solve`] (default `true`). A sweep whose hard cells would rather stay
+    /// empty than cost several solves each turns them off.
+    pub fn fallbacks(mut self, fallbacks: bool) -> Self {
+        self.fallbacks = fallbacks;
         self
     }
 
@@ -206,7 +216,7 @@ impl Batch {
     }
 
     /// Multi-start: solves `problem` from every guess (with the fallbacks of
-    /// [`crate::Solve::solve`]) on the pool and sorts what they reach into distinct extremals
+    /// [`crate::Solve::solve`] unless turned off) on the pool and sorts what they reach into distinct extremals
     /// (costs equal to 10⁻⁸ relative, the same certificate); the best is the certified minimum
     /// of least cost (or, without one, the solution of least cost). Deterministic: the
     /// outcome does not depend on the number of threads.
@@ -223,6 +233,7 @@ impl Batch {
             problem
                 .options(self.options)
                 .initial_guess(guess.clone())
+                .fallbacks(self.fallbacks)
                 .solve()
         });
         done.sort_unstable_by_key(|(index, _)| *index);
@@ -261,7 +272,11 @@ impl Batch {
                 _ => {
                     // From the default guess with the fallbacks of `Solve::solve` after it.
                     let first = self.solve_one(problem, Guess::Interpolate, workspace);
-                    problem.options(self.options).fall_back(first)
+                    if self.fallbacks {
+                        problem.options(self.options).fall_back(first)
+                    } else {
+                        first
+                    }
                 }
             };
             if result.is_ok() {
