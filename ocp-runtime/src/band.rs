@@ -152,7 +152,7 @@ impl BandMatrix {
     /// not finite) is reported as singular.
     pub fn factor(&mut self) -> Result<(), SingularPivot> {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
-        let scale = self.data.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let scale = max_abs(&self.data);
         self.max_abs = scale;
         let tiny = 1e-14 * scale;
         for j in 0..n {
@@ -160,13 +160,15 @@ impl BandMatrix {
             let last_col = (j + kl + ku).min(n - 1);
             // Pivot: largest |A[i][j]| among rows j..=j+kl (column j sits at offset
             // j + kl − i of row i).
-            let mut p = j;
-            let mut best = self.data[self.index(j, j)].abs();
-            for i in j + 1..=last_row {
-                let v = self.data[self.index(i, j)].abs();
+            // Row i holds column j at i·w + j + kl − i: a stride of w − 1 down the column.
+            let w = self.width;
+            let column = self.data[j * w + kl..].iter().step_by(w - 1);
+            let (mut p, mut best) = (j, f64::NEG_INFINITY);
+            for (i, v) in (j..=last_row).zip(column) {
+                let v = v.abs();
+                // NaN is never greater: a NaN column leaves `best` at −∞ (caught below).
                 if v > best {
-                    best = v;
-                    p = i;
+                    (p, best) = (i, v);
                 }
             }
             self.pivots[j] = p;
@@ -182,22 +184,22 @@ impl BandMatrix {
             }
             // Eliminate below the pivot: one split of the storage per column (row j above,
             // rows j+1..=last_row below), the multiplier by the reciprocal pivot.
-            let w = self.width;
             let (head, tail) = self.data.split_at_mut((j + 1) * w);
             let row_j = &head[j * w..];
             let inv = 1.0 / row_j[kl];
             let src = &row_j[kl + 1..kl + len];
-            for i in j + 1..=last_row {
-                let row_i = &mut tail[(i - j - 1) * w..(i - j) * w];
-                let off_i = j + kl - i;
-                let l = row_i[off_i] * inv;
-                row_i[off_i] = 0.0;
-                if l != 0.0 {
-                    for (d, s) in row_i[off_i + 1..off_i + len].iter_mut().zip(src) {
-                        *d -= l * s;
+            let multipliers = &mut self.multipliers[j * kl..(j + 1) * kl];
+            let rows = last_row - j;
+            if !eliminate_fixed(tail, (w, kl), rows, src, inv, multipliers) {
+                for (r, m) in multipliers[..rows].iter_mut().enumerate() {
+                    let off = r * w + (kl - 1 - r);
+                    let l = tail[off] * inv;
+                    tail[off] = 0.0;
+                    if l != 0.0 {
+                        axpy(-l, src, &mut tail[off + 1..off + len]);
                     }
+                    *m = l;
                 }
-                self.multipliers[j * kl + (i - j - 1)] = l;
             }
         }
         self.factored = true;
@@ -218,22 +220,118 @@ impl BandMatrix {
             }
             let bj = b[j];
             if bj != 0.0 {
-                for i in j + 1..=(j + kl).min(n - 1) {
-                    b[i] -= self.multipliers[j * kl + (i - j - 1)] * bj;
-                }
+                let rows = (j + kl).min(n - 1) - j;
+                let multipliers = &self.multipliers[j * kl..j * kl + rows];
+                axpy(-bj, multipliers, &mut b[j + 1..j + 1 + rows]);
             }
         }
         for i in (0..n).rev() {
             let hi = (i + kl + ku).min(n - 1);
             let row = &self.data[i * self.width + kl..i * self.width + kl + (hi - i) + 1];
-            let s: f64 = row[1..]
-                .iter()
-                .zip(&b[i + 1..=hi])
-                .map(|(a, x)| a * x)
-                .sum();
-            b[i] = (b[i] - s) / row[0];
+            b[i] = (b[i] - dot(&row[1..], &b[i + 1..=hi])) / row[0];
         }
         Ok(())
+    }
+}
+
+/// The elimination below a pivot for the common widths: `src` (the pivot row right of the
+/// pivot) of a length known at compile time, so that each row update is a fixed-length,
+/// unrolled and vectorised loop. Returns `false` (and does nothing) for another length.
+#[inline(always)]
+fn eliminate_fixed(
+    tail: &mut [f64],
+    (w, kl): (usize, usize),
+    rows: usize,
+    src: &[f64],
+    inv: f64,
+    multipliers: &mut [f64],
+) -> bool {
+    macro_rules! widths {
+        ($($l:literal)*) => {
+            match src.len() {
+                $($l => eliminate_rows::<$l>(tail, (w, kl), rows, src, inv, multipliers),)*
+                _ => return false,
+            }
+        };
+    }
+    // kl + ku = 8d − 2 + 2k for d ≤ 4 and k ≤ 2d terminal multipliers.
+    widths!(6 8 10 12 14 16 18 20 22 24 26 28 30 32 34 36 38 40 42 44 46);
+    true
+}
+
+/// [`eliminate_fixed`] for one width `L`.
+#[inline(always)]
+fn eliminate_rows<const L: usize>(
+    tail: &mut [f64],
+    (w, kl): (usize, usize),
+    rows: usize,
+    src: &[f64],
+    inv: f64,
+    multipliers: &mut [f64],
+) {
+    let Ok(src) = <&[f64; L]>::try_from(src) else {
+        return;
+    };
+    for (r, m) in multipliers[..rows].iter_mut().enumerate() {
+        let off = r * w + (kl - 1 - r);
+        let l = tail[off] * inv;
+        tail[off] = 0.0;
+        *m = l;
+        if l != 0.0 {
+            if let Ok(row) = <&mut [f64; L]>::try_from(&mut tail[off + 1..off + 1 + L]) {
+                for k in 0..L {
+                    row[k] -= l * src[k];
+                }
+            }
+        }
+    }
+}
+
+/// `max |x_i|` (NaN entries ignored), with four running maxima so that it vectorises.
+fn max_abs(x: &[f64]) -> f64 {
+    let mut acc = [0.0_f64; 4];
+    let chunks = x.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            let v = c[k].abs();
+            acc[k] = if v > acc[k] { v } else { acc[k] };
+        }
+    }
+    let m = rest
+        .iter()
+        .fold(0.0_f64, |m, v| if v.abs() > m { v.abs() } else { m });
+    acc.iter().fold(m, |m, &v| if v > m { v } else { m })
+}
+
+/// `x · y` over the common length, as four interleaved partial sums (vectorised; the
+/// rounding differs from a left-to-right sum only at round-off).
+#[inline(always)]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let mut acc = [0.0; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        for k in 0..4 {
+            acc[k] += x[4 * c + k] * y[4 * c + k];
+        }
+    }
+    let mut tail = 0.0;
+    for k in 4 * chunks..n {
+        tail += x[k] * y[k];
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `y += a x` for slices of equal length (written so that the loop vectorises: one bounds
+/// check, no iterator adapters).
+#[inline(always)]
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &mut y[..n]);
+    for k in 0..n {
+        y[k] += a * x[k];
     }
 }
 

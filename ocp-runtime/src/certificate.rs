@@ -78,6 +78,9 @@ impl Certificate {
     }
 }
 
+/// The positions of a node's unknowns, `[part][component]` (`None`: a fixed component).
+type NodeUnknowns<const D: usize> = [[Option<usize>; D]; 2];
+
 /// Where each unknown of `S̃` sits in the elimination order.
 ///
 /// Pivot blocks `(λ_j, q_{j+1})` for `j = 0 … N−2` (coupled through `−λ̇·q̇`, nonsingular for
@@ -135,6 +138,11 @@ impl<const D: usize> Layout<D> {
             (_, k) if k + 1 == n => Some(last + i),
             _ => Some(last + D + self.free_q + i),
         }
+    }
+
+    /// The unknowns of node `k`, by part (`q`, `λ`) and component.
+    fn unknowns(&self, k: usize) -> NodeUnknowns<D> {
+        [0, 1].map(|part| core::array::from_fn(|i| self.node(k, part, i)))
     }
 
     fn end(&self, u: EndUnknown) -> Option<usize> {
@@ -218,9 +226,13 @@ impl ActionHessian {
         if jets.len() != layout.steps || !band.reset(layout.size(), layout.bandwidth(), 2 * D) {
             return None;
         }
+        let mut ends = [layout.unknowns(0), layout.unknowns(1)];
         for (k, jet) in jets.iter().enumerate() {
+            if k > 0 {
+                ends = [ends[1], layout.unknowns(k + 1)];
+            }
             for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                add_step_block(band, &layout, (k + a, k + b), &jet.jac[a][b]);
+                add_step_block(band, (&ends[a], &ends[b]), &jet.jac[a][b]);
             }
         }
         problem.fin.terminal_hessian(problem.model, end, |a, b, v| {
@@ -285,17 +297,12 @@ fn hessian_inertia<S: System<D, M>, const D: usize, const M: usize>(
     Some(condensed + stage_inertia)
 }
 
-/// Adds the step Hessian block `∂²L_d/∂y_a∂y_b` at nodes `(a, b)`.
+/// Adds the step Hessian block `∂²L_d/∂y_a∂y_b` with the unknowns of nodes `a` and `b`.
 fn add_step_block<const D: usize>(
     band: &mut SymmetricBand,
-    layout: &Layout<D>,
-    (a, b): (usize, usize),
+    (rows, cols): (&NodeUnknowns<D>, &NodeUnknowns<D>),
     block: &Block<D>,
 ) {
-    // The unknowns of both nodes once, not per entry.
-    let unknowns =
-        |k: usize| [0, 1].map(|part| core::array::from_fn::<_, D, _>(|i| layout.node(k, part, i)));
-    let (rows, cols) = (unknowns(a), unknowns(b));
     for (r, c, i, j) in Block::<D>::entries() {
         add_symmetric(band, rows[r][i], cols[c][j], block.0[r][c][(i, j)]);
     }

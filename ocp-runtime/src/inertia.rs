@@ -117,11 +117,13 @@ fn pivot_1x1(a: &mut [f64], n: usize, k: usize, tiny: f64) -> Result<Inertia, Si
     if d.is_nan() || d.abs() <= tiny {
         return Err(SingularPivot);
     }
-    for i in k + 1..n {
-        let l = a[i * n + k] / d;
+    let (head, tail) = a.split_at_mut((k + 1) * n);
+    let pivot_row = &head[k * n + k + 1..(k + 1) * n];
+    for row in tail.chunks_exact_mut(n) {
+        let l = row[k] / d;
         if l != 0.0 {
-            for j in k + 1..n {
-                a[i * n + j] -= l * a[k * n + j];
+            for (x, p) in row[k + 1..].iter_mut().zip(pivot_row) {
+                *x -= l * p;
             }
         }
     }
@@ -146,13 +148,18 @@ fn pivot_2x2(a: &mut [f64], n: usize, k: usize, tiny: f64) -> Result<Inertia, Si
         return Err(SingularPivot);
     }
     let (i11, i12, i22) = (e22 / det, -e12 / det, e11 / det);
-    for i in k + 2..n {
-        let (x, y) = (a[i * n + k], a[i * n + k + 1]);
+    let (head, tail) = a.split_at_mut((k + 2) * n);
+    let (first, second) = (
+        &head[k * n + k + 2..(k + 1) * n],
+        &head[(k + 1) * n + k + 2..],
+    );
+    for row in tail.chunks_exact_mut(n) {
+        let (x, y) = (row[k], row[k + 1]);
         // [x y] E⁻¹
         let (l1, l2) = (x * i11 + y * i12, x * i12 + y * i22);
         if l1 != 0.0 || l2 != 0.0 {
-            for j in k + 2..n {
-                a[i * n + j] -= l1 * a[k * n + j] + l2 * a[(k + 1) * n + j];
+            for ((v, p), q) in row[k + 2..].iter_mut().zip(first).zip(second) {
+                *v -= l1 * p + l2 * q;
             }
         }
     }
