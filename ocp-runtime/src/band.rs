@@ -212,6 +212,24 @@ impl BandMatrix {
         if !self.factored || b.len() < self.n {
             return Err(NotFactored);
         }
+        macro_rules! widths {
+            ($($kl:literal)*) => {
+                match (self.kl, self.ku) {
+                    $(($kl, $kl) => self.substitute::<$kl>(b),)*
+                    _ => self.substitute::<0>(b),
+                }
+            };
+        }
+        // kl = ku = 4d − 1 + k for d ≤ 4 and k ≤ 2d terminal multipliers.
+        widths!(3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23);
+        Ok(())
+    }
+
+    /// The forward and back substitutions of [`Self::solve_in_place`]; for `K = kl = ku > 0`
+    /// the rows away from the end run as fixed-length loops (`K` multipliers, `2K` entries
+    /// right of the diagonal), `K = 0` is the general case.
+    #[inline(always)]
+    fn substitute<const K: usize>(&self, b: &mut [f64]) {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
         for j in 0..n {
             let p = self.pivots[j];
@@ -219,19 +237,53 @@ impl BandMatrix {
                 b.swap(j, p);
             }
             let bj = b[j];
-            if bj != 0.0 {
-                let rows = (j + kl).min(n - 1) - j;
-                let multipliers = &self.multipliers[j * kl..j * kl + rows];
-                axpy(-bj, multipliers, &mut b[j + 1..j + 1 + rows]);
+            if bj == 0.0 {
+                continue;
+            }
+            let rows = (j + kl).min(n - 1) - j;
+            let multipliers = &self.multipliers[j * kl..j * kl + rows];
+            let target = &mut b[j + 1..j + 1 + rows];
+            match (
+                <&[f64; K]>::try_from(multipliers),
+                <&mut [f64; K]>::try_from(target),
+            ) {
+                (Ok(m), Ok(t)) if K > 0 => {
+                    for r in 0..K {
+                        t[r] -= bj * m[r];
+                    }
+                }
+                _ => axpy(-bj, multipliers, &mut b[j + 1..j + 1 + rows]),
             }
         }
         for i in (0..n).rev() {
             let hi = (i + kl + ku).min(n - 1);
             let row = &self.data[i * self.width + kl..i * self.width + kl + (hi - i) + 1];
-            b[i] = (b[i] - dot(&row[1..], &b[i + 1..=hi])) / row[0];
+            let (pivot, right) = (row[0], &row[1..]);
+            let x = &b[i + 1..=hi];
+            let s = match fixed_halves::<K>(right).zip(fixed_halves::<K>(x)) {
+                Some(((a0, a1), (x0, x1))) if K > 0 => {
+                    let (mut s0, mut s1) = (0.0, 0.0);
+                    for k in 0..K {
+                        s0 += a0[k] * x0[k];
+                        s1 += a1[k] * x1[k];
+                    }
+                    s0 + s1
+                }
+                _ => dot(right, x),
+            };
+            b[i] = (b[i] - s) / pivot;
         }
-        Ok(())
     }
+}
+
+/// `x` as two arrays of `K` entries, if it has exactly `2K`.
+#[inline(always)]
+fn fixed_halves<const K: usize>(x: &[f64]) -> Option<(&[f64; K], &[f64; K])> {
+    if x.len() != 2 * K {
+        return None;
+    }
+    let (a, b) = x.split_at(K);
+    Some((a.try_into().ok()?, b.try_into().ok()?))
 }
 
 /// The elimination below a pivot for the common widths: `src` (the pivot row right of the
