@@ -262,12 +262,15 @@ impl BandMatrix {
             let x = &b[i + 1..=hi];
             let s = match fixed_halves::<K>(right).zip(fixed_halves::<K>(x)) {
                 Some(((a0, a1), (x0, x1))) if K > 0 => {
-                    let (mut s0, mut s1) = (0.0, 0.0);
+                    // Left to right, as the general case: the same rounding for every width.
+                    let mut sum = 0.0;
                     for k in 0..K {
-                        s0 += a0[k] * x0[k];
-                        s1 += a1[k] * x1[k];
+                        sum += a0[k] * x0[k];
                     }
-                    s0 + s1
+                    for k in 0..K {
+                        sum += a1[k] * x1[k];
+                    }
+                    sum
                 }
                 _ => dot(right, x),
             };
@@ -356,24 +359,17 @@ fn max_abs(x: &[f64]) -> f64 {
     acc.iter().fold(m, |m, &v| if v > m { v } else { m })
 }
 
-/// `x · y` over the common length, as four interleaved partial sums (vectorised; the
-/// rounding differs from a left-to-right sum only at round-off).
+/// `x · y` over the common length, summed left to right (no iterator adapters, one bounds
+/// check).
 #[inline(always)]
 fn dot(x: &[f64], y: &[f64]) -> f64 {
     let n = x.len().min(y.len());
     let (x, y) = (&x[..n], &y[..n]);
-    let mut acc = [0.0; 4];
-    let chunks = n / 4;
-    for c in 0..chunks {
-        for k in 0..4 {
-            acc[k] += x[4 * c + k] * y[4 * c + k];
-        }
+    let mut sum = 0.0;
+    for k in 0..n {
+        sum += x[k] * y[k];
     }
-    let mut tail = 0.0;
-    for k in 4 * chunks..n {
-        tail += x[k] * y[k];
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    sum
 }
 
 /// `y += a x` for slices of equal length (written so that the loop vectorises: one bounds
