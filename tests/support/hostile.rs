@@ -256,14 +256,29 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
     let n = problem.steps();
     let work = n * step_work(problem.discretisation().scheme());
     STEPS.with(|s| s.set(work));
-    let guess = match rng.below(4) {
-        0 => Guess::States(vec![
+    // A path guess that leaves the domain for some draws (a pole, NaN, huge values).
+    let (wild, scale) = (rng.below(3), 10f64.powi(rng.below(8) as i32 - 2));
+    let path = move |t: f64| -> [f64; D] {
+        let x = match wild {
+            0 => 1.0 + scale * t,
+            1 => 1.0 / (t - 0.5 * scale),
+            _ => (scale * t).sqrt() - (t - 1.0).sqrt(),
+        };
+        core::array::from_fn(|i| x + i as f64)
+    };
+    let guess = match rng.below(8) {
+        0 | 1 => Guess::States(vec![
             State::zeros();
             (n + 1).saturating_sub(rng.below(2) * rng.below(2))
         ]),
+        2 => Guess::InverseDynamics,
+        3 => Guess::path(&path),
         _ => Guess::Interpolate,
     };
-    let mut solve = problem.initial_guess(guess).max_iterations(30);
+    let mut solve = problem
+        .initial_guess(guess)
+        .max_iterations(30)
+        .inertia_control(rng.below(4) == 0);
     let driver = rng.below(3);
     let start = Instant::now();
     let outcome = match driver {
