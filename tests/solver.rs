@@ -376,6 +376,7 @@ fn solution_outputs() {
     let json: String = sol.to_json().unwrap();
     assert!(json.starts_with("{\"model\":\"OrbitPolar\",\"scheme\":\"midpoint\""));
     assert!(json.contains("\"momentum_maps\":[[\"rotation\","));
+    assert!(json.contains("\"certificate\":\"minimum\",\"inertia\":[99,102,0]"));
     // Controls are the control law at the step midpoints.
     let mid = 0.5 * (sol.states[3] + sol.states[4]);
     assert!((sol.controls[3][0] - mid.lam[1] / mid.q[0]).abs() < 1e-15);

@@ -472,7 +472,7 @@ mod json {
                 .copied()
                 .zip(self.momentum_maps.iter())
                 .collect();
-            let mut st = s.serialize_struct("Solution", 15)?;
+            let mut st = s.serialize_struct("Solution", 20)?;
             st.serialize_field("model", self.model)?;
             st.serialize_field("scheme", self.scheme.name())?;
             st.serialize_field("horizon", &self.horizon)?;
@@ -490,6 +490,18 @@ mod json {
             st.serialize_field("hamiltonian", &self.hamiltonian)?;
             st.serialize_field("momentum_maps", &maps)?;
             st.serialize_field("multipliers", &self.multipliers)?;
+            let certificate = match self.certificate.extremal {
+                crate::Extremal::Minimum => "minimum",
+                crate::Extremal::Saddle { .. } => "saddle",
+                _ => "inconclusive",
+            };
+            st.serialize_field("certificate", certificate)?;
+            let inertia = self
+                .certificate
+                .inertia
+                .map(|i| [i.positive, i.negative, i.zero]);
+            st.serialize_field("inertia", &inertia)?;
+            st.serialize_field("failed_iterations", &self.failed_iterations)?;
             st.end()
         }
     }
