@@ -275,8 +275,9 @@ fn hessian_inertia<S: System<D, M>, const D: usize, const M: usize>(
     for k in 0..problem.steps {
         let (y0, y1) = (&states[k], &states[k + 1]);
         let mut st = stages.get(k).copied().unwrap_or_default();
-        jets.push(disc.step_jet_from(y0, y1, &mut st).ok()?);
-        stage_inertia += disc.interior_inertia(y0, y1, &st).ok()??;
+        let step = disc.at_step(k);
+        jets.push(step.step_jet_from(y0, y1, &mut st).ok()?);
+        stage_inertia += step.interior_inertia(y0, y1, &st).ok()??;
     }
     let last = jets.last()?.d2;
     let end = (&states[problem.steps], &last, nu);

@@ -1,5 +1,9 @@
-//! The discretisation of a model: `{ model, scheme, h }`, the only route to the discrete
+//! The discretisation of a model: `{ model, scheme, h, t0 }`, the only route to the discrete
 //! Lagrangian and everything derived from it (MATH.md §4 and §8).
+//!
+//! A step starts at `t0` (the step methods below are those of the step `[t0, t0 + h]`;
+//! [`Discretisation::at_step`] gives step `k` of a grid); its quadrature nodes are at the
+//! absolute times `t0 + c_i h`, where a time-dependent model is evaluated.
 //!
 //! A step is the polynomial through the control points `Y_0 = y0, Y_1 … Y_{s−1}, Y_s = y1`
 //! (see [`crate::scheme`]); with `α_j = ℓ_j(c_i)` and `β_j = ℓ'_j(c_i)/h` at quadrature node
@@ -37,7 +41,7 @@ use crate::error::ModelError;
 use crate::inertia::Inertia;
 use crate::scheme::{MAX_INTERIOR, Scheme};
 use crate::state::{Block, Matrix, State};
-use crate::system::System;
+use crate::system::{AtTime, System};
 
 /// Newton iterations allowed on the interior stage equations of one step.
 const STAGE_ITERATIONS: usize = 16;
@@ -213,11 +217,12 @@ impl<const D: usize, const N: usize> ActionJet<D, N> {
     }
 }
 
-/// A model discretised by a scheme with step `h`.
+/// A model discretised by a scheme with step `h`, the step starting at `t0`.
 pub struct Discretisation<'a, S, const D: usize, const M: usize> {
     model: &'a S,
     scheme: Scheme,
     h: f64,
+    t0: f64,
 }
 
 // Manual impls: `S` itself need not be `Clone`.
@@ -229,9 +234,35 @@ impl<S, const D: usize, const M: usize> Clone for Discretisation<'_, S, D, M> {
 impl<S, const D: usize, const M: usize> Copy for Discretisation<'_, S, D, M> {}
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, D, M> {
-    /// `model` discretised by `scheme` with step `h`.
+    /// `model` discretised by `scheme` with step `h`, the step starting at `t0 = 0`.
     pub fn new(model: &'a S, scheme: Scheme, h: f64) -> Self {
-        Self { model, scheme, h }
+        Self {
+            model,
+            scheme,
+            h,
+            t0: 0.0,
+        }
+    }
+
+    /// The same discretisation with its step starting at `t0` (the start of a grid
+    /// `t_k = t0 + k h`; only a time-dependent model sees it).
+    pub fn starting_at(self, t0: f64) -> Self {
+        Self { t0, ..self }
+    }
+
+    /// The start `t0` of the step.
+    pub fn start_time(&self) -> f64 {
+        self.t0
+    }
+
+    /// Step `k` of the grid that starts here: the step `[t0 + k h, t0 + (k + 1) h]`.
+    pub fn at_step(&self, k: usize) -> Self {
+        self.starting_at(self.t0 + k as f64 * self.h)
+    }
+
+    /// The model at the time `t0 + c h` of the point `c ∈ [0, 1]` of the step.
+    pub fn model_at(&self, c: f64) -> AtTime<'a, S> {
+        self.model.at_time(self.t0 + c * self.h)
     }
 
     /// The model.
@@ -279,8 +310,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     ) -> Result<(), ModelError> {
         let h = self.h;
         *out = ActionJet::zeros();
-        for (_, w, alpha, slope, y, velocity) in self.quadrature(points) {
-            let jet = self.model.lagrangian_jet(&y, &velocity)?;
+        for (c, w, alpha, slope, y, velocity) in self.quadrature(points) {
+            let jet = self.model_at(c).lagrangian_jet(&y, &velocity)?;
             let (g, hs) = (&jet.grad, &jet.hess);
             let beta = slope.map(|s| s / h);
             let hw = h * w;
@@ -392,8 +423,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             return Ok(self.step_jet(y0, y1)?.value);
         }
         let mut sum = 0.0;
-        for (_, w, _, _, y, velocity) in self.quadrature(&[*y0, *y1]) {
-            sum += w * self.model.lagrangian(&y, &velocity)?;
+        for (c, w, _, _, y, velocity) in self.quadrature(&[*y0, *y1]) {
+            sum += w * self.model_at(c).lagrangian(&y, &velocity)?;
         }
         Ok(self.h * sum)
     }
@@ -442,7 +473,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         let velocity = (1.0 / self.h) * (*y1 - *y0);
         for &(c, w) in self.scheme.nodes() {
             let y = (1.0 - c) * *y0 + c * *y1;
-            let (_, ly, lw) = self.model.lagrangian_gradient(&y, &velocity)?;
+            let (_, ly, lw) = self.model_at(c).lagrangian_gradient(&y, &velocity)?;
             d1 += (self.h * w * (1.0 - c)) * ly + (-w) * lw;
             d2 += (self.h * w * c) * ly + w * lw;
         }
@@ -659,7 +690,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         let points = stages.points(self.scheme, y0, y1);
         let mut cost = 0.0;
         for (c, w, _, _, y, _) in self.quadrature(&points) {
-            let jet = self.model.control_jet(&y.q, &y.lam)?;
+            let jet = self.model_at(c).control_jet(&y.q, &y.lam)?;
             cost += self.h * w * jet.cost;
             control(c, jet.u);
         }

@@ -3,7 +3,8 @@
 //!
 //! One step solves `p_k = −D1 L_d(y_k, y_{k+1})` for `y_{k+1}` by Newton's method from the
 //! explicit predictor `y_k + h ẏ(y_k, p_k)` (the inverse Legendre map), then sets
-//! `p_{k+1} = D2 L_d(y_k, y_{k+1})`. The Jacobian `D12 L_d ≈ −(Hessian of L in ẏ)/h` is
+//! `p_{k+1} = D2 L_d(y_k, y_{k+1})`, step `k` on `[t0 + k h, t0 + (k + 1) h]` (what a
+//! time-dependent model sees; `t0 = 0` unless [`Flow::starting_at`] says). The Jacobian `D12 L_d ≈ −(Hessian of L in ẏ)/h` is
 //! invertible for small `h` because the new Lagrangian is hyperregular. The map is symplectic:
 //! its Jacobian `Φ` satisfies `Φᵀ 𝕁 Φ = 𝕁`.
 //!
@@ -87,7 +88,15 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         Self::of(Discretisation::new(sys, scheme, h))
     }
 
-    /// The flow of a discretisation.
+    /// The same flow with step `k` starting at `t0 + k h`.
+    pub fn starting_at(self, t0: f64) -> Self {
+        Self {
+            disc: self.disc.starting_at(t0),
+            ..self
+        }
+    }
+
+    /// The flow of a discretisation (step `k` starts at its start time plus `k h`).
     pub fn of(disc: Discretisation<'a, S, D, M>) -> Self {
         Self {
             disc,
@@ -129,7 +138,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         y: &State<D>,
         p: &State<D>,
     ) -> Result<(State<D>, usize, StepJet<D>, StageValues<D>), SolveError> {
-        let h = self.disc.step_size();
+        let disc = self.disc.at_step(k);
+        let h = disc.step_size();
         if !(h > 0.0 && h.is_finite()) {
             return Err(SolveError::InvalidProblem {
                 reason: "the flow step h must be positive and finite",
@@ -147,7 +157,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
             });
         }
         // Explicit predictor.
-        let mut y1 = *y + h * self.disc.model().velocities(y, p);
+        let mut y1 = *y + h * disc.model_at(0.0).velocities(y, p);
         let scale = 1.0 + p.amax();
         let mut iterations = 0;
         let mut stalled = false;
@@ -155,7 +165,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         // linearisation per iteration, the stages moved with y1 by the condensed Newton step.
         let mut stages = StageValues::new();
         loop {
-            let (jet, update) = (self.disc.linearised_step(y, &y1, &stages)).map_err(model)?;
+            let (jet, update) = (disc.linearised_step(y, &y1, &stages)).map_err(model)?;
             let g = *p + jet.d1;
             if !g.is_finite() {
                 return Err(SolveError::NonFiniteResidual {
@@ -186,7 +196,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
             let delta = lu.solve(&g);
             y1 = y1 - delta;
             if let Some(update) = &update {
-                stages.apply(self.disc.scheme(), update, (&State::zeros(), &(-delta)));
+                stages.apply(disc.scheme(), update, (&State::zeros(), &(-delta)));
             }
             iterations += 1;
             stalled = delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax());
@@ -209,7 +219,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         Ok((y1, iterations, jet, lu, stages))
     }
 
-    /// One step `(y_k, p_k) ↦ (y_{k+1}, p_{k+1})`; `k` only labels errors.
+    /// One step `(y_k, p_k) ↦ (y_{k+1}, p_{k+1})`, the step `[t0 + k h, t0 + (k + 1) h]`
+    /// (for an autonomous model `k` only labels errors).
     pub fn step(&self, k: usize, y: &State<D>, p: &State<D>) -> Result<FlowStep<D>, SolveError> {
         let (y1, iterations, jet, stages) = self.implicit(k, y, p)?;
         Ok(FlowStep {

@@ -224,11 +224,12 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         let (d1, d2_) = match jets.as_deref_mut() {
             Some(jets) => {
                 let stages = (&mut stages[k], responses.get_mut(k));
-                let jet = disc.step_jet_to(&x[k], &x[k + 1], stages, stage_tolerance);
+                let jet = (disc.at_step(k)).step_jet_to(&x[k], &x[k + 1], stages, stage_tolerance);
                 jets[k] = jet.map_err(model(k))?;
                 (jets[k].d1, jets[k].d2)
             }
-            None => (disc.slot_derivatives_to(&x[k], &x[k + 1], &mut stages[k], stage_tolerance))
+            None => (disc.at_step(k))
+                .slot_derivatives_to(&x[k], &x[k + 1], &mut stages[k], stage_tolerance)
                 .map_err(model(k))?,
         };
         if !(d1.is_finite() && d2_.is_finite()) {
@@ -557,7 +558,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         let mut cost = 0.0;
         for k in 0..n {
             let step = stages.get(k).copied().unwrap_or_default();
-            cost += (self.disc)
+            cost += (self.disc.at_step(k))
                 .step_cost_and_controls(&x[k], &x[k + 1], &step, |_, _| {})
                 .ok()?;
         }

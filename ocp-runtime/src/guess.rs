@@ -146,6 +146,7 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
         }
         let p = problem
             .discretisation()
+            .at_step(k)
             .legendre_minus(&y0, &y1)
             .unwrap_or_else(|_| State::zeros());
         if k == 0 {
@@ -198,7 +199,8 @@ pub(crate) fn interpolated_state<S: System<D, M>, const D: usize, const M: usize
     };
     let (q, v, a) = (derivative(0), derivative(1), derivative(2));
     let lam = if costate {
-        inverse_dynamics_costate(problem.model, &q, &v, &a)
+        let model = problem.model.at_time(k as f64 * problem.step());
+        inverse_dynamics_costate(&model, &q, &v, &a)
     } else {
         Vector::zeros()
     };
@@ -229,7 +231,10 @@ fn path_state<S: System<D, M>, const D: usize, const M: usize>(
         let v = (q1 * 4.0 - q * 3.0 - q2) / (2.0 * e);
         (v, (q * 2.0 - q1 * 5.0 + q2 * 4.0 - q3) / (e * e))
     };
-    State::new(q, inverse_dynamics_costate(problem.model, &q, &v, &a))
+    State::new(
+        q,
+        inverse_dynamics_costate(&problem.model.at_time(t), &q, &v, &a),
+    )
 }
 
 /// The costate that makes the optimal control reproduce an acceleration as far as the

@@ -9,8 +9,9 @@ use crate::error::SolveError;
 use crate::state::Vector;
 use crate::system::System;
 
-/// `q̈ = f(q, q̇) + ρ(q) u(t)` from `(q0, v0)` over `[0, T]` in `steps` equal RK4 steps, with
-/// `visit(k, t_k, q_k, q̇_k)` called at every node (`k = 0 … steps`); returns `(q(T), q̇(T))`.
+/// `q̈ = f(t, q, q̇) + ρ(t, q) u(t)` from `(q0, v0)` over `[0, T]` in `steps` equal RK4 steps,
+/// with `visit(k, t_k, q_k, q̇_k)` called at every node (`k = 0 … steps`); returns
+/// `(q(T), q̇(T))`.
 ///
 /// ```
 /// use ocp::models::DoubleIntegrator;
@@ -41,8 +42,9 @@ pub fn simulate<S: System<D, M>, const D: usize, const M: usize>(
         });
     }
     let h = horizon / steps as f64;
-    let mut acceleration =
-        |t: f64, q: &Vector<D>, v: &Vector<D>| model.drift(q, v) + model.anchor(q) * control(t);
+    let mut acceleration = |t: f64, q: &Vector<D>, v: &Vector<D>| {
+        model.drift_at(t, q, v) + model.anchor_at(t, q) * control(t)
+    };
     let (mut q, mut v) = (q0, v0);
     visit(0, 0.0, &q, &v);
     for k in 0..steps {

@@ -57,7 +57,8 @@ pub struct Solution<const D: usize, const M: usize> {
     pub running_cost: f64,
     /// Terminal cost `φ(q_N, v_N)`.
     pub terminal_cost: f64,
-    /// Hamiltonian `H̃(y_k, p_k)` at every node.
+    /// Hamiltonian `H̃(t_k, y_k, p_k)` at every node (at the node's time for a time-dependent
+    /// model, where it is not conserved: `dH̃/dt = −∂L/∂t`).
     pub hamiltonian: Vec<f64>,
     /// Discrete momentum maps `I_k = p_k·ξ_Y(y_k)`, one vector per symmetry.
     pub momentum_maps: Vec<Vec<f64>>,
@@ -100,7 +101,8 @@ fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
     (0..n)
         .map(|k| {
             let mut st = StageValues::new();
-            disc.step_jet_from(&states[k], &states[k + 1], &mut st)
+            (disc.at_step(k))
+                .step_jet_from(&states[k], &states[k + 1], &mut st)
                 .map(|_| st)
                 .map_err(|e| (k, e))
         })
@@ -134,14 +136,19 @@ impl<const M: usize> StepOutputs<M> {
         for k in 0..n {
             let (y0, y1) = (&states[k], &states[k + 1]);
             let step = stages.get(k).copied().unwrap_or_default();
-            out.running_cost += disc
+            let at_step = disc.at_step(k);
+            out.running_cost += at_step
                 .step_cost_and_controls(y0, y1, &step, |c, u| {
                     out.controls.push(u);
                     out.control_times.push((k as f64 + c) * h);
                 })
                 .map_err(|e| (k, e))?;
-            for y in &step.points(scheme, y0, y1)[..=scheme.degree()] {
-                let u = disc.model().control(&y.q, &y.lam).map_err(|e| (k, e))?;
+            let knots = scheme.control_points().iter();
+            for (y, &c) in step.points(scheme, y0, y1)[..=scheme.degree()]
+                .iter()
+                .zip(knots)
+            {
+                let u = (at_step.model_at(c).control(&y.q, &y.lam)).map_err(|e| (k, e))?;
                 out.knot_controls.push(u);
             }
         }
@@ -196,7 +203,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             });
         }
         let hamiltonian = (states.iter().zip(momenta).enumerate())
-            .map(|(k, (y, p))| sys.hamiltonian(y, p).map_err(model(k)))
+            .map(|(k, (y, p))| (sys.at_time(k as f64 * h).hamiltonian(y, p)).map_err(model(k)))
             .collect::<Result<Vec<f64>, SolveError>>()?;
         let momentum_maps = (0..S::SYMMETRIES.len())
             .map(|i| {

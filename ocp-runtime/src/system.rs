@@ -71,6 +71,78 @@ pub trait System<const D: usize, const M: usize> {
     fn symmetry_generator(&self, index: usize, q: &Vector<D>) -> Option<(Vector<D>, Matrix<D>)>;
 
     // ------------------------------------------------------------------------------------
+    // Time. A model whose drift, anchor or metric takes the time `t` first implements these;
+    // for it the methods above are the model at `t = 0`. The defaults (autonomous models)
+    // ignore `t`, so that the time-taking calls of the solvers cost nothing there.
+
+    /// Whether `f`, `ρ` or `g` depend on time (one of them takes `t` first).
+    const TIME_DEPENDENT: bool = false;
+
+    /// The drift `f(t, q, q̇)`.
+    #[inline]
+    fn drift_at(&self, t: f64, q: &Vector<D>, v: &Vector<D>) -> Vector<D> {
+        let _ = t;
+        self.drift(q, v)
+    }
+
+    /// [`Self::drift_jet`] at time `t` (derivatives in `(q, q̇)` only).
+    #[inline]
+    fn drift_jet_at(&self, t: f64, q: &Vector<D>, v: &Vector<D>, lam: &Vector<D>) -> DriftJet<D> {
+        let _ = t;
+        self.drift_jet(q, v, lam)
+    }
+
+    /// [`Self::drift_costate_gradient`] at time `t`.
+    #[inline]
+    fn drift_costate_gradient_at(
+        &self,
+        t: f64,
+        q: &Vector<D>,
+        v: &Vector<D>,
+        lam: &Vector<D>,
+    ) -> (Vector<D>, Vector<D>) {
+        let _ = t;
+        self.drift_costate_gradient(q, v, lam)
+    }
+
+    /// The anchor `ρ(t, q)`.
+    #[inline]
+    fn anchor_at(&self, t: f64, q: &Vector<D>) -> SMatrix<f64, D, M> {
+        let _ = t;
+        self.anchor(q)
+    }
+
+    /// The metric `g(t, q)`.
+    #[inline]
+    fn metric_at(&self, t: f64, q: &Vector<D>) -> SMatrix<f64, M, M> {
+        let _ = t;
+        self.metric(q)
+    }
+
+    /// [`Self::control_jet`] at time `t` (derivatives in `q` only).
+    #[inline]
+    fn control_jet_at(
+        &self,
+        t: f64,
+        q: &Vector<D>,
+        lam: &Vector<D>,
+    ) -> Result<ControlJet<D, M>, ModelError> {
+        let _ = t;
+        self.control_jet(q, lam)
+    }
+
+    /// The model with its time frozen at `t`: an autonomous [`System`] whose methods (the
+    /// Lagrangian `L(t, y, ẏ)`, its jets, the Legendre maps, `H̃`, …) are those of this model
+    /// at time `t`. For an autonomous model it is the model itself.
+    #[inline]
+    fn at_time(&self, t: f64) -> AtTime<'_, Self>
+    where
+        Self: Sized,
+    {
+        AtTime { model: self, t }
+    }
+
+    // ------------------------------------------------------------------------------------
     // Continuous objects of the new Lagrangian (provided).
 
     /// `b(q) = ρ(q) g(q)⁻¹ ρ(q)ᵀ` (d × d, symmetric positive semi-definite, rank m).
@@ -142,7 +214,8 @@ pub trait System<const D: usize, const M: usize> {
     }
 
     /// The Hamiltonian `H̃(q, λ, p_q, p_λ) = −p_λ·p_q + λ·f(q, −p_λ) + ½ λᵀ b(q) λ`
-    /// (`= p·ẏ − L`; conserved when f, ρ, g do not depend on time).
+    /// (`= p·ẏ − L`; conserved when f, ρ, g do not depend on time, otherwise
+    /// `dH̃/dt = −∂L/∂t`: take it from [`Self::at_time`]).
     fn hamiltonian(&self, y: &State<D>, p: &State<D>) -> Result<f64, ModelError> {
         let f = self.drift(&y.q, &(-p.lam));
         let c = self.running_cost(&y.q, &y.lam)?;
@@ -182,5 +255,97 @@ pub trait System<const D: usize, const M: usize> {
     /// The momentum map of symmetry `index` along a curve: `I(y, ẏ) = p(y, ẏ)·ξ_Y(y)`.
     fn momentum_map_at(&self, index: usize, y: &State<D>, ydot: &State<D>) -> Option<f64> {
         self.momentum_map(index, y, &self.momenta(y, ydot))
+    }
+}
+
+/// A model with its time frozen at `t` ([`System::at_time`]): the autonomous system
+/// `f(t, ·)`, `ρ(t, ·)`, `g(t, ·)`, through which the solvers evaluate the new Lagrangian
+/// `L(t, y, ẏ)` at the absolute time of each quadrature node.
+#[derive(Debug)]
+pub struct AtTime<'a, S> {
+    model: &'a S,
+    t: f64,
+}
+
+// Manual impls: `S` itself need not be `Clone`.
+impl<S> Clone for AtTime<'_, S> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<S> Copy for AtTime<'_, S> {}
+
+impl<'a, S> AtTime<'a, S> {
+    /// The model.
+    pub fn model(&self) -> &'a S {
+        self.model
+    }
+
+    /// The time `t`.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+}
+
+impl<S: System<D, M>, const D: usize, const M: usize> System<D, M> for AtTime<'_, S> {
+    const NAME: &'static str = S::NAME;
+    const SYMMETRIES: &'static [&'static str] = S::SYMMETRIES;
+    const TERMINAL_CONSTRAINTS: usize = S::TERMINAL_CONSTRAINTS;
+
+    #[inline]
+    fn drift(&self, q: &Vector<D>, v: &Vector<D>) -> Vector<D> {
+        self.model.drift_at(self.t, q, v)
+    }
+
+    #[inline]
+    fn drift_jet(&self, q: &Vector<D>, v: &Vector<D>, lam: &Vector<D>) -> DriftJet<D> {
+        self.model.drift_jet_at(self.t, q, v, lam)
+    }
+
+    #[inline]
+    fn drift_costate_gradient(
+        &self,
+        q: &Vector<D>,
+        v: &Vector<D>,
+        lam: &Vector<D>,
+    ) -> (Vector<D>, Vector<D>) {
+        self.model.drift_costate_gradient_at(self.t, q, v, lam)
+    }
+
+    #[inline]
+    fn anchor(&self, q: &Vector<D>) -> SMatrix<f64, D, M> {
+        self.model.anchor_at(self.t, q)
+    }
+
+    #[inline]
+    fn metric(&self, q: &Vector<D>) -> SMatrix<f64, M, M> {
+        self.model.metric_at(self.t, q)
+    }
+
+    #[inline]
+    fn control_jet(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<ControlJet<D, M>, ModelError> {
+        self.model.control_jet_at(self.t, q, lam)
+    }
+
+    #[inline]
+    fn terminal_jet(&self, q: &Vector<D>, v: &Vector<D>) -> TerminalJet<D> {
+        self.model.terminal_jet(q, v)
+    }
+
+    #[inline]
+    fn terminal_constraint_jet(
+        &self,
+        q: &Vector<D>,
+        v: &Vector<D>,
+        nu: &[f64],
+        value: &mut [f64],
+        grad: &mut [[Vector<D>; 2]],
+    ) -> [[Matrix<D>; 2]; 2] {
+        self.model.terminal_constraint_jet(q, v, nu, value, grad)
+    }
+
+    #[inline]
+    fn symmetry_generator(&self, index: usize, q: &Vector<D>) -> Option<(Vector<D>, Matrix<D>)> {
+        self.model.symmetry_generator(index, q)
     }
 }
