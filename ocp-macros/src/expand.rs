@@ -401,11 +401,70 @@ impl<'a> Expander<'a> {
         let Self { usize_, k, .. } = self;
         let name = self.type_name();
         let symmetry_names = self.model.symmetries.iter().map(|s| s.ident.to_string());
+        // Emitted only for a time-dependent model: an autonomous one keeps the default.
+        let time_dependent = self.time_dependent().then(|| {
+            quote!(
+                const TIME_DEPENDENT: ::core::primitive::bool = true;
+            )
+        });
         quote! {
             const NAME: &'static ::core::primitive::str = #name;
             const SYMMETRIES: &'static [&'static ::core::primitive::str] =
                 &[#(#symmetry_names),*];
             const TERMINAL_CONSTRAINTS: #usize_ = #k;
+            #time_dependent
+        }
+    }
+
+    /// Whether a drift, anchor or metric takes the time.
+    fn time_dependent(&self) -> bool {
+        let m = self.model;
+        [&m.drift, &m.anchor, &m.metric]
+            .into_iter()
+            .flatten()
+            .any(|f| f.time.is_some())
+    }
+
+    /// The time argument of a call of `f` on `scalar`: `lift::<scalar>(t),` (the time is a
+    /// constant of the dual numbers), or nothing when `f` does not take it.
+    fn time_arg(&self, f: &ModelFn, scalar: &TokenStream) -> TokenStream {
+        let Self { p, f64_, .. } = self;
+        match f.time {
+            Some(_) => quote!(#p::lift::<#scalar, #f64_>(t),),
+            None => TokenStream::new(),
+        }
+    }
+
+    /// The name of a `System` method and its time parameter: `name_at` with `t: f64` when the
+    /// method depends on time, else `name` as it is.
+    fn timed(&self, name: &str, timed: bool) -> (Ident, TokenStream) {
+        let f64_ = &self.f64_;
+        if timed {
+            (format_ident!("{name}_at"), quote!(t: #f64_,))
+        } else {
+            (format_ident!("{name}"), TokenStream::new())
+        }
+    }
+
+    /// For a time-dependent method: the autonomous `name(params) -> ret`, the model at
+    /// `t = 0` (`<Self as System>::name_at(self, 0.0, args)`); nothing otherwise.
+    fn at_time_zero(
+        &self,
+        (name, timed): (&str, bool),
+        params: TokenStream,
+        args: TokenStream,
+        ret: TokenStream,
+    ) -> TokenStream {
+        if !timed {
+            return TokenStream::new();
+        }
+        let Self { krate, d, m, .. } = self;
+        let (name, at) = (format_ident!("{name}"), format_ident!("{name}_at"));
+        quote! {
+            #[inline]
+            fn #name(&self, #params) -> #ret {
+                <Self as #krate::System<#d, #m>>::#at(self, 0.0, #args)
+            }
         }
     }
 
@@ -437,33 +496,69 @@ impl<'a> Expander<'a> {
         } = self;
         let (jet_n, seed_v2, seed_v1) = self.velocity_seeds(drift);
         let (q_array, v_array) = (self.array_of(quote!(q)), self.array_of(quote!(v)));
+        let (dual2, dual) = (
+            quote!(#p::Dual2SVec64<#jet_n>),
+            quote!(#p::DualSVec64<#jet_n>),
+        );
         let drift_f64 = self.call(drift, f64_.clone());
-        let drift_dual2 = self.call(drift, quote!(#p::Dual2SVec64<#jet_n>));
-        let drift_dual = self.call(drift, quote!(#p::DualSVec64<#jet_n>));
+        let drift_dual2 = self.call(drift, dual2.clone());
+        let drift_dual = self.call(drift, dual.clone());
+        let (t_f64, t_dual2, t_dual) = (
+            self.time_arg(drift, f64_),
+            self.time_arg(drift, &dual2),
+            self.time_arg(drift, &dual),
+        );
+        let timed = drift.time.is_some();
+        let (name, t) = self.timed("drift", timed);
+        let (name_jet, _) = self.timed("drift_jet", timed);
+        let (name_gradient, _) = self.timed("drift_costate_gradient", timed);
+        let autonomous = [
+            self.at_time_zero(
+                ("drift", timed),
+                quote!(q: &#vec_d, v: &#vec_d),
+                quote!(q, v),
+                vec_d.clone(),
+            ),
+            self.at_time_zero(
+                ("drift_jet", timed),
+                quote!(q: &#vec_d, v: &#vec_d, lam: &#vec_d),
+                quote!(q, v, lam),
+                quote!(#p::DriftJet<#d>),
+            ),
+            self.at_time_zero(
+                ("drift_costate_gradient", timed),
+                quote!(q: &#vec_d, v: &#vec_d, lam: &#vec_d),
+                quote!(q, v, lam),
+                quote!((#vec_d, #vec_d)),
+            ),
+        ];
         quote! {
             #[inline]
-            fn drift(&self, q: &#vec_d, v: &#vec_d) -> #vec_d {
+            fn #name(&self, #t q: &#vec_d, v: &#vec_d) -> #vec_d {
                 <#vec_d as ::core::convert::From<[#f64_; #d]>>::from(
-                    #drift_f64(self, #q_array, #v_array)
+                    #drift_f64(self, #t_f64 #q_array, #v_array)
                 )
             }
 
             #[inline]
-            fn drift_jet(&self, q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> #p::DriftJet<#d> {
-                let f = #drift_dual2(self, #p::seed_dual2::<#d, #jet_n>(q, 0), #seed_v2);
+            fn #name_jet(&self, #t q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> #p::DriftJet<#d> {
+                let f = #drift_dual2(self, #t_dual2 #p::seed_dual2::<#d, #jet_n>(q, 0), #seed_v2);
                 #p::drift_jet::<#d, #jet_n>(&f, lam)
             }
 
             #[inline]
-            fn drift_costate_gradient(
+            fn #name_gradient(
                 &self,
+                #t
                 q: &#vec_d,
                 v: &#vec_d,
                 lam: &#vec_d,
             ) -> (#vec_d, #vec_d) {
-                let f = #drift_dual(self, #p::seed_dual::<#d, #jet_n>(q, 0), #seed_v1);
+                let f = #drift_dual(self, #t_dual #p::seed_dual::<#d, #jet_n>(q, 0), #seed_v1);
                 #p::drift_costate_gradient::<#d, #jet_n>(&f, lam)
             }
+
+            #(#autonomous)*
         }
     }
 
@@ -479,12 +574,19 @@ impl<'a> Expander<'a> {
         } = self;
         let anchor_f64 = self.call(anchor, f64_.clone());
         let q_array = self.array_of(quote!(q));
+        let t_f64 = self.time_arg(anchor, f64_);
+        let timed = anchor.time.is_some();
+        let (name, t) = self.timed("anchor", timed);
+        let ret = quote!(#p::SMatrix<#f64_, #d, #m>);
+        let autonomous = self.at_time_zero(("anchor", timed), quote!(q: &#vec_d), quote!(q), ret);
         quote! {
             #[inline]
-            fn anchor(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #d, #m> {
-                let a = #anchor_f64(self, #q_array);
+            fn #name(&self, #t q: &#vec_d) -> #p::SMatrix<#f64_, #d, #m> {
+                let a = #anchor_f64(self, #t_f64 #q_array);
                 #p::SMatrix::from_fn(|i, j| a[i][j])
             }
+
+            #autonomous
         }
     }
 
@@ -497,11 +599,19 @@ impl<'a> Expander<'a> {
             Some(f) => {
                 let metric_f64 = self.call(f, f64_.clone());
                 let q_array = self.array_of(quote!(q));
+                let t_f64 = self.time_arg(f, f64_);
+                let timed = f.time.is_some();
+                let (name, t) = self.timed("metric", timed);
+                let ret = quote!(#p::SMatrix<#f64_, #m, #m>);
+                let autonomous =
+                    self.at_time_zero(("metric", timed), quote!(q: &#vec_d), quote!(q), ret);
                 quote! {
-                    fn metric(&self, q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
-                        let g = #metric_f64(self, #q_array);
+                    fn #name(&self, #t q: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> {
+                        let g = #metric_f64(self, #t_f64 #q_array);
                         #p::SMatrix::from_fn(|i, j| g[i][j])
                     }
+
+                    #autonomous
                 }
             }
             None => quote! {
@@ -521,13 +631,16 @@ impl<'a> Expander<'a> {
             Some(f) if !f.reads_configuration => {
                 let metric_f64 = self.call(f, f64_.clone());
                 let q_array = self.array_of(quote!(q));
+                let t_f64 = self.time_arg(f, f64_);
                 quote!(::core::option::Option::Some(&#p::constant_matrix_dual2::<#d, #m>(
-                    &#metric_f64(self, #q_array)
+                    &#metric_f64(self, #t_f64 #q_array)
                 )))
             }
             Some(f) => {
-                let metric_dual2 = self.call(f, quote!(#p::Dual2SVec64<#d>));
-                quote!(::core::option::Option::Some(&#metric_dual2(self, qd)))
+                let dual2 = quote!(#p::Dual2SVec64<#d>);
+                let metric_dual2 = self.call(f, dual2.clone());
+                let t_dual2 = self.time_arg(f, &dual2);
+                quote!(::core::option::Option::Some(&#metric_dual2(self, #t_dual2 qd)))
             }
             None => quote!(::core::option::Option::None),
         }
@@ -544,19 +657,33 @@ impl<'a> Expander<'a> {
             m,
             ..
         } = self;
-        let anchor_dual2 = self.call(anchor, quote!(#p::Dual2SVec64<#d>));
+        let dual2 = quote!(#p::Dual2SVec64<#d>);
+        let anchor_dual2 = self.call(anchor, dual2.clone());
+        let t_dual2 = self.time_arg(anchor, &dual2);
         let metric_dual = self.metric_dual();
+        let timed = anchor.time.is_some() || self.model.metric.iter().any(|g| g.time.is_some());
+        let (name, t) = self.timed("control_jet", timed);
+        let ret = quote!(::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError>);
+        let autonomous = self.at_time_zero(
+            ("control_jet", timed),
+            quote!(q: &#vec_d, lam: &#vec_d),
+            quote!(q, lam),
+            ret,
+        );
         quote! {
             #[inline]
-            fn control_jet(
+            fn #name(
                 &self,
+                #t
                 q: &#vec_d,
                 lam: &#vec_d,
             ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
                 let qd = #p::seed_dual2::<#d, #d>(q, 0);
-                let a = #anchor_dual2(self, qd);
+                let a = #anchor_dual2(self, #t_dual2 qd);
                 #p::control_jet::<#d, #m>(&a, #metric_dual, lam)
             }
+
+            #autonomous
         }
     }
 

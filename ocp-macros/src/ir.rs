@@ -55,7 +55,21 @@ impl Role {
         ("terminal_constraint", Role::TerminalConstraint),
     ];
 
-    /// Argument names the role expects (for messages).
+    /// Whether the role may take the time `t: S` as an extra first argument.
+    pub fn may_take_time(self) -> bool {
+        matches!(self, Role::Drift | Role::Anchor | Role::Metric)
+    }
+
+    /// How the role's signature with the time is written, for messages.
+    pub fn timed_signature(self) -> &'static str {
+        match self {
+            Role::Drift => "fn drift<S: Scalar>(&self, t: S, q: [S; d], v: [S; d]) -> [S; d]",
+            Role::Anchor => "fn anchor<S: Scalar>(&self, t: S, q: [S; d]) -> [[S; m]; d]",
+            _ => "fn metric<S: Scalar>(&self, t: S, q: [S; d]) -> [[S; m]; m]",
+        }
+    }
+
+    /// Argument names the role expects besides the time (for messages).
     pub fn arguments(self) -> &'static [&'static str] {
         match self {
             Role::Drift | Role::Terminal | Role::TerminalConstraint => &["q", "v"],
@@ -84,7 +98,10 @@ pub struct ModelFn {
     pub ident: Ident,
     /// The scalar type parameter (`S`).
     pub scalar: Ident,
+    /// The arguments besides the time.
     pub args: Vec<Spanned<Shape>>,
+    /// The time `t`, when the function takes it first (drift, anchor, metric).
+    pub time: Option<Spanned<Shape>>,
     pub ret: Spanned<Shape>,
     /// For `drift`: whether the body reads its velocity argument.
     pub reads_velocity: bool,

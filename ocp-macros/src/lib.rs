@@ -31,13 +31,18 @@ use proc_macro::TokenStream;
 ///
 /// | function | signature | meaning |
 /// |---|---|---|
-/// | `drift` (required) | `(q: [S; d], v: [S; d]) -> [S; d]` | `f(q, q̇)` |
-/// | `anchor` (required) | `(q: [S; d]) -> [[S; m]; d]` | `ρ(q)`, column α = control field α |
-/// | `metric` | `(q: [S; d]) -> [[S; m]; m]` | `g(q)` (default: identity) |
+/// | `drift` (required) | `([t: S,] q: [S; d], v: [S; d]) -> [S; d]` | `f(t, q, q̇)` |
+/// | `anchor` (required) | `([t: S,] q: [S; d]) -> [[S; m]; d]` | `ρ(t, q)`, column α = control field α |
+/// | `metric` | `([t: S,] q: [S; d]) -> [[S; m]; m]` | `g(t, q)` (default: identity) |
 /// | `terminal` | `(q: [S; d], v: [S; d]) -> S` | `φ(q(T), q̇(T))` (default: 0) |
 /// | `terminal_constraint` | `(q: [S; d], v: [S; d]) -> [S; k]` | `ψ(q(T), q̇(T)) = 0` |
 /// | `#[symmetry] fn any_name` | `(q: [S; d]) -> [S; d]` | generator `ξ(q)` of a symmetry |
 /// | `#[helper] fn any_name` | anything | a helper the model functions call |
+///
+/// The time `t: S` is optional and comes first: a model whose drift, anchor or metric takes
+/// it is non-autonomous (`System::TIME_DEPENDENT`), and the generated `System` methods
+/// `drift_at`, `anchor_at`, `metric_at`, … receive the time; without it the model is
+/// autonomous and the generated code does not mention time.
 ///
 /// Inside these bodies an `f64` (literal, parameter or local) may stand on either side of
 /// `+ - * /` next to a scalar: the macro lifts the operands of arithmetic operators into `S`.

@@ -261,10 +261,17 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
     let scalar = scalar_parameter(sig, &name, role, &mut errs);
     let typed = typed_arguments(sig);
     let expected = role.arguments();
-    arity(sig, &typed, &name, role, &mut errs);
+    let (time_arg, typed, reported) = split_time(&typed, scalar.as_ref(), &name, role, &mut errs);
+    if !reported {
+        arity(sig, (&typed, time_arg.is_some()), &name, role, &mut errs);
+    }
     let (args, ret) = match &scalar {
         Some(s) => shapes(sig, &typed, s, &name, role, &mut errs),
         None => (Vec::new(), None),
+    };
+    let time = match (&scalar, time_arg) {
+        (Some(s), Some(t)) => time_shape(t, s, &mut errs),
+        _ => None,
     };
     let reads_velocity = role != Role::Drift || reads(&f.block, typed.get(1).copied());
     let reads_configuration = reads(&f.block, typed.first().copied());
@@ -281,6 +288,7 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
         ident: sig.ident.clone(),
         scalar: scalar?,
         args,
+        time,
         ret: ret?,
         reads_velocity,
         reads_configuration,
@@ -429,9 +437,111 @@ fn typed_arguments(sig: &syn::Signature) -> Vec<&syn::PatType> {
         .collect()
 }
 
-/// The number of arguments besides `&self` that the role takes.
-fn arity(sig: &syn::Signature, typed: &[&syn::PatType], name: &str, role: Role, errs: &mut Errors) {
+/// Separates the time `t` from the other arguments: the first of one argument more than the
+/// role's (drift, anchor and metric only). Returns the time, the other arguments, and whether
+/// an error about the time was recorded (a time argument last, or on another role).
+fn split_time<'s>(
+    typed: &[&'s syn::PatType],
+    scalar: Option<&syn::Ident>,
+    name: &str,
+    role: Role,
+    errs: &mut Errors,
+) -> (Option<&'s syn::PatType>, Vec<&'s syn::PatType>, bool) {
+    let (Some(first), Some(last)) = (typed.first(), typed.last()) else {
+        return (None, typed.to_vec(), false);
+    };
+    if typed.len() != role.arguments().len() + 1 {
+        return (None, typed.to_vec(), false);
+    }
+    let (first_scalar, last_scalar) = (
+        scalar_like(&first.ty, scalar),
+        scalar_like(&last.ty, scalar),
+    );
+    if !role.may_take_time() && first_scalar {
+        errs.error(
+            first,
+            format!(
+                "`{name}` cannot depend on time: only `drift`, `anchor` and `metric` take the \
+                 time `t: S` as their first argument: `{}`",
+                role.signature()
+            ),
+        );
+        return (None, typed[1..].to_vec(), true);
+    }
+    if !role.may_take_time() {
+        return (None, typed.to_vec(), false);
+    }
+    if !first_scalar && last_scalar {
+        errs.error(
+            last,
+            format!("the time comes first: `{}`", role.timed_signature()),
+        );
+        return (None, typed[..typed.len() - 1].to_vec(), true);
+    }
+    (Some(*first), typed[1..].to_vec(), false)
+}
+
+/// Whether `ty` is written as a scalar: the scalar parameter, `f64` or `f32`.
+fn scalar_like(ty: &Type, scalar: Option<&syn::Ident>) -> bool {
+    match ty {
+        Type::Paren(p) => scalar_like(&p.elem, scalar),
+        Type::Group(g) => scalar_like(&g.elem, scalar),
+        Type::Path(p) if p.qself.is_none() => {
+            ["f64", "f32"].iter().any(|n| p.path.is_ident(n))
+                || scalar.is_some_and(|s| p.path.is_ident(s))
+        }
+        _ => false,
+    }
+}
+
+/// The shape of the time argument (checked to be `S` by the validator); `f64` is an error
+/// of its own, since a plain time is what one would naturally write.
+fn time_shape(
+    arg: &syn::PatType,
+    scalar: &syn::Ident,
+    errs: &mut Errors,
+) -> Option<Spanned<Shape>> {
+    if let Type::Path(p) = &*arg.ty {
+        if p.path.is_ident("f64") || p.path.is_ident("f32") {
+            errs.error(
+                &arg.ty,
+                format!(
+                    "the time is a scalar like the other arguments: write `{}: {scalar}` \
+                     (the model is evaluated on dual numbers; `t` is a constant of them)",
+                    arg.pat.to_token_stream()
+                ),
+            );
+            return None;
+        }
+    }
+    shape(&arg.ty, scalar, errs)
+}
+
+/// The number of arguments besides `&self` (and the time) that the role takes.
+fn arity(
+    sig: &syn::Signature,
+    (typed, timed): (&[&syn::PatType], bool),
+    name: &str,
+    role: Role,
+    errs: &mut Errors,
+) {
     let expected = role.arguments();
+    let found = typed.len() + usize::from(timed);
+    if role.may_take_time() && found > expected.len() + 1 {
+        errs.error(
+            sig.inputs.to_token_stream(),
+            format!(
+                "`{name}` takes {} argument{} ({}) besides `&self`, or the time first and \
+                 then these (t, {}), found {found}: `{}`",
+                expected.len(),
+                if expected.len() == 1 { "" } else { "s" },
+                expected.join(", "),
+                expected.join(", "),
+                role.timed_signature()
+            ),
+        );
+        return;
+    }
     if typed.len() != expected.len() {
         let what = if typed.is_empty() {
             sig.ident.to_token_stream()

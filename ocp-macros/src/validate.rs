@@ -43,6 +43,12 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
     for f in &model.symmetries {
         symmetry(f, &d, errors);
     }
+    for f in [&model.drift, &model.anchor, &model.metric]
+        .into_iter()
+        .flatten()
+    {
+        time(f, errors);
+    }
     Dims {
         dof: d.n,
         controls,
@@ -239,6 +245,23 @@ fn symmetry(f: &ModelFn, d: &Dim, errors: &mut Errors) {
         d,
         "a symmetry generator ξ(q) is a vector field on Q: it returns `[S; d]`",
     );
+}
+
+/// The time `t` of a drift, anchor or metric is a scalar `S`.
+fn time(f: &ModelFn, errors: &mut Errors) {
+    if let Some(t) = &f.time {
+        if t.value != Shape::Scalar {
+            errors.push(syn::Error::new(
+                t.span,
+                format!(
+                    "the time is a scalar: expected `{}`, found `{}` (`{}`)",
+                    f.scalar,
+                    t.value.describe(),
+                    f.role.timed_signature()
+                ),
+            ));
+        }
+    }
 }
 
 struct Dim {
