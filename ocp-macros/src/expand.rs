@@ -914,6 +914,33 @@ mod tests {
     }
 
     #[test]
+    fn only_a_model_with_a_time_argument_mentions_time() {
+        let out = super::ocp_system(quote!(), model()).to_string();
+        for timed in ["_at", "TIME_DEPENDENT", "(t)"] {
+            assert!(!out.contains(timed), "{timed}: {out}");
+        }
+        let timed = quote! {
+            impl Model {
+                fn drift<S: Scalar>(&self, t: S, q: [S; 1], v: [S; 1]) -> [S; 1] {
+                    [t * q[0] + v[0]]
+                }
+                fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+                    [[S::one()]]
+                }
+            }
+        };
+        let out = super::ocp_system(quote!(), timed).to_string();
+        for timed in ["fn drift_at", "fn drift_jet_at", "TIME_DEPENDENT"] {
+            assert!(out.contains(timed), "{timed}: {out}");
+        }
+        // The anchor and the (identity) metric stay autonomous.
+        assert!(
+            !out.contains("anchor_at") && !out.contains("control_jet_at"),
+            "{out}"
+        );
+    }
+
+    #[test]
     fn the_default_crate_path_is_absolute() {
         let out = super::ocp_system(quote!(), model()).to_string();
         assert!(out.contains(":: ocp :: System <"), "{out}");
