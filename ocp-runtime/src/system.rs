@@ -20,6 +20,11 @@ use nalgebra::{SMatrix, SVector};
 /// where `λ` is the costate of the velocity with the normal multiplier `λ0 = −1`. A point of
 /// `Y` is a [`State`] `y = (q, λ)`; its velocity `ẏ = (q̇, λ̇)` and momentum `p = (p_q, p_λ)` use
 /// the same type.
+///
+/// A non-autonomous model (`f(t, q, q̇)`, `ρ(t, q)`, `g(t, q)`, [`Self::TIME_DEPENDENT`])
+/// implements the `…_at` methods; its methods without the time are the model at `t = 0`, and
+/// [`Self::at_time`] gives all the objects above at any `t`: `L(t, y, ẏ)`, its jets,
+/// `H̃(t, y, p)`.
 pub trait System<const D: usize, const M: usize> {
     /// The model's name (the implementing type).
     const NAME: &'static str;
@@ -75,7 +80,8 @@ pub trait System<const D: usize, const M: usize> {
     // for it the methods above are the model at `t = 0`. The defaults (autonomous models)
     // ignore `t`, so that the time-taking calls of the solvers cost nothing there.
 
-    /// Whether `f`, `ρ` or `g` depend on time (one of them takes `t` first).
+    /// Whether `f`, `ρ` or `g` depend on time (one of them takes `t` first); then the methods
+    /// without the time evaluate the model at `t = 0`.
     const TIME_DEPENDENT: bool = false;
 
     /// The drift `f(t, q, q̇)`.
