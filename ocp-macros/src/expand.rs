@@ -489,7 +489,8 @@ impl<'a> Expander<'a> {
     }
 
     /// `drift` on `f64`, `drift_jet` on second-order duals (the drift's contribution to the
-    /// Hamiltonian and its derivatives), and `drift_costate_gradient` on first-order duals.
+    /// Hamiltonian and its derivatives), and `drift_costate_gradient` on first-order duals
+    /// (`drift_at`, … with the time when the drift takes it).
     fn drift_methods(&self, drift: &ModelFn) -> TokenStream {
         let Self {
             p, f64_, vec_d, d, ..
@@ -512,26 +513,7 @@ impl<'a> Expander<'a> {
         let (name, t) = self.timed("drift", timed);
         let (name_jet, _) = self.timed("drift_jet", timed);
         let (name_gradient, _) = self.timed("drift_costate_gradient", timed);
-        let autonomous = [
-            self.at_time_zero(
-                ("drift", timed),
-                quote!(q: &#vec_d, v: &#vec_d),
-                quote!(q, v),
-                vec_d.clone(),
-            ),
-            self.at_time_zero(
-                ("drift_jet", timed),
-                quote!(q: &#vec_d, v: &#vec_d, lam: &#vec_d),
-                quote!(q, v, lam),
-                quote!(#p::DriftJet<#d>),
-            ),
-            self.at_time_zero(
-                ("drift_costate_gradient", timed),
-                quote!(q: &#vec_d, v: &#vec_d, lam: &#vec_d),
-                quote!(q, v, lam),
-                quote!((#vec_d, #vec_d)),
-            ),
-        ];
+        let autonomous = self.drift_at_time_zero(timed);
         quote! {
             #[inline]
             fn #name(&self, #t q: &#vec_d, v: &#vec_d) -> #vec_d {
@@ -558,11 +540,38 @@ impl<'a> Expander<'a> {
                 #p::drift_costate_gradient::<#d, #jet_n>(&f, lam)
             }
 
-            #(#autonomous)*
+            #autonomous
         }
     }
 
-    /// `anchor`: ρ(q) on `f64`, as a d × m matrix.
+    /// For a time-dependent drift: `drift`, `drift_jet` and `drift_costate_gradient`, the
+    /// drift at `t = 0`.
+    fn drift_at_time_zero(&self, timed: bool) -> TokenStream {
+        let Self { p, vec_d, d, .. } = self;
+        let methods = [
+            self.at_time_zero(
+                ("drift", timed),
+                quote!(q: &#vec_d, v: &#vec_d),
+                quote!(q, v),
+                vec_d.clone(),
+            ),
+            self.at_time_zero(
+                ("drift_jet", timed),
+                quote!(q: &#vec_d, v: &#vec_d, lam: &#vec_d),
+                quote!(q, v, lam),
+                quote!(#p::DriftJet<#d>),
+            ),
+            self.at_time_zero(
+                ("drift_costate_gradient", timed),
+                quote!(q: &#vec_d, v: &#vec_d, lam: &#vec_d),
+                quote!(q, v, lam),
+                quote!((#vec_d, #vec_d)),
+            ),
+        ];
+        quote!(#(#methods)*)
+    }
+
+    /// `anchor`: ρ(q) on `f64`, as a d × m matrix (`anchor_at`: ρ(t, q)).
     fn anchor_method(&self, anchor: &ModelFn) -> TokenStream {
         let Self {
             p,
