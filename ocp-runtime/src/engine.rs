@@ -297,45 +297,18 @@ pub(crate) fn run<'o>(
         if direction.floor_ratio <= FLOOR_FACTOR && direction.step_ratio <= 1.0 {
             return Ok(report(iteration, Termination::RoundOff, driver.history()));
         }
-        let f0 = driver.residual_norm();
-        let on_merit = if direction.regularised {
-            merit_search(driver, options.min_step, &mut penalty)
-        } else {
-            None
-        };
-        let (alpha, f1) = match on_merit {
-            Some(found) => found,
-            None => backtracking(f0, options.min_step, |alpha| driver.trial(alpha))
-                .map_err(|e| e.at_iteration(iteration))?,
-        };
-        if on_merit.is_none() && f1 >= f0 && direction.floor_ratio <= STAGNATION_FACTOR {
-            return Ok(report(iteration, Termination::Stagnation, driver.history()));
+        let searched = line_search(driver, options, &direction, &mut penalty)
+            .map_err(|e| e.at_iteration(iteration))?;
+        let ended = after_search(
+            driver,
+            (&direction, &searched),
+            (iteration, res),
+            &mut failed_searches,
+        );
+        if let Some(outcome) = ended {
+            return outcome;
         }
-        // A line search that ends at the smallest step without any decrease, several times
-        // in a row, means the linearisation no longer describes F: more iterations of the
-        // same kind cannot help, and each one costs a full line search. (A step that
-        // decreased the merit made progress, whatever it did to ‖F‖.)
-        let failed = on_merit.is_none() && f1 >= f0;
-        failed_searches = if failed { failed_searches + 1 } else { 0 };
-        if failed_searches >= FAILED_SEARCHES {
-            return Err(SolveError::NotConverged {
-                iterations: iteration + 1,
-                residual: res,
-                last_iterate: driver.iterate(),
-            });
-        }
-        if direction.floor_ratio <= FLOOR_FACTOR && f1 > 0.5 * f0 {
-            // At the floor, a step that no longer halves the residual is round-off noise:
-            // keep it if it helped, and stop.
-            driver.accept();
-            let r = driver.residual();
-            driver.history().record(r);
-            return Ok(report(
-                iteration + 1,
-                Termination::RoundOff,
-                driver.history(),
-            ));
-        }
+        let alpha = searched.alpha;
         driver.accept();
         notify(IterationReport {
             iteration,
@@ -346,6 +319,89 @@ pub(crate) fn run<'o>(
         previous = res;
         iteration += 1;
     }
+}
+
+/// What a line search found along a direction.
+struct Searched {
+    /// The accepted step length.
+    alpha: f64,
+    /// `‖F‖₂` before the step and at the trial point.
+    f0: f64,
+    f1: f64,
+    /// Whether the merit of an inertia-controlled step accepted it.
+    on_merit: bool,
+}
+
+/// The line search of one iteration: on the merit for an inertia-controlled direction (then
+/// on `‖F‖₂` if the merit finds nothing), on `‖F‖₂` otherwise. The trial point stays in
+/// place.
+fn line_search(
+    driver: &mut impl Driver,
+    options: &NewtonOptions,
+    direction: &Direction,
+    penalty: &mut f64,
+) -> Result<Searched, SolveError> {
+    let f0 = driver.residual_norm();
+    let on_merit = if direction.regularised {
+        merit_search(driver, options.min_step, penalty)
+    } else {
+        None
+    };
+    let ((alpha, f1), on_merit) = match on_merit {
+        Some(found) => (found, true),
+        None => (
+            backtracking(f0, options.min_step, |alpha| driver.trial(alpha))?,
+            false,
+        ),
+    };
+    Ok(Searched {
+        alpha,
+        f0,
+        f1,
+        on_merit,
+    })
+}
+
+/// The tests after a line search that can end a solve at iteration `iteration` with residual
+/// `res`: stagnation near the floor, repeated failed searches, a step at the floor that no
+/// longer halves the residual (kept, and the solve ends). `None`: go on.
+fn after_search(
+    driver: &mut impl Driver,
+    (direction, searched): (&Direction, &Searched),
+    (iteration, res): (usize, f64),
+    failed_searches: &mut usize,
+) -> Option<Result<SolveReport, SolveError>> {
+    let (f0, f1) = (searched.f0, searched.f1);
+    let failed = !searched.on_merit && f1 >= f0;
+    if failed && direction.floor_ratio <= STAGNATION_FACTOR {
+        return Some(Ok(report(
+            iteration,
+            Termination::Stagnation,
+            driver.history(),
+        )));
+    }
+    // A line search that ends at the smallest step without any decrease, several times
+    // in a row, means the linearisation no longer describes F: more iterations of the
+    // same kind cannot help, and each one costs a full line search. (A step that
+    // decreased the merit made progress, whatever it did to ‖F‖.)
+    *failed_searches = if failed { *failed_searches + 1 } else { 0 };
+    if *failed_searches >= FAILED_SEARCHES {
+        return Some(Err(SolveError::NotConverged {
+            iterations: iteration + 1,
+            residual: res,
+            last_iterate: driver.iterate(),
+        }));
+    }
+    if direction.floor_ratio <= FLOOR_FACTOR && f1 > 0.5 * f0 {
+        // At the floor, a step that no longer halves the residual is round-off noise:
+        // keep it if it helped, and stop.
+        driver.accept();
+        let r = driver.residual();
+        driver.history().record(r);
+        let done = report(iteration + 1, Termination::RoundOff, driver.history());
+        return Some(Ok(done));
+    }
+    None
 }
 
 /// The report of a solve that stopped after `iterations` iterations.
