@@ -164,4 +164,18 @@ impl SolveError {
         }
         self
     }
+
+    /// The same error at node `node` (for errors that name a node).
+    pub(crate) fn at_node(mut self, node: usize) -> Self {
+        match &mut self {
+            SolveError::SingularJacobian { node: n, .. }
+            | SolveError::NonFiniteResidual { node: n, .. }
+            | SolveError::FlowStepFailed { node: n, .. }
+            | SolveError::Model { node: n, .. } => *n = node,
+            SolveError::InvalidProblem { .. }
+            | SolveError::NotConverged { .. }
+            | SolveError::NonFiniteCost { .. } => {}
+        }
+        self
+    }
 }

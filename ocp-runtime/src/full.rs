@@ -211,33 +211,13 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     let (disc, initial, fin) = driver;
     let n = x.len() - 1;
     let d2 = 2 * D;
-    let model = |node| {
-        move |source| SolveError::Model {
-            iteration: 0,
-            node,
-            source,
-        }
-    };
     // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2.
     let mut prev_d2 = State::zeros();
     for k in 0..n {
-        let (d1, d2_) = match jets.as_deref_mut() {
-            Some(jets) => {
-                let stages = (&mut stages[k], responses.get_mut(k));
-                let jet = (disc.at_step(k)).step_jet_to(&x[k], &x[k + 1], stages, stage_tolerance);
-                jets[k] = jet.map_err(model(k))?;
-                (jets[k].d1, jets[k].d2)
-            }
-            None => (disc.at_step(k))
-                .slot_derivatives_to(&x[k], &x[k + 1], &mut stages[k], stage_tolerance)
-                .map_err(model(k))?,
-        };
-        if !(d1.is_finite() && d2_.is_finite()) {
-            return Err(SolveError::NonFiniteResidual {
-                iteration: 0,
-                node: k,
-            });
-        }
+        let jet = jets.as_deref_mut().map(|jets| &mut jets[k]);
+        let step = (&mut stages[k], responses.get_mut(k));
+        let step = (disc.at_step(k), (&x[k], &x[k + 1]), step);
+        let (d1, d2_) = step_slots(step, jet, stage_tolerance).map_err(|e| e.at_node(k))?;
         momenta[k] = -d1;
         let row = if k == 0 {
             initial.residual(&x[0], &momenta[0])
@@ -257,6 +237,43 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
         });
     }
     Ok(rows)
+}
+
+/// `(D1 L_d, D2 L_d)` of one step from `y0` to `y1` (its stages solved to the relative
+/// `stage_tolerance`), and its jet into `jet` when linearising. Errors carry node 0 (the
+/// caller's step is [`SolveError::at_node`]).
+fn step_slots<S: System<D, M>, const D: usize, const M: usize>(
+    (disc, (y0, y1), (stages, response)): (
+        Discretisation<'_, S, D, M>,
+        (&State<D>, &State<D>),
+        (&mut StageValues<D>, Option<&mut StageResponse<D>>),
+    ),
+    jet: Option<&mut StepJet<D>>,
+    stage_tolerance: f64,
+) -> Result<(State<D>, State<D>), SolveError> {
+    let model = |source| SolveError::Model {
+        iteration: 0,
+        node: 0,
+        source,
+    };
+    let (d1, d2) = match jet {
+        Some(jet) => {
+            let linearised = disc.step_jet_to(y0, y1, (stages, response), stage_tolerance);
+            *jet = linearised.map_err(model)?;
+            (jet.d1, jet.d2)
+        }
+        None => disc
+            .slot_derivatives_to(y0, y1, stages, stage_tolerance)
+            .map_err(model)?,
+    };
+    if d1.is_finite() && d2.is_finite() {
+        Ok((d1, d2))
+    } else {
+        Err(SolveError::NonFiniteResidual {
+            iteration: 0,
+            node: 0,
+        })
+    }
 }
 
 /// The relative tolerance of the stage equations for a trial point of an iterate with residual
@@ -358,6 +375,53 @@ fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
     0.0
 }
 
+/// `Δ = −F'⁻¹F` into `delta` with the factors in `solver`.
+fn newton_correction(
+    solver: &mut BandLu,
+    residual: &[f64],
+    delta: &mut [f64],
+) -> Result<(), SolveError> {
+    for (d, r) in delta.iter_mut().zip(residual) {
+        *d = -r;
+    }
+    solver
+        .solve_in_place(delta)
+        .map_err(|_| SolveError::SingularJacobian {
+            iteration: 0,
+            node: 0,
+        })
+}
+
+/// The [`Direction`] of the correction `delta` at `(x, ν)` with residual `residual`, with the
+/// round-off floors of the rows of `kkt` (largest entry `max_abs`) into `row_floor` once
+/// they matter (`xabs` is scratch).
+fn measured_direction<const D: usize>(
+    kkt: &Kkt<'_, D>,
+    (x, nu): (&[State<D>], &[f64]),
+    (residual, delta, max_abs): (&[f64], &[f64], f64),
+    (xabs, row_floor): (&mut [f64], &mut [f64]),
+    tolerance: f64,
+) -> Result<Direction, SolveError> {
+    // The round-off floors matter only near convergence: skip them while the residual is
+    // above STAGNATION_FACTOR · (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
+    let x_max = x.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
+    let x_max = nu.iter().fold(x_max, |m, v| m.max(v.abs()));
+    let bound = max_abs * (6 * D + nu.len()) as f64 * x_max;
+    let far = engine::amax(residual) > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound);
+    if far {
+        row_floor.fill(0.0);
+    } else {
+        row_floors(kkt, (x, nu), xabs, row_floor);
+    }
+    let unknowns = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
+    let unknowns = unknowns.chain(nu.iter()).copied();
+    let mut direction = Direction::new(delta, (residual, &*row_floor), unknowns, tolerance)?;
+    if far {
+        direction.floor_ratio = f64::INFINITY;
+    }
+    Ok(direction)
+}
+
 impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, '_, S, D, M> {
     fn history(&mut self) -> &mut History {
         &mut self.ws.history
@@ -429,34 +493,14 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
                 iteration: 0,
                 node: (p.row / (2 * D)).min(steps),
             })?;
-        for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
-            *d = -r;
-        }
-        if ws.solver.solve_in_place(&mut ws.delta).is_err() {
-            return Err(SolveError::SingularJacobian {
-                iteration: 0,
-                node: 0,
-            });
-        }
-        // The round-off floors matter only near convergence: skip them while the residual is
-        // above STAGNATION_FACTOR · (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
-        let x_max = ws.x.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
-        let x_max = ws.nu.iter().fold(x_max, |m, v| m.max(v.abs()));
-        let bound = ws.solver.max_abs() * (6 * D + ws.nu.len()) as f64 * x_max;
-        let far =
-            engine::amax(&ws.residual) > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound);
-        if far {
-            ws.row_floor.fill(0.0);
-        } else {
-            row_floors(&kkt, (&ws.x, &ws.nu), &mut ws.floor, &mut ws.row_floor);
-        }
-        let unknowns = ws.x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
-        let rows = (ws.residual.as_slice(), ws.row_floor.as_slice());
-        let unknowns = unknowns.chain(ws.nu.iter()).copied();
-        let mut direction = Direction::new(&ws.delta, rows, unknowns, tolerance)?;
-        if far {
-            direction.floor_ratio = f64::INFINITY;
-        }
+        newton_correction(&mut ws.solver, &ws.residual, &mut ws.delta)?;
+        let mut direction = measured_direction(
+            &kkt,
+            (&ws.x, &ws.nu),
+            (&ws.residual, &ws.delta, ws.solver.max_abs()),
+            (&mut ws.floor, &mut ws.row_floor),
+            tolerance,
+        )?;
         direction.regularised = shift > 0.0;
         Ok(direction)
     }
@@ -464,19 +508,13 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
     fn polishing_direction(&mut self, _tolerance: f64) -> Result<Direction, SolveError> {
         // The factors of the last direction are still in the solver.
         let ws = &mut *self.ws;
-        for (d, r) in ws.delta.iter_mut().zip(&ws.residual) {
-            *d = -r;
-        }
-        let singular = SolveError::SingularJacobian {
-            iteration: 0,
-            node: 0,
-        };
-        ws.solver
-            .solve_in_place(&mut ws.delta)
-            .map_err(|_| singular.clone())?;
+        newton_correction(&mut ws.solver, &ws.residual, &mut ws.delta)?;
         let step_norm = engine::amax(&ws.delta);
         if !step_norm.is_finite() {
-            return Err(singular);
+            return Err(SolveError::SingularJacobian {
+                iteration: 0,
+                node: 0,
+            });
         }
         Ok(Direction {
             step_norm,

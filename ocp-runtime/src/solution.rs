@@ -156,6 +156,27 @@ impl<const M: usize> StepOutputs<M> {
     }
 }
 
+/// What the nodes give: `H̃(y_k, p_k)` at `t_k` and the discrete momentum maps of every
+/// symmetry. Errors carry the node.
+#[allow(clippy::type_complexity)]
+fn node_outputs<S: System<D, M>, const D: usize, const M: usize>(
+    disc: &Discretisation<'_, S, D, M>,
+    (states, momenta): (&[State<D>], &[State<D>]),
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), (usize, ModelError)> {
+    let (sys, h) = (disc.model(), disc.step_size());
+    let hamiltonian = (states.iter().zip(momenta).enumerate())
+        .map(|(k, (y, p))| (sys.at_time(k as f64 * h).hamiltonian(y, p)).map_err(|e| (k, e)))
+        .collect::<Result<Vec<f64>, _>>()?;
+    let momentum_maps = (0..S::SYMMETRIES.len())
+        .map(|i| {
+            (states.iter().zip(momenta))
+                .map_while(|(y, p)| disc.momentum_map(i, y, p))
+                .collect()
+        })
+        .collect();
+    Ok((hamiltonian, momentum_maps))
+}
+
 impl<const D: usize, const M: usize> Solution<D, M> {
     /// The solution of `problem` from what its solver holds, with the costs, controls,
     /// Hamiltonian and momentum maps evaluated on it.
@@ -173,13 +194,6 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             stages,
         } = trajectory;
         let (h, n) = (problem.step(), problem.steps);
-        let model = |node| {
-            move |source| SolveError::Model {
-                iteration: report.iterations,
-                node,
-                source,
-            }
-        };
         let at = |(node, source)| SolveError::Model {
             iteration: report.iterations,
             node,
@@ -202,16 +216,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
                 cost,
             });
         }
-        let hamiltonian = (states.iter().zip(momenta).enumerate())
-            .map(|(k, (y, p))| (sys.at_time(k as f64 * h).hamiltonian(y, p)).map_err(model(k)))
-            .collect::<Result<Vec<f64>, SolveError>>()?;
-        let momentum_maps = (0..S::SYMMETRIES.len())
-            .map(|i| {
-                (states.iter().zip(momenta))
-                    .map_while(|(y, p)| disc.momentum_map(i, y, p))
-                    .collect()
-            })
-            .collect();
+        let (hamiltonian, momentum_maps) = node_outputs(&disc, (states, momenta)).map_err(at)?;
         let certificate = certify(problem, states, &stages, nu);
         Ok(Self {
             model: S::NAME,
