@@ -215,9 +215,10 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
     let mut prev_d2 = State::zeros();
     for k in 0..n {
         let jet = jets.as_deref_mut().map(|jets| &mut jets[k]);
-        let step = (&mut stages[k], responses.get_mut(k));
-        let step = (disc.at_step(k), (&x[k], &x[k + 1]), step);
-        let (d1, d2_) = step_slots(step, jet, stage_tolerance).map_err(|e| e.at_node(k))?;
+        let step = (disc.at_step(k), &x[k], &x[k + 1]);
+        let stage = (&mut stages[k], responses.get_mut(k));
+        let (d1, d2_) =
+            (step_slots(step, stage, jet, stage_tolerance)).map_err(|e| e.at_node(k))?;
         momenta[k] = -d1;
         let row = if k == 0 {
             initial.residual(&x[0], &momenta[0])
@@ -243,11 +244,8 @@ fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
 /// `stage_tolerance`), and its jet into `jet` when linearising. Errors carry node 0 (the
 /// caller's step is [`SolveError::at_node`]).
 fn step_slots<S: System<D, M>, const D: usize, const M: usize>(
-    (disc, (y0, y1), (stages, response)): (
-        Discretisation<'_, S, D, M>,
-        (&State<D>, &State<D>),
-        (&mut StageValues<D>, Option<&mut StageResponse<D>>),
-    ),
+    (disc, y0, y1): (Discretisation<'_, S, D, M>, &State<D>, &State<D>),
+    (stages, response): (&mut StageValues<D>, Option<&mut StageResponse<D>>),
     jet: Option<&mut StepJet<D>>,
     stage_tolerance: f64,
 ) -> Result<(State<D>, State<D>), SolveError> {
