@@ -166,6 +166,7 @@ impl SolveError {
     }
 
     /// The same error at node `node` (for errors that name a node).
+    #[cfg(feature = "alloc")]
     pub(crate) fn at_node(mut self, node: usize) -> Self {
         match &mut self {
             SolveError::SingularJacobian { node: n, .. }
