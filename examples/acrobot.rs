@@ -10,7 +10,8 @@
 //! Prints a summary, writes `acrobot.csv` and `acrobot.svg` to `DIR` (default
 //! `target/acrobot`), and with `--json` prints one JSON object as the last line. Plain Newton
 //! from the default guess fails; `problem.solve()` reaches a certified minimum through its
-//! inertia-controlled fallback (for T = 5 s; not for T ≤ 4 s).
+//! inertia-controlled fallback (for T = 5 s; for T ≤ 4 s it takes a multi-start, see
+//! docs/GALLERY.md).
 
 #[path = "support/gallery.rs"]
 mod gallery;
