@@ -6,6 +6,9 @@
 #[path = "../tests/support/polar_handwritten.rs"]
 mod polar_handwritten;
 
+#[path = "../tests/support/polar_handwritten_solve.rs"]
+mod polar_handwritten_solve;
+
 #[path = "support/timing.rs"]
 mod timing;
 
@@ -110,31 +113,7 @@ fn main() {
         println!("  assemble + factor + solve {:>9.3} ms", t * 1e3);
     }
 
-    println!("full solves (polar transfer, r_T = 2, d = 0.5, φ(T) free):");
-    println!(
-        "  {:>6} {:>11} {:>6} {:>14} {:>12}",
-        "N", "solve [ms]", "iters", "per iter [ms]", "per node [µs]"
-    );
-    for n in [100, 1000, 10_000] {
-        let reps = if n >= 10_000 { 5 } else { 21 };
-        let mut iterations = 0;
-        let t = timing::median(reps, || {
-            let sol = transfer
-                .polar_problem(&model, n)
-                .solve()
-                .expect("converges");
-            iterations = sol.iterations();
-            black_box(sol.cost());
-        });
-        println!(
-            "  {:>6} {:>11.3} {:>6} {:>14.4} {:>12.3}",
-            n,
-            t * 1e3,
-            iterations,
-            t * 1e3 / iterations as f64,
-            t * 1e6 / (iterations as f64 * n as f64)
-        );
-    }
+    full_solves(&transfer, &model);
 
     println!("shooting drivers, N = 1000 (same discrete equations):");
     let mut iterations = 0;
@@ -160,4 +139,47 @@ fn main() {
         "  multiple shooting, K = 10  {:>9.3} ms ({iterations} iterations)",
         t * 1e3
     );
+}
+
+/// Whole full-discretisation solves against the plain hand-written solve (analytic step, band
+/// LU with compile-time widths, the same guess, rows and stopping point; not a tuned one), in
+/// the same run:
+/// `solve()` (with the `Solution` and its certificate) and `solve_in` (in a workspace).
+fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
+    println!("full solves (polar transfer, r_T = 2, d = 0.5, φ(T) free):");
+    println!(
+        "  {:>6} {:>10} {:>6} {:>12} {:>12} {:>9} {:>9}",
+        "N", "hand [ms]", "iters", "solve [ms]", "solve_in", "ratio", "ratio_in"
+    );
+    for n in [100, 1000, 10_000] {
+        let reps = if n >= 10_000 { 5 } else { 21 };
+        let (mut iterations, mut hand_iterations) = (0, 0);
+        let hand = timing::median(reps, || {
+            let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
+            hand_iterations = s.iterations;
+            black_box(s.nodes[n][1]);
+        });
+        let problem = transfer.polar_problem(model, n);
+        let t = timing::median(reps, || {
+            let sol = problem.solve().expect("converges");
+            iterations = sol.iterations();
+            black_box(sol.cost());
+        });
+        let mut ws = problem.workspace();
+        let t_in = timing::median(reps, || {
+            black_box(problem.solve_in(&mut ws).expect("converges"));
+        });
+        println!(
+            "  {:>6} {:>10.3} {:>6} {:>12.3} {:>12.3} {:>8.2}× {:>8.2}×",
+            n,
+            hand * 1e3,
+            format!("{hand_iterations}/{iterations}"),
+            t * 1e3,
+            t_in * 1e3,
+            t / hand,
+            t_in / hand
+        );
+    }
+    println!("  (hand: a plain hand-written solve, not a tuned one; iters: hand / ocp, whose");
+    println!("  last is the polishing step)");
 }

@@ -602,3 +602,40 @@ fn an_owned_solution_warm_starts_like_a_borrowed_one() {
     assert_eq!(owned.iterations(), borrowed.iterations());
     assert_eq!(owned.cost(), borrowed.cost());
 }
+
+#[test]
+fn the_hand_written_yardstick_solves_the_same_discrete_problem() {
+    // The benchmarks' hand-written full solve (analytic step, its own band LU) against the
+    // full driver: the same nodes.
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    for n in [50, 400] {
+        let sol = transfer.polar_problem(&model, n).solve().expect("ocp");
+        let hand = support::polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
+        assert!(
+            hand.residual < 1e-9,
+            "hand-written residual {}",
+            hand.residual
+        );
+        let gap = (sol.states.iter().zip(&hand.nodes))
+            .map(|(y, z)| {
+                let d = [
+                    y.q[0] - z[0],
+                    y.q[1] - z[1],
+                    y.lam[0] - z[2],
+                    y.lam[1] - z[3],
+                ];
+                d.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+            })
+            .fold(0.0_f64, f64::max);
+        assert!(gap < 1e-10, "N = {n}: nodes differ by {gap:e}");
+        eprintln!(
+            "N = {n}: hand-written {} iterations, ocp {} (+ polishing)",
+            hand.iterations,
+            sol.iterations()
+        );
+    }
+}

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod polar_handwritten;
+pub mod polar_handwritten_solve;
 
 use ocp::{Block, State, Vector};
 
