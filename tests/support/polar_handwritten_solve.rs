@@ -3,8 +3,9 @@
 //! band LU whose widths are compile-time constants (kl = ku = 7 for d = 2). Same unknowns,
 //! rows and guess as `ocp`'s full driver, full Newton steps, stopped at the round-off floor.
 //! Written once, used only to measure against. It is a plain version of the expert's code
-//! (no fused column-block elimination with const-generic row counts, no reciprocal pivots, a
-//! full step jet also for the residual check), so it is a lower bar than a tuned one.
+//! (fixed-width row updates and reciprocal pivots, but no column-block elimination with
+//! const-generic row counts, and a full step jet also for the residual check), so it is a
+//! lower bar than a tuned one.
 #![allow(dead_code)]
 
 use super::polar_handwritten::step;
@@ -34,46 +35,48 @@ impl Band {
         self.a[i][j + KL - i] += v;
     }
 
-    /// LU with partial pivoting, forward substitution of `b` fused in; then back substitution.
+    /// LU with partial pivoting, forward substitution of `b` fused in; then back substitution
+    /// with the reciprocal pivots.
     fn solve(&mut self, b: &mut [f64]) {
         let n = self.n;
+        let mut inverse = vec![0.0; n];
         for j in 0..n {
             let last = (j + KL).min(n - 1);
-            let p = (j..=last)
-                .max_by(|&x, &y| {
-                    self.a[x][j + KL - x]
-                        .abs()
-                        .total_cmp(&self.a[y][j + KL - y].abs())
-                })
-                .unwrap_or(j);
+            let (mut p, mut best) = (j, self.a[j][KL].abs());
+            for i in j + 1..=last {
+                let v = self.a[i][j + KL - i].abs();
+                if v > best {
+                    (p, best) = (i, v);
+                }
+            }
             self.pivots[j] = p;
             if p != j {
                 let (row_j, row_p) = (self.a[j], self.a[p]);
-                for c in 0..=2 * KL {
-                    self.a[j][KL + c] = row_p[j + KL - p + c];
-                    self.a[p][j + KL - p + c] = row_j[KL + c];
-                }
+                let off = j + KL - p;
+                self.a[j][KL..=3 * KL].copy_from_slice(&row_p[off..=off + 2 * KL]);
+                self.a[p][off..=off + 2 * KL].copy_from_slice(&row_j[KL..=3 * KL]);
                 b.swap(j, p);
             }
-            let inv = 1.0 / self.a[j][KL];
-            let pivot_row = self.a[j];
+            inverse[j] = 1.0 / self.a[j][KL];
+            let pivot: [f64; 2 * KL] = core::array::from_fn(|c| self.a[j][KL + 1 + c]);
             for i in j + 1..=last {
                 let off = j + KL - i;
-                let l = self.a[i][off] * inv;
+                let l = self.a[i][off] * inverse[j];
                 self.a[i][off] = 0.0;
-                for c in 1..=2 * KL {
-                    self.a[i][off + c] -= l * pivot_row[KL + c];
+                let row: &mut [f64; 2 * KL] = (&mut self.a[i][off + 1..off + 1 + 2 * KL])
+                    .try_into()
+                    .expect("fixed width");
+                for c in 0..2 * KL {
+                    row[c] -= l * pivot[c];
                 }
                 b[i] -= l * b[j];
             }
         }
         for i in (0..n).rev() {
             let hi = (i + 2 * KL).min(n - 1);
-            let mut s = b[i];
-            for j in i + 1..=hi {
-                s -= self.a[i][j + KL - i] * b[j];
-            }
-            b[i] = s / self.a[i][KL];
+            let row = &self.a[i][KL + 1..KL + 1 + (hi - i)];
+            let s: f64 = row.iter().zip(&b[i + 1..=hi]).map(|(a, x)| a * x).sum();
+            b[i] = (b[i] - s) * inverse[i];
         }
     }
 }
