@@ -106,72 +106,18 @@ fn main() -> Result<(), Box<dyn Error>> {
     let start = Instant::now();
     let (sol, route) = solve(&args, horizon)?;
     let solve_seconds = start.elapsed().as_secs_f64();
-    let n = sol.steps();
-    let misses = gallery::replay_misses(&sol, &MODEL, &[n, 4 * n, 16 * n])?;
-    let rows = gallery::refinement_study(&MODEL, &sol, gallery::RK4_PER_STEP, |steps, fine| {
-        let guess = Guess::Solution(fine);
-        problem(steps, args.scheme, horizon)
-            .initial_guess(guess)
-            .solve()
-    })?;
-    println!(
-        "pendubot swing-up: two uniform rods 1 kg, 1 m, g = {}, shoulder motor only; hanging → upright at rest, T = {horizon}",
-        MODEL.links.gravity
-    );
-    gallery::print_solve(&sol, &route, solve_seconds);
-    let peak = sol.controls.iter().fold(0.0_f64, |a, u| a.max(u[0].abs()));
-    println!("  peak shoulder torque |u| {peak:.3} N·m");
-    gallery::print_replay(&misses, &rows);
-    let picture = svg::render_grid(&panels(&sol, &route, &rows), 260.0, 3);
-    gallery::write_outputs(&args.out, NAME, &sol, &picture)?;
-    if args.json {
-        gallery::json_base(NAME, &sol, &route, solve_seconds)
-            .number("peak_torque", peak)
-            .replay(&misses, &rows)
-            .print();
-    }
-    Ok(())
-}
-
-/// The pendulum at nine instants, the torque, the angles, the mechanical energy, the Newton
-/// residuals and the replay miss against N.
-fn panels(
-    sol: &Solution<2, 1>,
-    route: &gallery::Route,
-    rows: &[gallery::GridRow],
-) -> Vec<svg::Panel> {
-    let links = MODEL.links;
-    let title = "swing-up, t = 0 (light) … T (dark)";
-    let energy = (0..=sol.steps())
-        .map(|k| {
-            let (q, v) = (sol.q(k), sol.v(k));
-            (sol.times[k], links.energy([q[0], q[1]], [v[0], v[1]]))
-        })
-        .collect();
-    vec![
-        gallery::two_link_snapshots(title, &links, sol.horizon, |t| sol.q_at(t)),
-        svg::curves(
-            "shoulder torque u(t)",
-            "t [s]",
-            "u [N·m]",
-            vec![("u".into(), "darkgreen", gallery::control(sol, 0))],
+    let motor = gallery::SingleMotor {
+        name: NAME,
+        title: format!(
+            "pendubot swing-up: two uniform rods 1 kg, 1 m, g = {}, shoulder motor only; hanging → upright at rest, T = {horizon}",
+            MODEL.links.gravity
         ),
-        svg::curves(
-            "joint angles",
-            "t [s]",
-            "θ [rad]",
-            vec![
-                ("θ₁ shoulder".into(), "crimson", gallery::coordinate(sol, 0)),
-                ("θ₂ elbow".into(), "steelblue", gallery::coordinate(sol, 1)),
-            ],
-        ),
-        svg::curves(
-            "mechanical energy",
-            "t [s]",
-            "E [J]",
-            vec![("E".into(), "purple", energy)],
-        ),
-        gallery::residual_panel(sol, route),
-        gallery::miss_panel(rows, sol.scheme.order()),
-    ]
+        joint: "shoulder",
+    };
+    gallery::finish_double_pendulum(
+        (&args, &motor),
+        (&MODEL, &MODEL.links),
+        (&sol, &route, solve_seconds),
+        |steps| problem(steps, args.scheme, horizon),
+    )
 }

@@ -485,3 +485,87 @@ pub fn noether_drift<const D: usize, const M: usize>(
         .map(|(t, m)| (*t, m - first))
         .collect()
 }
+
+/// One motor of a double pendulum: its name (in the summary and the picture).
+pub struct SingleMotor<'a> {
+    /// The example's name.
+    pub name: &'a str,
+    /// What the summary's first line says about the problem.
+    pub title: String,
+    /// Where the motor sits ("shoulder" or "elbow").
+    pub joint: &'a str,
+}
+
+/// The rest of a single-motor double-pendulum example once its swing-up is solved: the
+/// replay and refinement study (the coarser grids warm-started from `sol` through
+/// `problem(steps)`), the summary, the picture, the CSV and the JSON line.
+pub fn finish_double_pendulum<S: System<2, 1> + 'static>(
+    (args, motor): (&Args, &SingleMotor<'_>),
+    (model, links): (&S, &ocp::models::TwoLinkParameters),
+    (sol, route, solve_seconds): (&Solution<2, 1>, &Route, f64),
+    problem: impl Fn(usize) -> Problem<'static, S, 2, 1>,
+) -> Result<(), Box<dyn Error>> {
+    let n = sol.steps();
+    let misses = replay_misses(sol, model, &[n, 4 * n, 16 * n])?;
+    let rows = refinement_study(model, sol, RK4_PER_STEP, |steps, fine| {
+        problem(steps).initial_guess(Guess::Solution(fine)).solve()
+    })?;
+    println!("{}", motor.title);
+    print_solve(sol, route, solve_seconds);
+    let peak = sol.controls.iter().fold(0.0_f64, |a, u| a.max(u[0].abs()));
+    println!("  peak {} torque |u| {peak:.3} N·m", motor.joint);
+    print_replay(&misses, &rows);
+    let panels = double_pendulum_panels(sol, route, &rows, (links, motor.joint));
+    let picture = svg::render_grid(&panels, 260.0, 3);
+    write_outputs(&args.out, motor.name, sol, &picture)?;
+    if args.json {
+        json_base(motor.name, sol, route, solve_seconds)
+            .number("peak_torque", peak)
+            .replay(&misses, &rows)
+            .print();
+    }
+    Ok(())
+}
+
+/// The pendulum at nine instants, the torque, the angles, the mechanical energy, the Newton
+/// residuals and the replay miss against N.
+fn double_pendulum_panels(
+    sol: &Solution<2, 1>,
+    route: &Route,
+    rows: &[GridRow],
+    (links, joint): (&ocp::models::TwoLinkParameters, &str),
+) -> Vec<svg::Panel> {
+    let title = "swing-up, t = 0 (light) … T (dark)";
+    let energy = (0..=sol.steps())
+        .map(|k| {
+            let (q, v) = (sol.q(k), sol.v(k));
+            (sol.times[k], links.energy([q[0], q[1]], [v[0], v[1]]))
+        })
+        .collect();
+    vec![
+        two_link_snapshots(title, links, sol.horizon, |t| sol.q_at(t)),
+        svg::curves(
+            &format!("{joint} torque u(t)"),
+            "t [s]",
+            "u [N·m]",
+            vec![("u".into(), "darkgreen", control(sol, 0))],
+        ),
+        svg::curves(
+            "joint angles",
+            "t [s]",
+            "θ [rad]",
+            vec![
+                ("θ₁ shoulder".into(), "crimson", coordinate(sol, 0)),
+                ("θ₂ elbow".into(), "steelblue", coordinate(sol, 1)),
+            ],
+        ),
+        svg::curves(
+            "mechanical energy",
+            "t [s]",
+            "E [J]",
+            vec![("E".into(), "purple", energy)],
+        ),
+        residual_panel(sol, route),
+        miss_panel(rows, sol.scheme.order()),
+    ]
+}
