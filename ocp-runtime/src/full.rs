@@ -50,8 +50,10 @@ pub struct Workspace<const D: usize> {
     responses: Vec<StageResponse<D>>,
     trial_responses: Vec<StageResponse<D>>,
     solver: BandLu,
-    /// The symmetric Hessian of the discrete action, for inertia-controlled steps.
-    hessian: ActionHessian,
+    /// The symmetric Hessian of the discrete action, for inertia-controlled steps: made by
+    /// the first such solve in the workspace (the only allocation of a solve in it), none
+    /// otherwise.
+    hessian: Option<ActionHessian>,
     pub(crate) history: History,
 }
 
@@ -89,7 +91,7 @@ impl<const D: usize> Workspace<D> {
             responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
             trial_responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
             solver: BandLu::new::<D>(steps, multipliers),
-            hessian: ActionHessian::with_capacity::<D>(steps, multipliers),
+            hessian: None,
             history: History::default(),
         }
     }
@@ -340,8 +342,7 @@ fn constraint_violation<const D: usize>(fin: &Final<D>, n: usize, residual: &[f6
 
 /// The smallest shift `δ` of the Hessian's primal diagonal (from `δ₀ = 10⁻⁴ h`, growing by
 /// 100 the first time and by 8 after, starting at a third of the last one: IPOPT's rule)
-/// that gives it
-/// the inertia of a minimum at the current linearisation (in `ws.jets`): 0 when it has it
+/// that gives it the inertia of a minimum at the current linearisation (in `ws.jets`): 0 when it has it
 /// already, or when no shift up to `10¹⁰ h` does (then the plain Newton step is taken).
 fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
@@ -351,8 +352,11 @@ fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
     let n = problem.steps;
     let minimum = ActionHessian::minimum(problem);
     let end = (&ws.x[n], &ws.momenta[n], &ws.nu[..]);
+    let hessian = ws
+        .hessian
+        .get_or_insert_with(|| ActionHessian::with_capacity::<D>(n, ws.nu.len()));
     let mut has_minimum_inertia =
-        |delta: f64| ws.hessian.inertia(problem, &ws.jets, end, delta) == Some(minimum);
+        |delta: f64| hessian.inertia(problem, &ws.jets, end, delta) == Some(minimum);
     if has_minimum_inertia(0.0) {
         *last = 0.0;
         return 0.0;
