@@ -71,18 +71,22 @@ impl<const D: usize, const M: usize> Outcome<D, M> {
 
     /// Takes the result of another attempt, labelled `start`.
     fn offer(&mut self, attempt: Result<Solution<D, M>, SolveError>, start: Start) {
-        let better = match (&self.first, &attempt) {
-            (_, Err(_)) => false,
-            (Err(_), Ok(_)) => true,
-            (Ok(old), Ok(new)) => !is_saddle(new) && new.cost() <= old.cost(),
-        };
-        if better {
-            let mut new = attempt.unwrap_or_else(|_| unreachable!());
-            new.start = start;
-            let old = core::mem::replace(&mut self.first, Ok(new));
-            self.spent += iterations(&old);
-        } else {
-            self.spent += iterations(&attempt);
+        match attempt {
+            Ok(mut new) if self.improved_by(&new) => {
+                new.start = start;
+                let old = core::mem::replace(&mut self.first, Ok(new));
+                self.spent += iterations(&old);
+            }
+            other => self.spent += iterations(&other),
+        }
+    }
+
+    /// Whether `new` is better than what the attempts so far found: any solution after
+    /// failures; a solution that is not a saddle and costs no more after a solution.
+    fn improved_by(&self, new: &Solution<D, M>) -> bool {
+        match &self.first {
+            Err(_) => true,
+            Ok(old) => !is_saddle(new) && new.cost() <= old.cost(),
         }
     }
 
