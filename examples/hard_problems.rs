@@ -240,6 +240,15 @@ fn main() -> Result<(), Box<dyn Error>> {
         ([1.0, 0.0], end),
         count,
     ));
+    // Orbit raising over several revolutions: r = 1 → 3 in 1.5 periods of the transfer ellipse.
+    let spiral = OrbitTransfer {
+        r_target: 3.0,
+        revolutions: 1.5,
+    };
+    let problem = spiral.polar_problem(&polar, 200);
+    let end = [3.0, 3.0 * PI];
+    let name = "orbit raising to r = 3 over 1.5 revolutions, polar, N = 200";
+    reports.push(survey(name, problem, ([1.0, 0.0], end), count));
     for (text, _) in &reports {
         println!("{text}");
     }
