@@ -72,3 +72,66 @@ fn a_simulation_needs_steps_and_a_horizon() {
         "{out:?}"
     );
 }
+
+#[test]
+fn the_implicit_midpoint_simulation_has_order_two() {
+    // The polar transfer's control replayed by the implicit midpoint rule against RK4 on a
+    // fine grid: the miss at T falls with order 2 once the steps resolve the control (it is
+    // constant on each of the solution's 200 steps; on 100 steps the order is 1.4).
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = OrbitPolar { mu: 1.0 };
+    let sol = transfer.polar_problem(&model, 200).solve().unwrap();
+    let start = (sol.q(0), sol.v(0));
+    let run = |steps| {
+        ocp::simulate_midpoint(
+            &model,
+            start,
+            sol.horizon,
+            steps,
+            |t| sol.u_at(t),
+            |_, _, _, _| {},
+        )
+    };
+    let (q_ref, v_ref) = simulate(
+        &model,
+        start,
+        sol.horizon,
+        20_000,
+        |t| sol.u_at(t),
+        |_, _, _, _| {},
+    )
+    .unwrap();
+    let misses: Vec<f64> = [200, 400, 800, 1600]
+        .iter()
+        .map(|&n| {
+            let (q, v) = run(n).unwrap();
+            (q - q_ref).amax().max((v - v_ref).amax())
+        })
+        .collect();
+    let orders: Vec<f64> = misses.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    assert!(
+        orders.iter().all(|&p| (p - 2.0).abs() < 0.1),
+        "misses {misses:?}, orders {orders:?}"
+    );
+    // A step far too large for the plant: a typed error, not a wrong answer.
+    let oscillator = ocp::models::WeightedOscillator;
+    let start = (Vector::from([1.0, 0.0]), Vector::from([0.0, 1.0]));
+    let far = ocp::simulate_midpoint(
+        &oscillator,
+        start,
+        50.0,
+        5,
+        |_| Vector::zeros(),
+        |_, _, _, _| {},
+    );
+    assert!(
+        matches!(
+            far,
+            Err(SolveError::FlowStepFailed { node: 0, .. } | SolveError::NonFiniteResidual { .. })
+        ),
+        "{far:?}"
+    );
+}

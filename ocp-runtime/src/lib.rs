@@ -85,7 +85,7 @@ pub use multiple_shooting::MultipleShooting;
 pub use problem::{Problem, Solve};
 pub use scalar::{Elementary, IntoScalar, Scalar};
 pub use scheme::{Scheme, UnknownScheme};
-pub use simulate::simulate;
+pub use simulate::{simulate, simulate_midpoint};
 pub use single_shooting::SingleShooting;
 #[cfg(feature = "alloc")]
 pub use solution::Solution;

@@ -1,7 +1,7 @@
 //! The plant under a given control, integrated by the classical fourth-order Runge–Kutta
-//! method: an independent check of a computed control against the model it came from (the
-//! solvers never integrate `q̈ = f + ρu` itself; they solve the discrete Euler–Lagrange
-//! equations of the new Lagrangian).
+//! method or by the implicit midpoint rule: an independent check of a computed control
+//! against the model it came from (the solvers never integrate `q̈ = f + ρu` itself; they
+//! solve the discrete Euler–Lagrange equations of the new Lagrangian).
 
 use nalgebra::SVector;
 
@@ -30,11 +30,93 @@ use crate::system::System;
 /// finite; [`SolveError::NonFiniteResidual`] (with the node) when the state stops being finite.
 pub fn simulate<S: System<D, M>, const D: usize, const M: usize>(
     model: &S,
-    (q0, v0): (Vector<D>, Vector<D>),
+    start: (Vector<D>, Vector<D>),
     horizon: f64,
     steps: usize,
+    control: impl FnMut(f64) -> SVector<f64, M>,
+    visit: impl FnMut(usize, f64, &Vector<D>, &Vector<D>),
+) -> Result<(Vector<D>, Vector<D>), SolveError> {
+    march(
+        model,
+        (start, horizon, steps),
+        control,
+        visit,
+        |t, h, (q, v), a| {
+            let (k1q, k1v) = (v, a(t, &q, &v));
+            let (q2, v2) = (q + (0.5 * h) * k1q, v + (0.5 * h) * k1v);
+            let (k2q, k2v) = (v2, a(t + 0.5 * h, &q2, &v2));
+            let (q3, v3) = (q + (0.5 * h) * k2q, v + (0.5 * h) * k2v);
+            let (k3q, k3v) = (v3, a(t + 0.5 * h, &q3, &v3));
+            let (q4, v4) = (q + h * k3q, v + h * k3v);
+            let (k4q, k4v) = (v4, a(t + h, &q4, &v4));
+            Some((
+                q + (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q),
+                v + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+            ))
+        },
+    )
+}
+
+/// [`simulate`] by the implicit midpoint rule instead: the discrete flow of the plant with
+/// the control held at each step's midpoint value,
+/// `z_{k+1} = z_k + h F(t_k + h/2, (z_k + z_{k+1})/2)` for `z = (q, q̇)`, `F = (q̇, f + ρu)`
+/// (symplectic when the controlled plant is Hamiltonian; order 2). Each step is solved by
+/// fixed-point iteration from the explicit Euler predictor, to round-off.
+///
+/// # Errors
+/// As [`simulate`], and [`SolveError::FlowStepFailed`] (with the node) for a step whose
+/// iteration does not converge (a step too large for the plant's stiffness).
+pub fn simulate_midpoint<S: System<D, M>, const D: usize, const M: usize>(
+    model: &S,
+    start: (Vector<D>, Vector<D>),
+    horizon: f64,
+    steps: usize,
+    control: impl FnMut(f64) -> SVector<f64, M>,
+    visit: impl FnMut(usize, f64, &Vector<D>, &Vector<D>),
+) -> Result<(Vector<D>, Vector<D>), SolveError> {
+    march(
+        model,
+        (start, horizon, steps),
+        control,
+        visit,
+        |t, h, (q, v), a| {
+            let mid = t + 0.5 * h;
+            let (mut q1, mut v1) = (q + h * v, v + h * a(t, &q, &v));
+            for _ in 0..MIDPOINT_ITERATIONS {
+                let (qm, vm) = (0.5 * (q + q1), 0.5 * (v + v1));
+                let (q_next, v_next) = (q + h * vm, v + h * a(mid, &qm, &vm));
+                let change = (q_next - q1).amax().max((v_next - v1).amax());
+                let scale = 1.0 + q_next.amax().max(v_next.amax());
+                (q1, v1) = (q_next, v_next);
+                if change <= 4.0 * f64::EPSILON * scale {
+                    return Some((q1, v1));
+                }
+            }
+            None
+        },
+    )
+}
+
+/// Fixed-point iterations of one implicit midpoint step before it counts as failed.
+const MIDPOINT_ITERATIONS: usize = 100;
+
+/// The acceleration `f(t, q, q̇) + ρ(t, q) u` with the control `u` evaluated at `t`.
+type Acceleration<'c, const D: usize> = dyn FnMut(f64, &Vector<D>, &Vector<D>) -> Vector<D> + 'c;
+
+/// The loop both integrators share: the checks of the arguments, `steps` equal steps of
+/// `advance(t_k, h, (q_k, q̇_k), acceleration)` (`None`: the step's equations did not
+/// converge), the visits, and the finiteness check.
+fn march<S: System<D, M>, const D: usize, const M: usize>(
+    model: &S,
+    ((q0, v0), horizon, steps): ((Vector<D>, Vector<D>), f64, usize),
     mut control: impl FnMut(f64) -> SVector<f64, M>,
     mut visit: impl FnMut(usize, f64, &Vector<D>, &Vector<D>),
+    mut advance: impl FnMut(
+        f64,
+        f64,
+        (Vector<D>, Vector<D>),
+        &mut Acceleration<'_, D>,
+    ) -> Option<(Vector<D>, Vector<D>)>,
 ) -> Result<(Vector<D>, Vector<D>), SolveError> {
     if steps == 0 || !(horizon > 0.0 && horizon.is_finite()) {
         return Err(SolveError::InvalidProblem {
@@ -49,15 +131,14 @@ pub fn simulate<S: System<D, M>, const D: usize, const M: usize>(
     visit(0, 0.0, &q, &v);
     for k in 0..steps {
         let t = k as f64 * h;
-        let (k1q, k1v) = (v, acceleration(t, &q, &v));
-        let (q2, v2) = (q + (0.5 * h) * k1q, v + (0.5 * h) * k1v);
-        let (k2q, k2v) = (v2, acceleration(t + 0.5 * h, &q2, &v2));
-        let (q3, v3) = (q + (0.5 * h) * k2q, v + (0.5 * h) * k2v);
-        let (k3q, k3v) = (v3, acceleration(t + 0.5 * h, &q3, &v3));
-        let (q4, v4) = (q + h * k3q, v + h * k3v);
-        let (k4q, k4v) = (v4, acceleration(t + h, &q4, &v4));
-        q += (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
-        v += (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        let Some((q1, v1)) = advance(t, h, (q, v), &mut acceleration) else {
+            return Err(SolveError::FlowStepFailed {
+                iteration: 0,
+                node: k,
+                residual: f64::NAN,
+            });
+        };
+        (q, v) = (q1, v1);
         if !(q.iter().chain(v.iter()).all(|x| x.is_finite())) {
             return Err(SolveError::NonFiniteResidual {
                 iteration: 0,
