@@ -40,6 +40,7 @@ use crate::error::ModelError;
 #[cfg(feature = "alloc")]
 use crate::inertia::Inertia;
 use crate::scheme::{MAX_INTERIOR, Scheme};
+use crate::shape::{StepShape, with_step_shape};
 use crate::state::{Block, Matrix, State};
 use crate::system::{AtTime, System};
 
@@ -49,9 +50,6 @@ const STAGE_ITERATIONS: usize = 16;
 /// the last linearisation is then the one at the stationary point to round-off, so the
 /// condensed blocks (and the flow's sensitivities built from them) are exact too.
 const STAGE_TOLERANCE: f64 = 1e-14;
-/// The stage tolerance of a Newton iteration on the nodes (see [`Discretisation::step_jet_to`]).
-#[cfg(feature = "alloc")]
-pub(crate) const NEWTON_STAGE_TOLERANCE: f64 = 1e-8;
 /// Or when a correction below this no longer shrinks by half: the round-off floor.
 pub(crate) const STAGE_FLOOR: f64 = 1e-9;
 
@@ -176,7 +174,8 @@ pub(crate) struct StageUpdate<const D: usize> {
 }
 
 impl<const D: usize> StageUpdate<D> {
-    fn none() -> Self {
+    /// No move (storage before the first linearisation).
+    pub(crate) fn none() -> Self {
         Self {
             delta: [State::zeros(); MAX_INTERIOR],
             response: [[Block::zeros(); 2]; MAX_INTERIOR],
@@ -186,17 +185,43 @@ impl<const D: usize> StageUpdate<D> {
 }
 
 impl<const D: usize> StageValues<D> {
-    /// Applies `update` for moves `dy0, dy1` of the ends (the chord moves with them).
+    /// Applies `alpha` times `update` for moves `dy0, dy1` of the ends (already scaled by
+    /// `alpha`; the chord moves with them): `Y_j += α Δ_j − Z_j,0 δy0 − Z_j,1 δy1`.
     pub(crate) fn apply(
         &mut self,
         scheme: Scheme,
-        update: &StageUpdate<D>,
+        (update, alpha): (&StageUpdate<D>, f64),
         (dy0, dy1): (&State<D>, &State<D>),
     ) {
         for j in 0..scheme.interior_points() {
-            self.offsets[j] += update.delta[j];
+            self.offsets[j] += alpha * update.delta[j];
         }
         self.follow(scheme, &update.response, (dy0, dy1));
+    }
+}
+
+/// The first-order rows of one step at the current interior stages: the end derivatives
+/// `∂A/∂y0`, `∂A/∂y1` of the step action (`D1 L_d`, `D2 L_d` once the stages are
+/// stationary) and the stage residuals `g_i = ∂A/∂Y_i` (zero past the scheme's interior
+/// points), with, when asked for, the sums `Σ_j |∂g_i/∂Y_j| |Y_j|` over all control points
+/// that set the round-off floors of the stage rows.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepRows<const D: usize> {
+    pub d1: State<D>,
+    pub d2: State<D>,
+    pub interior: [State<D>; MAX_INTERIOR],
+    pub floors: [State<D>; MAX_INTERIOR],
+}
+
+impl<const D: usize> StepRows<D> {
+    /// The rows of a two-point step (no interior rows).
+    pub(crate) fn ends(d1: State<D>, d2: State<D>) -> Self {
+        Self {
+            d1,
+            d2,
+            interior: [State::zeros(); MAX_INTERIOR],
+            floors: [State::zeros(); MAX_INTERIOR],
+        }
     }
 }
 
@@ -347,7 +372,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     }
 
     /// The step jet of a two-point scheme: `L_d = A`.
-    fn two_point_jet(&self, y0: &State<D>, y1: &State<D>) -> Result<StepJet<D>, ModelError> {
+    pub(crate) fn two_point_jet(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+    ) -> Result<StepJet<D>, ModelError> {
         let mut jet = ActionJet::zeros();
         self.action_jet::<2>(&[*y0, *y1], &mut jet)?;
         Ok(StepJet {
@@ -361,11 +390,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     /// The step jet of a scheme with `N − 2` interior points (`P = 2(N − 2)` parts of `D`):
     /// Newton on the stage equations from `stages`, backtracking on `‖g_i‖` (the step action
     /// is a saddle, so its value cannot serve), then the condensed rows and blocks.
-    fn condensed_jet<const N: usize, const P: usize>(
+    pub(crate) fn condensed_jet<const N: usize, const P: usize>(
         &self,
         (y0, y1): (&State<D>, &State<D>),
-        (stages, response): (&mut StageValues<D>, Option<&mut StageResponse<D>>),
-        tolerance: f64,
+        stages: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError> {
         let mut points = stages.control_points::<N>(self.scheme, y0, y1);
         let (mut step, mut step_size) = ([State::zeros(); N], 0.0);
@@ -401,13 +429,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             }
             let stalled = size <= STAGE_FLOOR * scale && size > 0.5 * previous;
             (previous, step, step_size) = (size, delta, size);
-            if size <= tolerance * scale || stalled {
+            if size <= STAGE_TOLERANCE * scale || stalled {
                 stages.store(self.scheme, &points);
-                let z = system.response(&jet);
-                if let Some(response) = response {
-                    *response = z;
-                }
-                return Ok(condense(&jet, &delta, &z));
+                return Ok(condense(&jet, &delta, &system.response(&jet)));
             }
         }
         Err(ModelError::StageEquations)
@@ -452,32 +476,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y1: &State<D>,
         stages: &mut StageValues<D>,
     ) -> Result<(State<D>, State<D>), ModelError> {
-        self.slot_derivatives_to(y0, y1, stages, STAGE_TOLERANCE)
-    }
-
-    /// [`Self::slot_derivatives_from`] with the stage tolerance of [`Self::step_jet_to`].
-    pub(crate) fn slot_derivatives_to(
-        &self,
-        y0: &State<D>,
-        y1: &State<D>,
-        stages: &mut StageValues<D>,
-        tolerance: f64,
-    ) -> Result<(State<D>, State<D>), ModelError> {
         if self.scheme.interior_points() > 0 {
-            let jet = self.step_jet_to(y0, y1, (stages, None), tolerance)?;
+            let jet = self.step_jet_from(y0, y1, stages)?;
             return Ok((jet.d1, jet.d2));
         }
-        // The two-point case of the module formula, α = (1 − c, c), ℓ' = (−1, 1), written out:
-        // the residual is the hot path of every line search.
-        let (mut d1, mut d2) = (State::zeros(), State::zeros());
-        let velocity = (1.0 / self.h) * (*y1 - *y0);
-        for &(c, w) in self.scheme.nodes() {
-            let y = (1.0 - c) * *y0 + c * *y1;
-            let (_, ly, lw) = self.model_at(c).lagrangian_gradient(&y, &velocity)?;
-            d1 += (self.h * w * (1.0 - c)) * ly + (-w) * lw;
-            d2 += (self.h * w * c) * ly + w * lw;
-        }
-        Ok((d1, d2))
+        self.two_point_rows(y0, y1)
     }
 
     /// The discrete Legendre transform `p⁻_0 = −D1 L_d(y0, y1)`.
@@ -518,70 +521,83 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y1: &State<D>,
         stages: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError> {
-        self.step_jet_to(y0, y1, (stages, None), STAGE_TOLERANCE)
+        with_step_shape!(self.scheme, K => K::solved_jet(self, (y0, y1), stages))
     }
 
-    /// [`Self::step_jet_from`] with the stage equations solved only until their correction is
-    /// below `tolerance` relative to the stage values: the rows `D_a L_d` are still exact (to
-    /// `O(|Δ|²)`), the blocks only to `O(|Δ|)`, which a Newton iteration on the nodes
-    /// tolerates (the full discretisation uses 1e-8, one linearisation fewer per step).
-    /// With `response`, also the stages' first-order response to moves of the ends (for
-    /// warm starts after a Newton step, see [`StageValues::follow`]).
-    pub(crate) fn step_jet_to(
-        &self,
-        y0: &State<D>,
-        y1: &State<D>,
-        stages: (&mut StageValues<D>, Option<&mut StageResponse<D>>),
-        tolerance: f64,
-    ) -> Result<StepJet<D>, ModelError> {
-        // One monomorphised condensation per interior count.
-        match self.scheme.interior_points() {
-            0 => self.two_point_jet(y0, y1),
-            1 => self.condensed_jet::<3, 2>((y0, y1), stages, tolerance),
-            2 => self.condensed_jet::<4, 4>((y0, y1), stages, tolerance),
-            _ => self.condensed_jet::<5, 6>((y0, y1), stages, tolerance),
-        }
-    }
-
-    /// One linearisation of the step at the current stage values, without iterating on the
-    /// stage equations: the condensed jet (its rows exact to first order in the stage
-    /// residual) and the [`StageUpdate`] that moves the stages with the ends (`None` for the
-    /// two-point schemes). A Newton
-    /// iteration that solves for the ends and the stages together (the discrete flow) calls
-    /// this once per iteration.
-    pub(crate) fn linearised_step(
-        &self,
-        y0: &State<D>,
-        y1: &State<D>,
-        stages: &StageValues<D>,
-    ) -> Result<(StepJet<D>, Option<StageUpdate<D>>), ModelError> {
-        match self.scheme.interior_points() {
-            0 => Ok((self.two_point_jet(y0, y1)?, None)),
-            1 => Ok(self.linearised::<3, 2>((y0, y1), stages)?),
-            2 => Ok(self.linearised::<4, 4>((y0, y1), stages)?),
-            _ => Ok(self.linearised::<5, 6>((y0, y1), stages)?),
-        }
-    }
-
-    fn linearised<const N: usize, const P: usize>(
+    /// One linearisation of a step with `N − 2` interior points at the current stage values,
+    /// without iterating on the stage equations: the condensed jet into `jet` (its rows
+    /// `g_a + H_ai Δ`, exact to first order in the stage residual), the [`StageUpdate`] that
+    /// moves the stages with the ends into `update`, and the step's rows (with the floors of
+    /// the stage rows when `floors`). A Newton iteration on the ends and the stages together
+    /// (the full discretisation, the discrete flow) calls this once per iteration.
+    pub(crate) fn linearise_interior<const N: usize, const P: usize>(
         &self,
         (y0, y1): (&State<D>, &State<D>),
         stages: &StageValues<D>,
-    ) -> Result<(StepJet<D>, Option<StageUpdate<D>>), ModelError> {
+        (jet, update): (&mut StepJet<D>, &mut StageUpdate<D>),
+        floors: bool,
+    ) -> Result<StepRows<D>, ModelError> {
         let points = stages.control_points::<N>(self.scheme, y0, y1);
-        let mut jet = ActionJet::zeros();
-        self.action_jet::<N>(&points, &mut jet)?;
-        let system = StageSystem::<D, N, P>::new(&jet)?;
-        let delta = system.solve(|j| -jet.grad[j]);
+        let mut action = ActionJet::zeros();
+        self.action_jet::<N>(&points, &mut action)?;
+        let system = StageSystem::<D, N, P>::new(&action)?;
+        let delta = system.solve(|j| -action.grad[j]);
         if !delta.iter().all(State::is_finite) {
             return Err(ModelError::StageEquations);
         }
-        let mut update = StageUpdate::none();
-        update.response = system.response(&jet);
-        let step = condense(&jet, &delta, &update.response);
+        update.response = system.response(&action);
+        *jet = condense(&action, &delta, &update.response);
         update.delta[..N - 2].copy_from_slice(&delta[1..N - 1]);
         update.size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
-        Ok((step, Some(update)))
+        let mut rows = StepRows::ends(action.grad[0], action.grad[N - 1]);
+        rows.interior[..N - 2].copy_from_slice(&action.grad[1..N - 1]);
+        if floors {
+            for j in 1..N - 1 {
+                for (b, y) in points.iter().enumerate() {
+                    rows.floors[j - 1] += action.hess[j][b].abs_mul_state(y);
+                }
+            }
+        }
+        Ok(rows)
+    }
+
+    /// The rows of a step with `N − 2` interior points at the current stage values, from
+    /// first derivatives of `L` only (what a trial point of a Newton iteration needs).
+    pub(crate) fn interior_rows<const N: usize>(
+        &self,
+        (y0, y1): (&State<D>, &State<D>),
+        stages: &StageValues<D>,
+    ) -> Result<StepRows<D>, ModelError> {
+        let points = stages.control_points::<N>(self.scheme, y0, y1);
+        let mut grad = [State::zeros(); N];
+        for (c, w, alpha, slope, y, velocity) in self.quadrature(&points) {
+            let (_, ly, lw) = self.model_at(c).lagrangian_gradient(&y, &velocity)?;
+            let hw = self.h * w;
+            for a in 0..N {
+                grad[a] += (hw * alpha[a]) * ly + (w * slope[a]) * lw;
+            }
+        }
+        let mut rows = StepRows::ends(grad[0], grad[N - 1]);
+        rows.interior[..N - 2].copy_from_slice(&grad[1..N - 1]);
+        Ok(rows)
+    }
+
+    /// `(D1 L_d, D2 L_d)` of a two-point step (the module formula with `α = (1 − c, c)`,
+    /// `ℓ' = (−1, 1)`, written out: the residual is the hot path of every line search).
+    pub(crate) fn two_point_rows(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+    ) -> Result<(State<D>, State<D>), ModelError> {
+        let (mut d1, mut d2) = (State::zeros(), State::zeros());
+        let velocity = (1.0 / self.h) * (*y1 - *y0);
+        for &(c, w) in self.scheme.nodes() {
+            let y = (1.0 - c) * *y0 + c * *y1;
+            let (_, ly, lw) = self.model_at(c).lagrangian_gradient(&y, &velocity)?;
+            d1 += (self.h * w * (1.0 - c)) * ly + (-w) * lw;
+            d2 += (self.h * w * c) * ly + w * lw;
+        }
+        Ok((d1, d2))
     }
 
     /// The inertia of the interior Hessian `H_ii = ∂²A/∂Y_i∂Y_j` of the step action at the

@@ -15,7 +15,7 @@
 //! the solve stops when
 //!
 //! - `max_i r_i ≤ tol` ([`Termination::Tolerance`]; then, in the quadratic phase, one more
-//!   full step is taken if it lowers the residual), or
+//!   full step is taken and kept if the residual stays within the tolerance), or
 //! - every row satisfies `r_i ≤ tol + κ ε_i`, κ = 64, and the Newton correction changes no
 //!   unknown by more than `tol + 10³ ε |x_j|` ([`Termination::RoundOff`]: the residual is as
 //!   small as the arithmetic allows, and so is the step; also when a step from such a point no
@@ -419,7 +419,7 @@ fn report(iterations: usize, termination: Termination, history: &History) -> Sol
 /// converged already) one more step brings the iterate to round-off, and with it the discrete
 /// Noether momenta, whose drift is the accumulated residual. That step may reuse the last
 /// factorisation (see [`Driver::polishing_direction`]): from such an iterate a simplified
-/// Newton step gains about what the last full step did. Kept only if it helps; never an
+/// Newton step gains about what the last full step did. Kept if the residual stays within the tolerance; never an
 /// error.
 fn converged(
     driver: &mut impl Driver,
@@ -439,7 +439,10 @@ fn converged(
 }
 
 /// One (possibly simplified) Newton step from a converged iterate, accepted if it lowers
-/// `‖F‖∞`.
+/// `‖F‖∞` or keeps it within the tolerance: from an iterate in the quadratic phase the step
+/// takes the unknowns to round-off, while a residual already at its round-off floor (the
+/// stage rows of the higher-order schemes sit at `ε |∂g/∂Y| |Y|`, which grows with the
+/// degree and with `1/h`) only shows noise.
 fn polish(
     driver: &mut impl Driver,
     options: &NewtonOptions,
@@ -448,7 +451,7 @@ fn polish(
 ) -> Option<IterationReport> {
     let direction = driver.polishing_direction(options.tolerance).ok()?;
     let (_, polished) = driver.trial(1.0).ok()?;
-    if polished.is_nan() || polished >= res {
+    if !(polished < res || polished <= options.tolerance) {
         return None;
     }
     driver.accept();

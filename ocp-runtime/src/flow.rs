@@ -15,9 +15,10 @@
 //! ```
 
 use crate::dense::{BlockLu, Square};
-use crate::discretisation::{Discretisation, STAGE_FLOOR, StageValues, StepJet};
+use crate::discretisation::{Discretisation, STAGE_FLOOR, StageUpdate, StageValues, StepJet};
 use crate::error::SolveError;
 use crate::scheme::Scheme;
+use crate::shape::{StepShape, with_step_shape};
 use crate::state::{Block, State};
 use crate::system::System;
 
@@ -132,7 +133,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
     /// longer moves `y1` and every row of `g` is within 64 times its round-off floor
     /// `ε (Σ_j |∂g_i/∂y1_j||y1_j| + |p_i|)` — provided that floor is below `10⁻⁸(1 + |p|)`:
     /// a step so small that `y1 − y` cannot be resolved has no meaningful solution.
-    fn implicit(
+    fn implicit<K: StepShape>(
         &self,
         k: usize,
         y: &State<D>,
@@ -164,8 +165,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         // The interior stages (higher-order schemes) are solved together with y1: one
         // linearisation per iteration, the stages moved with y1 by the condensed Newton step.
         let mut stages = StageValues::new();
+        let (mut jet, mut update) = (StepJet::zeros(), StageUpdate::none());
         loop {
-            let (jet, update) = (disc.linearised_step(y, &y1, &stages)).map_err(model)?;
+            let out = (&mut jet, &mut update);
+            K::linearise(&disc, (y, &y1), &stages, out, false).map_err(model)?;
             let g = *p + jet.d1;
             if !g.is_finite() {
                 return Err(SolveError::NonFiniteResidual {
@@ -174,7 +177,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                 });
             }
             // Stages at their round-off floor too: the returned blocks are those of L_d.
-            let stage_size = update.as_ref().map_or(0.0, |u| u.size);
+            let stage_size = update.size;
             let stages_done = stage_size <= STAGE_FLOOR * (1.0 + y1.amax().max(y.amax()));
             if stages_done
                 && (g.amax() <= 8.0 * f64::EPSILON * scale
@@ -195,8 +198,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
             })?;
             let delta = lu.solve(&g);
             y1 = y1 - delta;
-            if let Some(update) = &update {
-                stages.apply(disc.scheme(), update, (&State::zeros(), &(-delta)));
+            if K::INTERIOR > 0 {
+                stages.apply(disc.scheme(), (&update, 1.0), (&State::zeros(), &(-delta)));
             }
             iterations += 1;
             stalled = delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax());
@@ -205,13 +208,13 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
 
     /// The implicit step with the LU factors of `J = ∂D1/∂y1` at its solution (what the
     /// sensitivities need).
-    fn linearised(
+    fn linearised<K: StepShape>(
         &self,
         k: usize,
         y: &State<D>,
         p: &State<D>,
     ) -> Result<(State<D>, usize, StepJet<D>, BlockLu<D>, StageValues<D>), SolveError> {
-        let (y1, iterations, jet, stages) = self.implicit(k, y, p)?;
+        let (y1, iterations, jet, stages) = self.implicit::<K>(k, y, p)?;
         let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
             iteration: 0,
             node: k,
@@ -222,7 +225,18 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
     /// One step `(y_k, p_k) ↦ (y_{k+1}, p_{k+1})`, the step `[t0 + k h, t0 + (k + 1) h]`
     /// (for an autonomous model `k` only labels errors).
     pub fn step(&self, k: usize, y: &State<D>, p: &State<D>) -> Result<FlowStep<D>, SolveError> {
-        let (y1, iterations, jet, stages) = self.implicit(k, y, p)?;
+        with_step_shape!(self.disc.scheme(), K => self.step_as::<K>(k, y, p))
+    }
+
+    /// [`Self::step`] for the step shape `K` of the scheme (what a solver that dispatched on
+    /// the scheme once calls).
+    pub(crate) fn step_as<K: StepShape>(
+        &self,
+        k: usize,
+        y: &State<D>,
+        p: &State<D>,
+    ) -> Result<FlowStep<D>, SolveError> {
+        let (y1, iterations, jet, stages) = self.implicit::<K>(k, y, p)?;
         Ok(FlowStep {
             y: y1,
             p: jet.d2,
@@ -240,11 +254,22 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
     pub fn step_chained(
         &self,
         k: usize,
+        ends: (&State<D>, &State<D>),
+        sens: &mut Sensitivity<D>,
+        cols: usize,
+    ) -> Result<FlowStep<D>, SolveError> {
+        with_step_shape!(self.disc.scheme(), K => self.step_chained_as::<K>(k, ends, sens, cols))
+    }
+
+    /// [`Self::step_chained`] for the step shape `K` of the scheme.
+    pub(crate) fn step_chained_as<K: StepShape>(
+        &self,
+        k: usize,
         (y, p): (&State<D>, &State<D>),
         sens: &mut Sensitivity<D>,
         cols: usize,
     ) -> Result<FlowStep<D>, SolveError> {
-        let (y1, iterations, jet, lu, stages) = self.linearised(k, y, p)?;
+        let (y1, iterations, jet, lu, stages) = self.linearised::<K>(k, y, p)?;
         let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
         let column = |sens: &Sensitivity<D>, col: usize, offset: usize| {
             State::new(
@@ -278,7 +303,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         y: &State<D>,
         p: &State<D>,
     ) -> Result<(FlowStep<D>, Sensitivity<D>), SolveError> {
-        let (y1, iterations, jet, lu, stages) = self.linearised(k, y, p)?;
+        let (y1, iterations, jet, lu, stages) =
+            with_step_shape!(self.disc.scheme(), K => self.linearised::<K>(k, y, p))?;
         let (a, b, c) = (&jet.jac[0][0], &jet.jac[1][0], &jet.jac[1][1]);
         let jinv_a = lu.solve_block(a);
         let mut id = Block::<D>::zeros();
@@ -309,12 +335,20 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         y: State<D>,
         p: State<D>,
         steps: usize,
+        visit: impl FnMut(usize, &State<D>, &State<D>),
+    ) -> Result<(State<D>, State<D>), SolveError> {
+        with_step_shape!(self.disc.scheme(), K => self.integrate_as::<K>((y, p), steps, visit))
+    }
+
+    fn integrate_as<K: StepShape>(
+        &self,
+        (mut y, mut p): (State<D>, State<D>),
+        steps: usize,
         mut visit: impl FnMut(usize, &State<D>, &State<D>),
     ) -> Result<(State<D>, State<D>), SolveError> {
-        let (mut y, mut p) = (y, p);
         visit(0, &y, &p);
         for k in 0..steps {
-            let s = self.step(k, &y, &p)?;
+            let s = self.step_as::<K>(k, &y, &p)?;
             (y, p) = (s.y, s.p);
             visit(k + 1, &y, &p);
         }

@@ -1,29 +1,41 @@
 //! The full-discretisation driver: Newton on all nodes `y_0 … y_N` (and `ν`) at once, with
 //! the banded system of [`crate::kkt`]. Each step's discrete Lagrangian jet is computed once
 //! per linearisation and shared by the two nodes it touches.
+//!
+//! For the schemes with interior control points the interior stages `Y` of every step are
+//! unknowns of the same Newton iteration: the residual has the stage rows `g_i = ∂A/∂Y_i`
+//! after the node rows, each linearisation condenses a step's stage rows into its two slots
+//! (rows `g_a + H_ai Δ`, blocks `H_ab − H_ai H_ii⁻¹ H_ib`, `Δ = −H_ii⁻¹ g_i`; see
+//! [`crate::discretisation`]), the band system is solved for the nodes, and the stages move
+//! by `α (Δ − Z δe)` with the step `α δe` of their ends. Trial points need first derivatives
+//! of `L` only.
 
 use alloc::{vec, vec::Vec};
+use core::marker::PhantomData;
 
 use crate::boundary::{Final, FinalRows, Initial};
 use crate::certificate::ActionHessian;
-use crate::discretisation::{
-    Discretisation, NEWTON_STAGE_TOLERANCE, StageResponse, StageValues, StepJet,
+use crate::discretisation::{Discretisation, StageUpdate, StageValues, StepJet, StepRows};
+use crate::engine::{
+    self, Direction, Driver, FLOOR_FACTOR, History, STAGNATION_FACTOR, SolveReport,
 };
-use crate::engine::{self, Direction, Driver, History, STAGNATION_FACTOR, SolveReport};
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
 use crate::kkt::{BandLu, Kkt, KktSolver, Part, Regularisation};
 use crate::problem::{Problem, Solve};
-use crate::scheme::MAX_INTERIOR;
+use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
-use crate::state::{Block, State};
+use crate::state::State;
 use crate::system::System;
 
-/// Everything a full-discretisation solve needs, allocated once for a grid of `N` steps and
-/// `k` terminal multipliers; [`Problem::solve_in`] reuses it without allocating.
+/// Everything a full-discretisation solve needs, allocated once for a grid of `N` steps,
+/// `k` terminal multipliers and a scheme's interior points; [`Problem::solve_in`] reuses it
+/// without allocating.
 #[derive(Clone, Debug)]
 pub struct Workspace<const D: usize> {
     steps: usize,
+    /// Interior control points per step of the scheme it was made for.
+    interior: usize,
     pub(crate) x: Vec<State<D>>,
     pub(crate) nu: Vec<f64>,
     /// Discrete momenta of `x`: `p⁻_k` for `k < N`, `p⁺_N`.
@@ -31,24 +43,23 @@ pub struct Workspace<const D: usize> {
     trial_x: Vec<State<D>>,
     trial_nu: Vec<f64>,
     trial_momenta: Vec<State<D>>,
+    /// `F`: the node rows, the final rows, then the stage rows of every step.
     residual: Vec<f64>,
     trial_residual: Vec<f64>,
+    /// The right-hand side of the band system (the condensed rows), then its solution.
     delta: Vec<f64>,
-    /// `|x|`, flat, and the round-off floor `Σ_j |J_ij||x_j|` of every row.
+    /// `|x|`, flat, and the round-off floor `Σ_j |J_ij||x_j|` of every node row.
     floor: Vec<f64>,
     row_floor: Vec<f64>,
-    /// The step jets and final rows at `x` (and at the trial point): every evaluation is a
-    /// linearisation, so an accepted trial point needs no second one.
+    /// The (condensed) step jets and final rows of the last linearisation.
     jets: Vec<StepJet<D>>,
-    trial_jets: Vec<StepJet<D>>,
     fin_rows: FinalRows<D>,
-    trial_fin_rows: FinalRows<D>,
-    /// Interior stage values of every step (higher-order schemes), kept as warm starts.
+    /// Interior stage values of every step (higher-order schemes): unknowns of the solve,
+    /// kept as warm starts between solves.
     pub(crate) stages: Vec<StageValues<D>>,
     trial_stages: Vec<StageValues<D>>,
-    /// How each step's stages move with its ends (empty unless made for such a scheme).
-    responses: Vec<StageResponse<D>>,
-    trial_responses: Vec<StageResponse<D>>,
+    /// How each step's stages move in the last linearisation's Newton step.
+    updates: Vec<StageUpdate<D>>,
     solver: BandLu,
     /// The symmetric Hessian of the discrete action, for inertia-controlled steps: made by
     /// the first such solve in the workspace (the only allocation of a solve in it), none
@@ -58,38 +69,32 @@ pub struct Workspace<const D: usize> {
 }
 
 impl<const D: usize> Workspace<D> {
-    /// A workspace for `steps ≥ 1` intervals and `multipliers` terminal multipliers.
-    /// [`Problem::workspace`] makes one that also suits its scheme (for the higher-order
-    /// schemes, storage that lets each Newton iteration start the stages closer).
-    pub fn new(steps: usize, multipliers: usize) -> Self {
-        Self::for_scheme(steps, multipliers, false)
-    }
-
-    fn for_scheme(steps: usize, multipliers: usize, interior: bool) -> Self {
+    /// A workspace for `steps ≥ 1` intervals, `multipliers` terminal multipliers and
+    /// `interior` interior control points per step (what [`Problem::workspace`] makes).
+    fn new(steps: usize, multipliers: usize, interior: usize) -> Self {
         let steps = steps.max(1);
-        let responses = if interior { steps } else { 0 };
-        let n = 2 * D * (steps + 1) + multipliers;
+        let nodes = 2 * D * (steps + 1) + multipliers;
+        let rows = nodes + 2 * D * interior * steps;
+        let per_step = if interior > 0 { steps } else { 0 };
         Self {
             steps,
+            interior,
             x: vec![State::zeros(); steps + 1],
             nu: vec![0.0; multipliers],
             momenta: vec![State::zeros(); steps + 1],
             trial_x: vec![State::zeros(); steps + 1],
             trial_nu: vec![0.0; multipliers],
             trial_momenta: vec![State::zeros(); steps + 1],
-            residual: vec![0.0; n],
-            trial_residual: vec![0.0; n],
-            delta: vec![0.0; n],
-            floor: vec![0.0; n],
-            row_floor: vec![0.0; n],
+            residual: vec![0.0; rows],
+            trial_residual: vec![0.0; rows],
+            delta: vec![0.0; nodes],
+            floor: vec![0.0; nodes],
+            row_floor: vec![0.0; nodes],
             jets: vec![StepJet::zeros(); steps],
-            trial_jets: vec![StepJet::zeros(); responses],
             fin_rows: FinalRows::empty(multipliers),
-            trial_fin_rows: FinalRows::empty(multipliers),
             stages: vec![StageValues::new(); steps],
-            trial_stages: vec![StageValues::new(); steps],
-            responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
-            trial_responses: vec![[[Block::zeros(); 2]; MAX_INTERIOR]; responses],
+            trial_stages: vec![StageValues::new(); per_step],
+            updates: vec![StageUpdate::none(); per_step],
             solver: BandLu::new::<D>(steps, multipliers),
             hessian: None,
             history: History::default(),
@@ -106,9 +111,15 @@ impl<const D: usize> Workspace<D> {
         self.nu.len()
     }
 
-    /// Order of the Newton system, `2d(N + 1) + k`.
+    /// Interior control points per step of the scheme the workspace was made for.
+    pub fn interior_points(&self) -> usize {
+        self.interior
+    }
+
+    /// Order of the Newton system of the nodes, `2d(N + 1) + k` (the stage unknowns are
+    /// eliminated step by step).
     pub fn unknowns(&self) -> usize {
-        self.residual.len()
+        self.delta.len()
     }
 
     /// The current iterate `y_0 … y_N`.
@@ -154,134 +165,179 @@ impl<const D: usize> Workspace<D> {
     }
 }
 
-/// The full discretisation as a Newton [`Driver`].
-pub(crate) struct FullDriver<'w, 'a, S, const D: usize, const M: usize> {
-    pub disc: Discretisation<'a, S, D, M>,
-    pub initial: Initial<D>,
-    pub fin: crate::boundary::Final<D>,
+/// The equations of the full discretisation: the discretised model and the two ends.
+#[derive(Clone, Copy)]
+struct Transcription<'a, S, const D: usize, const M: usize> {
+    disc: Discretisation<'a, S, D, M>,
+    initial: Initial<D>,
+    fin: Final<D>,
+}
+
+/// The full discretisation as a Newton [`Driver`], for the step shape `K` of its scheme.
+pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
+    equations: Transcription<'a, S, D, M>,
     pub ws: &'w mut Workspace<D>,
-    /// Whether `ws.jets` and `ws.fin_rows` are the linearisation at `ws.x`.
-    linearised: bool,
-    /// Trial points get first-order evaluations only (the two-point schemes, whose residual
-    /// costs a tenth of their jets); otherwise a trial is a full linearisation, reused by
-    /// the next direction once accepted (a higher-order step solves its stages with second
-    /// derivatives either way).
-    first_order_trials: bool,
     /// The problem (for the inertia of its Hessian).
     problem: Problem<'a, S, D, M>,
     /// Whether steps are inertia-controlled, and the last primal shift `δ` (0: none).
     inertia_control: bool,
     last_shift: f64,
+    shape: PhantomData<K>,
 }
 
-impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> FullDriver<'w, 'a, S, D, M> {
+impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
+    FullDriver<'w, 'a, S, K, D, M>
+{
     pub fn new(problem: &Problem<'a, S, D, M>, ws: &'w mut Workspace<D>) -> Self {
         Self {
-            disc: problem.discretisation(),
-            initial: problem.initial,
-            fin: problem.fin,
-            first_order_trials: problem.scheme.interior_points() == 0
-                || ws.trial_jets.len() != ws.jets.len(),
-            linearised: false,
+            equations: Transcription {
+                disc: problem.discretisation(),
+                initial: problem.initial,
+                fin: problem.fin,
+            },
             problem: *problem,
             inertia_control: false,
             last_shift: 0.0,
             ws,
+            shape: PhantomData,
         }
     }
 }
 
-/// Evaluates F at `(x, ν)` into `out`, the discrete momenta into `momenta` and the step jets
-/// (kept for the Jacobian) into `jets`, solving the stage equations of higher-order schemes to
-/// the relative `stage_tolerance`. Returns the final rows.
-fn evaluate<S: System<D, M>, const D: usize, const M: usize>(
-    driver: (
-        &Discretisation<'_, S, D, M>,
-        &Initial<D>,
-        &crate::boundary::Final<D>,
-    ),
-    (x, nu, stages, responses): (
-        &[State<D>],
-        &[f64],
-        &mut [StageValues<D>],
-        &mut [StageResponse<D>],
-    ),
-    out: &mut [f64],
-    momenta: &mut [State<D>],
-    (mut jets, stage_tolerance): (Option<&mut [StepJet<D>]>, f64),
-) -> Result<FinalRows<D>, SolveError> {
-    let (disc, initial, fin) = driver;
-    let n = x.len() - 1;
-    let d2 = 2 * D;
-    // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2.
-    let mut prev_d2 = State::zeros();
-    for k in 0..n {
-        let jet = jets.as_deref_mut().map(|jets| &mut jets[k]);
-        let step = (disc.at_step(k), &x[k], &x[k + 1]);
-        let stage = (&mut stages[k], responses.get_mut(k));
-        let (d1, d2_) =
-            (step_slots(step, stage, jet, stage_tolerance)).map_err(|e| e.at_node(k))?;
-        momenta[k] = -d1;
-        let row = if k == 0 {
-            initial.residual(&x[0], &momenta[0])
+/// What a linearisation writes besides the residual: the condensed step jets, the stage
+/// updates, the condensed rows (the right-hand side of the band system) and, with a
+/// tolerance, the largest ratio of a stage row to its round-off floor.
+struct Linearisation<'l, const D: usize> {
+    jets: &'l mut [StepJet<D>],
+    updates: &'l mut [StageUpdate<D>],
+    rhs: &'l mut [f64],
+    stage_floor_ratio: f64,
+    tolerance: f64,
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Transcription<'a, S, D, M> {
+    /// `F` at `(x, ν, stages)` into `out` and the discrete momenta into `momenta`; with
+    /// `lin`, the linearisation too (see [`Linearisation`]), and the final rows with their
+    /// Jacobian are returned.
+    fn evaluate<K: StepShape>(
+        &self,
+        (x, nu, stages): (&[State<D>], &[f64], &[StageValues<D>]),
+        (out, momenta): (&mut [f64], &mut [State<D>]),
+        mut lin: Option<&mut Linearisation<'_, D>>,
+    ) -> Result<Option<FinalRows<D>>, SolveError> {
+        let n = x.len() - 1;
+        let d2 = 2 * D;
+        let nodes = d2 * (n + 1) + nu.len();
+        let (node_rows, stage_rows) = out.split_at_mut(nodes);
+        // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2s (of the
+        // rows and of the condensed rows).
+        let (mut prev, mut prev_condensed) = (State::zeros(), State::zeros());
+        let mut spare = StageUpdate::none();
+        for k in 0..n {
+            let rows = self
+                .step_rows::<K>(k, (x, stages), lin.as_deref_mut(), &mut spare)
+                .map_err(|e| e.at_node(k))?;
+            momenta[k] = -rows.d1;
+            self.node_row(k, (x, &momenta[k]), prev + rows.d1, node_rows);
+            prev = rows.d2;
+            let stage_row = &mut stage_rows[d2 * K::INTERIOR * k..d2 * K::INTERIOR * (k + 1)];
+            for (j, g) in rows.interior[..K::INTERIOR].iter().enumerate() {
+                g.write_to(&mut stage_row[d2 * j..d2 * (j + 1)]);
+            }
+            if let Some(lin) = lin.as_deref_mut() {
+                let jet = &lin.jets[k];
+                self.node_row(k, (x, &(-jet.d1)), prev_condensed + jet.d1, lin.rhs);
+                prev_condensed = jet.d2;
+                lin.stage_floor_ratio =
+                    lin.stage_floor_ratio
+                        .max(stage_floor_ratio(&rows, K::INTERIOR, lin.tolerance));
+            }
+        }
+        momenta[n] = prev;
+        let model = self.disc.model();
+        let rows = self.fin.rows(model, (&x[n], &prev, nu), lin.is_some());
+        node_rows[d2 * n..].copy_from_slice(rows.residual());
+        if !rows.residual().iter().all(|r| r.is_finite()) {
+            return Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: n,
+            });
+        }
+        let Some(lin) = lin else { return Ok(None) };
+        if K::INTERIOR == 0 {
+            lin.rhs[d2 * n..].copy_from_slice(rows.residual());
         } else {
-            prev_d2 + d1
-        };
-        row.write_to(&mut out[d2 * k..d2 * (k + 1)]);
-        prev_d2 = d2_;
-    }
-    momenta[n] = prev_d2;
-    let rows = fin.rows(disc.model(), (&x[n], &prev_d2, nu), jets.is_some());
-    out[d2 * n..].copy_from_slice(rows.residual());
-    if !rows.residual().iter().all(|r| r.is_finite()) {
-        return Err(SolveError::NonFiniteResidual {
-            iteration: 0,
-            node: n,
-        });
-    }
-    Ok(rows)
-}
-
-/// `(D1 L_d, D2 L_d)` of one step from `y0` to `y1` (its stages solved to the relative
-/// `stage_tolerance`), and its jet into `jet` when linearising. Errors carry node 0 (the
-/// caller's step is [`SolveError::at_node`]).
-fn step_slots<S: System<D, M>, const D: usize, const M: usize>(
-    (disc, y0, y1): (Discretisation<'_, S, D, M>, &State<D>, &State<D>),
-    (stages, response): (&mut StageValues<D>, Option<&mut StageResponse<D>>),
-    jet: Option<&mut StepJet<D>>,
-    stage_tolerance: f64,
-) -> Result<(State<D>, State<D>), SolveError> {
-    let model = |source| SolveError::Model {
-        iteration: 0,
-        node: 0,
-        source,
-    };
-    let (d1, d2) = match jet {
-        Some(jet) => {
-            let linearised = disc.step_jet_to(y0, y1, (stages, response), stage_tolerance);
-            *jet = linearised.map_err(model)?;
-            (jet.d1, jet.d2)
+            // The final rows at the condensed momentum: the linearised rows to O(|Δ|²).
+            let condensed = self.fin.rows(model, (&x[n], &prev_condensed, nu), false);
+            lin.rhs[d2 * n..].copy_from_slice(condensed.residual());
         }
-        None => disc
-            .slot_derivatives_to(y0, y1, stages, stage_tolerance)
-            .map_err(model)?,
-    };
-    if d1.is_finite() && d2.is_finite() {
-        Ok((d1, d2))
-    } else {
-        Err(SolveError::NonFiniteResidual {
+        Ok(Some(rows))
+    }
+
+    /// The rows of step `k` (a linearisation with `lin`; `spare` stands in for the stage
+    /// update of a two-point step). Errors carry node 0.
+    fn step_rows<K: StepShape>(
+        &self,
+        k: usize,
+        (x, stages): (&[State<D>], &[StageValues<D>]),
+        lin: Option<&mut Linearisation<'_, D>>,
+        spare: &mut StageUpdate<D>,
+    ) -> Result<StepRows<D>, SolveError> {
+        let disc = self.disc.at_step(k);
+        let ends = (&x[k], &x[k + 1]);
+        let stage = &stages[k];
+        let rows = match lin {
+            Some(lin) => {
+                let update = lin.updates.get_mut(k).unwrap_or(spare);
+                K::linearise(&disc, ends, stage, (&mut lin.jets[k], update), true)
+            }
+            None => K::rows(&disc, ends, stage),
+        };
+        let rows = rows.map_err(|source| SolveError::Model {
             iteration: 0,
             node: 0,
-        })
+            source,
+        })?;
+        let interior = rows.interior[..K::INTERIOR].iter().all(State::is_finite);
+        if rows.d1.is_finite() && rows.d2.is_finite() && interior {
+            Ok(rows)
+        } else {
+            Err(SolveError::NonFiniteResidual {
+                iteration: 0,
+                node: 0,
+            })
+        }
+    }
+
+    /// Writes the row of node `k`: the initial rows at `p⁻_0 = momentum` for `k = 0`, else
+    /// the DEL row `del`.
+    fn node_row(
+        &self,
+        k: usize,
+        (x, momentum): (&[State<D>], &State<D>),
+        del: State<D>,
+        out: &mut [f64],
+    ) {
+        let row = if k == 0 {
+            self.initial.residual(&x[0], momentum)
+        } else {
+            del
+        };
+        row.write_to(&mut out[2 * D * k..2 * D * (k + 1)]);
     }
 }
 
-/// The relative tolerance of the stage equations for a trial point of an iterate with residual
-/// `‖F‖∞ = residual`: the condensed rows are exact up to `O(|Δ|²)`, so far from the solution
-/// a coarse stage solve (usually a single linearisation) perturbs the trial residual by
-/// about 1 %; near it the tolerance tightens to [`NEWTON_STAGE_TOLERANCE`].
-fn stage_tolerance(residual: f64) -> f64 {
-    libm::sqrt(1e-2 * residual).clamp(NEWTON_STAGE_TOLERANCE, 1e-3)
+/// `max_i |g_i| / (tol + ε Σ_j |∂g_i/∂Y_j||Y_j|)` over the `interior` stage rows of a step.
+fn stage_floor_ratio<const D: usize>(rows: &StepRows<D>, interior: usize, tol: f64) -> f64 {
+    let mut ratio = 0.0_f64;
+    for (g, floor) in rows.interior[..interior].iter().zip(&rows.floors) {
+        let parts = g.q.iter().chain(g.lam.iter());
+        let floors = floor.q.iter().chain(floor.lam.iter());
+        for (g, f) in parts.zip(floors) {
+            ratio = ratio.max(g.abs() / (tol + f64::EPSILON * f));
+        }
+    }
+    ratio
 }
 
 /// The round-off floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs_buf` receives
@@ -319,9 +375,13 @@ fn row_floors<const D: usize>(
 
 /// `‖C‖₁` over the rows of `residual` that are constraints of the direct transcription: the
 /// initial rows, the `λ` rows of the DEL equations (the discrete dynamics), the final rows of
-/// fixed components and the terminal constraints `ψ = 0` (not the stationarity rows in `q`
-/// and the free final velocity).
-fn constraint_violation<const D: usize>(fin: &Final<D>, n: usize, residual: &[f64]) -> f64 {
+/// fixed components, the terminal constraints `ψ = 0` and the `λ` rows of the interior stages
+/// (not the stationarity rows in `q` and the free final velocity).
+fn constraint_violation<const D: usize>(
+    fin: &Final<D>,
+    (n, multipliers): (usize, usize),
+    residual: &[f64],
+) -> f64 {
     let d2 = 2 * D;
     let l1 = |rows: &[f64]| rows.iter().map(|r| r.abs()).sum::<f64>();
     let mut sum = l1(&residual[..d2]);
@@ -337,7 +397,10 @@ fn constraint_violation<const D: usize>(fin: &Final<D>, n: usize, residual: &[f6
             sum += residual[d2 * n + D + i].abs();
         }
     }
-    sum + l1(&residual[d2 * (n + 1)..])
+    let nodes = d2 * (n + 1) + multipliers;
+    sum += l1(&residual[d2 * (n + 1)..nodes]);
+    let stages = residual[nodes..].chunks_exact(d2);
+    sum + stages.map(|row| l1(&row[D..])).sum::<f64>()
 }
 
 /// The smallest shift `δ` of the Hessian's primal diagonal (from `δ₀ = 10⁻⁴ h`, growing by
@@ -377,14 +440,10 @@ fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
     0.0
 }
 
-/// `Δ = −F'⁻¹F` into `delta` with the factors in `solver`.
-fn newton_correction(
-    solver: &mut BandLu,
-    residual: &[f64],
-    delta: &mut [f64],
-) -> Result<(), SolveError> {
-    for (d, r) in delta.iter_mut().zip(residual) {
-        *d = -r;
+/// `Δ = −F'⁻¹ r` in place of the rows `r` in `delta`, with the factors in `solver`.
+fn newton_correction(solver: &mut BandLu, delta: &mut [f64]) -> Result<(), SolveError> {
+    for d in delta.iter_mut() {
+        *d = -*d;
     }
     solver
         .solve_in_place(delta)
@@ -424,7 +483,57 @@ fn measured_direction<const D: usize>(
     Ok(direction)
 }
 
-impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, '_, S, D, M> {
+impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'_, '_, S, K, D, M> {
+    /// Linearises at the current iterate: the condensed jets, the stage updates, the final
+    /// rows and the right-hand side of the band system (in `ws.delta`); returns the largest
+    /// ratio of a stage row to its round-off floor.
+    fn linearise(&mut self, tolerance: f64) -> Result<f64, SolveError> {
+        let ws = &mut *self.ws;
+        let mut lin = Linearisation {
+            jets: &mut ws.jets,
+            updates: &mut ws.updates,
+            rhs: &mut ws.delta,
+            stage_floor_ratio: 0.0,
+            tolerance,
+        };
+        let fin_rows = self.equations.evaluate::<K>(
+            (&ws.x, &ws.nu, &ws.stages),
+            (&mut ws.residual, &mut ws.momenta),
+            Some(&mut lin),
+        )?;
+        let ratio = lin.stage_floor_ratio;
+        if let Some(rows) = fin_rows {
+            ws.fin_rows = rows;
+        }
+        Ok(ratio)
+    }
+
+    /// `max |ΔY_j| / (tol + 10³ ε |Y_j|)` over the stage corrections
+    /// `ΔY_j = Δ_j − Z_j,0 δy_k − Z_j,1 δy_{k+1}` of the Newton step in `ws.delta`.
+    fn stage_step_ratio(&self, tolerance: f64) -> f64 {
+        let ws = &*self.ws;
+        let scheme = self.equations.disc.scheme();
+        let dy = |k: usize| State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
+        let mut ratio = 0.0_f64;
+        for (k, update) in ws.updates.iter().enumerate() {
+            let points = ws.stages[k].points(scheme, &ws.x[k], &ws.x[k + 1]);
+            let mut moved = ws.stages[k];
+            moved.apply(scheme, (update, 1.0), (&dy(k), &dy(k + 1)));
+            let after = moved.points(scheme, &(ws.x[k] + dy(k)), &(ws.x[k + 1] + dy(k + 1)));
+            for j in 1..=K::INTERIOR {
+                let step = after[j] - points[j];
+                let pairs = (step.q.iter().chain(step.lam.iter()))
+                    .zip(points[j].q.iter().chain(points[j].lam.iter()));
+                ratio = ratio.max(engine::step_ratio(pairs.map(|(d, y)| (*d, *y)), tolerance));
+            }
+        }
+        ratio
+    }
+}
+
+impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
+    for FullDriver<'_, '_, S, K, D, M>
+{
     fn history(&mut self) -> &mut History {
         &mut self.ws.history
     }
@@ -435,21 +544,11 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
 
     fn evaluate(&mut self) -> Result<(), SolveError> {
         let ws = &mut *self.ws;
-        let linearise = !self.first_order_trials;
-        let rows = evaluate(
-            (&self.disc, &self.initial, &self.fin),
-            (&ws.x, &ws.nu, &mut ws.stages, &mut ws.responses),
-            &mut ws.residual,
-            &mut ws.momenta,
-            (
-                linearise.then_some(&mut ws.jets[..]),
-                NEWTON_STAGE_TOLERANCE,
-            ),
+        self.equations.evaluate::<K>(
+            (&ws.x, &ws.nu, &ws.stages),
+            (&mut ws.residual, &mut ws.momenta),
+            None,
         )?;
-        if linearise {
-            ws.fin_rows = rows;
-        }
-        self.linearised = linearise;
         Ok(())
     }
 
@@ -462,23 +561,14 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
     }
 
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
+        let stage_floor_ratio = self.linearise(tolerance)?;
         let ws = &mut *self.ws;
-        if !self.linearised {
-            ws.fin_rows = evaluate(
-                (&self.disc, &self.initial, &self.fin),
-                (&ws.x, &ws.nu, &mut ws.stages, &mut ws.responses),
-                &mut ws.residual,
-                &mut ws.momenta,
-                (Some(&mut ws.jets), NEWTON_STAGE_TOLERANCE),
-            )?;
-            self.linearised = true;
-        }
         let shift = if self.inertia_control {
             primal_shift(&self.problem, ws, &mut self.last_shift)
         } else {
             0.0
         };
-        let (q_free, v_free) = self.fin.free_components();
+        let (q_free, v_free) = self.equations.fin.free_components();
         let kkt = Kkt {
             jets: &ws.jets,
             fin: &ws.fin_rows,
@@ -495,22 +585,35 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
                 iteration: 0,
                 node: (p.row / (2 * D)).min(steps),
             })?;
-        newton_correction(&mut ws.solver, &ws.residual, &mut ws.delta)?;
+        newton_correction(&mut ws.solver, &mut ws.delta)?;
+        let nodes = ws.delta.len();
         let mut direction = measured_direction(
             &kkt,
             (&ws.x, &ws.nu),
-            (&ws.residual, &ws.delta, ws.solver.max_abs()),
+            (&ws.residual[..nodes], &ws.delta, ws.solver.max_abs()),
             (&mut ws.floor, &mut ws.row_floor),
             tolerance,
         )?;
         direction.regularised = shift > 0.0;
+        if K::INTERIOR > 0 && direction.floor_ratio.is_finite() {
+            direction.floor_ratio = direction.floor_ratio.max(stage_floor_ratio);
+            if direction.floor_ratio <= FLOOR_FACTOR {
+                direction.step_ratio = direction.step_ratio.max(self.stage_step_ratio(tolerance));
+            }
+        }
         Ok(direction)
     }
 
-    fn polishing_direction(&mut self, _tolerance: f64) -> Result<Direction, SolveError> {
+    fn polishing_direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
+        if K::INTERIOR > 0 {
+            // The condensed rows need the stages' Hessians at the new point.
+            return self.direction(tolerance);
+        }
         // The factors of the last direction are still in the solver.
         let ws = &mut *self.ws;
-        newton_correction(&mut ws.solver, &ws.residual, &mut ws.delta)?;
+        let nodes = ws.delta.len();
+        ws.delta.copy_from_slice(&ws.residual[..nodes]);
+        newton_correction(&mut ws.solver, &mut ws.delta)?;
         let step_norm = engine::amax(&ws.delta);
         if !step_norm.is_finite() {
             return Err(SolveError::SingularJacobian {
@@ -528,42 +631,29 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
         let ws = &mut *self.ws;
+        let dy = |k: usize| alpha * State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
         for (k, (t, y)) in ws.trial_x.iter_mut().zip(&ws.x).enumerate() {
-            let dy = State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
-            *t = *y + alpha * dy;
+            *t = *y + dy(k);
         }
         let off = 2 * D * ws.x.len();
         for (j, (t, v)) in ws.trial_nu.iter_mut().zip(&ws.nu).enumerate() {
             *t = v + alpha * ws.delta[off + j];
         }
-        let scheme = self.disc.scheme();
-        if scheme.interior_points() > 0 {
-            ws.trial_stages.copy_from_slice(&ws.stages);
+        let scheme = self.equations.disc.scheme();
+        for (k, (t, update)) in ws.trial_stages.iter_mut().zip(&ws.updates).enumerate() {
+            *t = ws.stages[k];
+            t.apply(scheme, (update, alpha), (&dy(k), &dy(k + 1)));
         }
-        for (k, response) in ws.responses.iter().enumerate() {
-            let dy =
-                |k: usize| alpha * State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
-            ws.trial_stages[k].follow(scheme, response, (&dy(k), &dy(k + 1)));
-        }
-        let linearise = !self.first_order_trials;
-        let rows = evaluate(
-            (&self.disc, &self.initial, &self.fin),
-            (
-                &ws.trial_x,
-                &ws.trial_nu,
-                &mut ws.trial_stages,
-                &mut ws.trial_responses,
-            ),
-            &mut ws.trial_residual,
-            &mut ws.trial_momenta,
-            (
-                linearise.then_some(&mut ws.trial_jets[..]),
-                stage_tolerance(engine::amax(&ws.residual)),
-            ),
+        let stages = if K::INTERIOR > 0 {
+            &ws.trial_stages
+        } else {
+            &ws.stages
+        };
+        self.equations.evaluate::<K>(
+            (&ws.trial_x, &ws.trial_nu, stages),
+            (&mut ws.trial_residual, &mut ws.trial_momenta),
+            None,
         )?;
-        if linearise {
-            ws.trial_fin_rows = rows;
-        }
         Ok(engine::norms(&ws.trial_residual))
     }
 
@@ -573,38 +663,34 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for FullDriver<'_, 
         core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
         core::mem::swap(&mut ws.momenta, &mut ws.trial_momenta);
         core::mem::swap(&mut ws.residual, &mut ws.trial_residual);
-        core::mem::swap(&mut ws.stages, &mut ws.trial_stages);
-        core::mem::swap(&mut ws.responses, &mut ws.trial_responses);
-        self.linearised = !self.first_order_trials;
-        if self.linearised {
-            core::mem::swap(&mut ws.jets, &mut ws.trial_jets);
-            core::mem::swap(&mut ws.fin_rows, &mut ws.trial_fin_rows);
+        if K::INTERIOR > 0 {
+            core::mem::swap(&mut ws.stages, &mut ws.trial_stages);
         }
     }
 
     fn merit(&self, trial: bool) -> Option<(f64, f64)> {
         let ws = &*self.ws;
-        let (x, stages, momenta, residual) = if trial {
-            (
-                &ws.trial_x,
-                &ws.trial_stages,
-                &ws.trial_momenta,
-                &ws.trial_residual,
-            )
+        let (x, momenta, residual) = if trial {
+            (&ws.trial_x, &ws.trial_momenta, &ws.trial_residual)
         } else {
-            (&ws.x, &ws.stages, &ws.momenta, &ws.residual)
+            (&ws.x, &ws.momenta, &ws.residual)
+        };
+        let stages = if trial && K::INTERIOR > 0 {
+            &ws.trial_stages
+        } else {
+            &ws.stages
         };
         let n = x.len() - 1;
+        let disc = &self.equations.disc;
         let mut cost = 0.0;
         for k in 0..n {
-            let step = stages.get(k).copied().unwrap_or_default();
-            cost += (self.disc.at_step(k))
-                .step_cost_and_controls(&x[k], &x[k + 1], &step, |_, _| {})
+            cost += (disc.at_step(k))
+                .step_cost_and_controls(&x[k], &x[k + 1], &stages[k], |_, _| {})
                 .ok()?;
         }
-        cost += (self.disc.model()).terminal_cost(&x[n].q, &(-momenta[n].lam));
-        cost.is_finite()
-            .then(|| (cost, constraint_violation(&self.fin, n, residual)))
+        cost += disc.model().terminal_cost(&x[n].q, &(-momenta[n].lam));
+        let violation = constraint_violation(&self.equations.fin, (n, ws.nu.len()), residual);
+        cost.is_finite().then_some((cost, violation))
     }
 
     fn multiplier_bound(&self) -> f64 {
@@ -652,6 +738,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         self.validate()?;
         let problem = self.problem;
         problem.check_workspace(ws.steps(), ws.multipliers())?;
+        if ws.interior_points() != problem.scheme.interior_points() {
+            return Err(SolveError::InvalidProblem {
+                reason: "the workspace was made for a scheme with another number of stages",
+            });
+        }
         if !matches!(self.guess, Guess::Current) {
             for k in 0..=problem.steps {
                 ws.x[k] = self.guess.state(&problem, k);
@@ -668,19 +759,22 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
                 _ => ws.stages.fill(StageValues::new()),
             }
         }
-        let mut driver = FullDriver::new(&problem, ws);
-        driver.inertia_control = self.options.inertia_control;
-        engine::run(&mut driver, &self.options, self.observer.as_deref_mut())
+        let observer = self.observer.as_deref_mut();
+        with_step_shape!(problem.scheme, K => {
+            let mut driver = FullDriver::<S, K, D, M>::new(&problem, ws);
+            driver.inertia_control = self.options.inertia_control;
+            engine::run(&mut driver, &self.options, observer)
+        })
     }
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     /// The workspace of the full discretisation (allocate once, reuse for repeated solves).
     pub fn workspace(&self) -> Workspace<D> {
-        Workspace::for_scheme(
+        Workspace::new(
             self.steps,
             self.multipliers(),
-            self.scheme.interior_points() > 0,
+            self.scheme.interior_points(),
         )
     }
 

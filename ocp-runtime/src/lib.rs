@@ -18,6 +18,7 @@ mod flow;
 mod jet;
 mod scalar;
 pub mod scheme;
+mod shape;
 mod simulate;
 mod state;
 mod system;

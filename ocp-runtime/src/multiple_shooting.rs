@@ -16,9 +16,11 @@ use crate::error::{Iterate, SolveError};
 use crate::flow::{Flow, Sensitivity};
 use crate::guess::Guess;
 use crate::problem::{Problem, Solve};
+use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
 use crate::state::State;
 use crate::system::System;
+use core::marker::PhantomData;
 
 /// A point `(y, p)` of the discrete phase space.
 type Phase<const D: usize> = (State<D>, State<D>);
@@ -137,12 +139,13 @@ impl<const D: usize> MultipleShooting<D> {
     }
 }
 
-/// Multiple shooting as a Newton [`Driver`].
-pub(crate) struct MultipleDriver<'w, 'a, S, const D: usize, const M: usize> {
+/// Multiple shooting as a Newton [`Driver`], for the step shape `K` of its scheme.
+pub(crate) struct MultipleDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     pub flow: Flow<'a, S, D, M>,
     pub initial: Initial<D>,
     pub fin: Final<D>,
     pub ws: &'w mut MultipleShooting<D>,
+    pub shape: PhantomData<K>,
 }
 
 /// Column of flat entry `c` (q, λ, p_q, p_λ) of segment start `j`; `None` for the entries of
@@ -157,7 +160,7 @@ fn column<const D: usize>(j: usize, c: usize) -> Option<usize> {
 
 /// Integrates every segment of `point` (with sensitivities if asked) and writes its residual
 /// and final rows.
-fn shoot<S: System<D, M>, const D: usize, const M: usize>(
+fn shoot<S: System<D, M>, K: StepShape, const D: usize, const M: usize>(
     (flow, fin_conditions): (&Flow<'_, S, D, M>, &Final<D>),
     bounds: &[usize],
     point: &mut Point<D>,
@@ -169,10 +172,10 @@ fn shoot<S: System<D, M>, const D: usize, const M: usize>(
         let mut phi = Sensitivity::<D>::identity();
         for k in bounds[j]..bounds[j + 1] {
             if with_sens {
-                let step = flow.step_chained(k, (&y, &p), &mut phi, 4 * D)?;
+                let step = flow.step_chained_as::<K>(k, (&y, &p), &mut phi, 4 * D)?;
                 (y, p) = (step.y, step.p);
             } else {
-                let step = flow.step(k, &y, &p)?;
+                let step = flow.step_as::<K>(k, &y, &p)?;
                 (y, p) = (step.y, step.p);
             }
         }
@@ -200,7 +203,9 @@ fn shoot<S: System<D, M>, const D: usize, const M: usize>(
     Ok(())
 }
 
-impl<S: System<D, M>, const D: usize, const M: usize> MultipleDriver<'_, '_, S, D, M> {
+impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize>
+    MultipleDriver<'_, '_, S, K, D, M>
+{
     /// Calls `f(row, column, value)` for every entry of the block-bidiagonal Newton matrix.
     fn entries(point: &Point<D>, fin: &FinalRows<D>, mut f: impl FnMut(usize, usize, f64)) {
         let kseg = point.starts.len();
@@ -257,7 +262,9 @@ impl<S: System<D, M>, const D: usize, const M: usize> MultipleDriver<'_, '_, S, 
     }
 }
 
-impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<'_, '_, S, D, M> {
+impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
+    for MultipleDriver<'_, '_, S, K, D, M>
+{
     fn history(&mut self) -> &mut History {
         &mut self.ws.history
     }
@@ -266,7 +273,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
         let ws = &mut *self.ws;
         let (y, p) = ws.current.starts[0];
         ws.current.starts[0] = self.initial.start(&y.lam, &p.q);
-        shoot((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)
+        shoot::<S, K, D, M>((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)
     }
 
     fn residual(&self) -> f64 {
@@ -280,7 +287,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
         let ws = &mut *self.ws;
         if !ws.current.with_sens {
-            shoot((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)?;
+            shoot::<S, K, D, M>((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)?;
         }
         let Some(fin) = ws.current.fin else {
             return Err(SolveError::NonFiniteResidual {
@@ -353,7 +360,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
             *v += alpha * ws.delta[nu_col + j];
         }
         // The full step, usually accepted, is integrated with sensitivities right away.
-        shoot((&self.flow, &self.fin), &ws.bounds, trial, alpha == 1.0)?;
+        shoot::<S, K, D, M>((&self.flow, &self.fin), &ws.bounds, trial, alpha == 1.0)?;
         Ok(engine::norms(&trial.residual))
     }
 
@@ -374,7 +381,9 @@ impl<S: System<D, M>, const D: usize, const M: usize> Driver for MultipleDriver<
     }
 }
 
-impl<S: System<D, M>, const D: usize, const M: usize> MultipleDriver<'_, '_, S, D, M> {
+impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize>
+    MultipleDriver<'_, '_, S, K, D, M>
+{
     /// Integrates the converged segments into the workspace's trajectory.
     pub fn trajectory(&mut self) -> Result<(), SolveError> {
         let ws = &mut *self.ws;
@@ -435,18 +444,22 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             }
             self.guess.multipliers(nu);
         }
-        let mut driver = MultipleDriver {
-            flow: Flow::of(problem.discretisation()),
-            initial: problem.initial,
-            fin: problem.fin,
-            ws,
-        };
-        let outcome = engine::run(&mut driver, &self.options, self.observer.as_deref_mut());
-        outcome.and_then(|report| {
-            driver
-                .trajectory()
-                .map(|()| report)
-                .map_err(|e| e.at_iteration(report.iterations))
+        let observer = self.observer.as_deref_mut();
+        with_step_shape!(problem.scheme, K => {
+            let mut driver = MultipleDriver::<S, K, D, M> {
+                flow: Flow::of(problem.discretisation()),
+                initial: problem.initial,
+                fin: problem.fin,
+                ws,
+                shape: PhantomData,
+            };
+            let outcome = engine::run(&mut driver, &self.options, observer);
+            outcome.and_then(|report| {
+                driver
+                    .trajectory()
+                    .map(|()| report)
+                    .map_err(|e| e.at_iteration(report.iterations))
+            })
         })
     }
 }

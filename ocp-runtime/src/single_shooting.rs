@@ -12,10 +12,12 @@ use crate::error::{Iterate, SolveError};
 use crate::flow::{Flow, Sensitivity};
 use crate::guess::Guess;
 use crate::problem::{Problem, Solve};
+use crate::shape::{StepShape, with_step_shape};
 #[cfg(feature = "alloc")]
 use crate::solution::{Solution, Trajectory};
 use crate::state::{State, Vector};
 use crate::system::System;
+use core::marker::PhantomData;
 
 /// The fixed-size workspace of single shooting (no heap; `Copy`, so it can live on the
 /// stack of an embedded loop). Holds the unknowns between solves for warm starts.
@@ -77,8 +79,8 @@ struct Point<const D: usize> {
     sens: Option<Sensitivity<D>>,
 }
 
-/// Single shooting as a Newton [`Driver`].
-pub(crate) struct SingleDriver<'w, 'a, S, const D: usize, const M: usize> {
+/// Single shooting as a Newton [`Driver`], for the step shape `K` of its scheme.
+pub(crate) struct SingleDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     pub flow: Flow<'a, S, D, M>,
     pub initial: Initial<D>,
     pub fin: Final<D>,
@@ -87,9 +89,12 @@ pub(crate) struct SingleDriver<'w, 'a, S, const D: usize, const M: usize> {
     current: Point<D>,
     trial: Point<D>,
     delta: [[f64; D]; 4],
+    shape: PhantomData<K>,
 }
 
-impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, 'a, S, D, M> {
+impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
+    SingleDriver<'w, 'a, S, K, D, M>
+{
     pub fn new(
         flow: Flow<'a, S, D, M>,
         (initial, fin, steps): (Initial<D>, Final<D>, usize),
@@ -112,6 +117,7 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, '
             current,
             trial: current,
             delta: [[0.0; D]; 4],
+            shape: PhantomData,
         }
     }
 
@@ -131,10 +137,12 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, '
         }
         for k in 0..self.steps {
             if with_sens {
-                let step = self.flow.step_chained(k, (&y, &p), &mut sens, 2 * D)?;
+                let step = self
+                    .flow
+                    .step_chained_as::<K>(k, (&y, &p), &mut sens, 2 * D)?;
                 (y, p) = (step.y, step.p);
             } else {
-                let step = self.flow.step(k, &y, &p)?;
+                let step = self.flow.step_as::<K>(k, &y, &p)?;
                 (y, p) = (step.y, step.p);
             }
         }
@@ -209,7 +217,9 @@ impl<'w, 'a, S: System<D, M>, const D: usize, const M: usize> SingleDriver<'w, '
     }
 }
 
-impl<S: System<D, M>, const D: usize, const M: usize> Driver for SingleDriver<'_, '_, S, D, M> {
+impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
+    for SingleDriver<'_, '_, S, K, D, M>
+{
     fn history(&mut self) -> &mut History {
         &mut self.ws.history
     }
@@ -345,8 +355,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         }
         let flow = Flow::of(problem.discretisation());
         let ends = (problem.initial, problem.fin, problem.steps);
-        let mut driver = SingleDriver::new(flow, ends, ws);
-        engine::run(&mut driver, &self.options, self.observer.as_deref_mut())
+        let observer = self.observer.as_deref_mut();
+        with_step_shape!(problem.scheme, K => {
+            let mut driver = SingleDriver::<S, K, D, M>::new(flow, ends, ws);
+            engine::run(&mut driver, &self.options, observer)
+        })
     }
 }
 

@@ -129,6 +129,17 @@ impl<const D: usize> Block<D> {
         )
     }
 
+    /// `|A| |x|` (entrywise absolute values): how far a row of `A x` can move when every
+    /// entry of `x` moves by its own size.
+    pub fn abs_mul_state(&self, x: &State<D>) -> State<D> {
+        let b = &self.0;
+        let (q, lam) = (x.q.abs(), x.lam.abs());
+        State::new(
+            b[0][0].abs() * q + b[0][1].abs() * lam,
+            b[1][0].abs() * q + b[1][1].abs() * lam,
+        )
+    }
+
     /// `x A + y B`, skipping a term whose coefficient is zero.
     #[inline]
     pub fn combine(x: f64, a: &Self, y: f64, b: &Self) -> Self {
