@@ -3,7 +3,7 @@
 //! (plain Newton, then inertia-controlled steps and the other fallbacks of `Solve::solve`).
 //!
 //! ```text
-//! cargo run --release --example hard_problems -- [--guesses K] [--json]
+//! cargo run --release --example hard_problems -- [--guesses K] [--scheme NAME] [--json]
 //! ```
 //!
 //! For every problem it prints how many guesses converge, how many of those are certified
@@ -168,6 +168,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         Some(i) => args.get(i + 1).ok_or("--guesses needs a number")?.parse()?,
         None => 50,
     };
+    let scheme: Scheme = match args.iter().position(|a| a == "--scheme") {
+        Some(i) => args.get(i + 1).ok_or("--scheme needs a name")?.parse()?,
+        None => Scheme::Midpoint,
+    };
     let n = 100;
     let pendulum = Pendulum;
     let cart_pole = CartPole {
@@ -184,6 +188,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     };
     let swing = |model, t, end: [f64; 1]| {
         Problem::new(model, t, n)
+            .scheme(scheme)
             .initial([0.0], [0.0])
             .final_conditions(Final::fixed(end, [0.0]))
     };
@@ -203,6 +208,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     ];
     for t in [3.0, 5.0] {
         let problem = Problem::new(&cart_pole, t, n)
+            .scheme(scheme)
             .initial([0.0, 0.0], [0.0, 0.0])
             .final_conditions(Final::fixed([0.0, PI], [0.0, 0.0]));
         let name = format!("cart-pole swing-up, T = {t}");
@@ -210,6 +216,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     let raised = [PI / 2.0, PI / 2.0];
     let problem = Problem::new(&arm, 2.0, n)
+        .scheme(scheme)
         .initial([0.0, 0.0], [0.0, 0.0])
         .final_conditions(Final::fixed(raised, [0.0, 0.0]));
     reports.push(survey(
@@ -219,6 +226,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         count,
     ));
     let problem = Problem::new(&pendubot, 2.0, n)
+        .scheme(scheme)
         .initial([0.0, 0.0], [0.0, 0.0])
         .final_conditions(Final::fixed([PI, 0.0], [0.0, 0.0]));
     reports.push(survey(
@@ -232,7 +240,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         revolutions: 0.5,
     };
     let polar = transfer.polar_model();
-    let problem = transfer.polar_problem(&polar, 200);
+    let problem = transfer.polar_problem(&polar, 200).scheme(scheme);
     let end = [4.0, PI];
     reports.push(survey(
         "orbit raising to r = 4, polar, N = 200",
@@ -245,7 +253,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         r_target: 3.0,
         revolutions: 1.5,
     };
-    let problem = spiral.polar_problem(&polar, 200);
+    let problem = spiral.polar_problem(&polar, 200).scheme(scheme);
     let end = [3.0, 3.0 * PI];
     let name = "orbit raising to r = 3 over 1.5 revolutions, polar, N = 200";
     reports.push(survey(name, problem, ([1.0, 0.0], end), count));

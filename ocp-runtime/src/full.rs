@@ -756,7 +756,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
                 {
                     ws.stages.copy_from_slice(sol.stage_values())
                 }
-                _ => ws.stages.fill(StageValues::new()),
+                _ => stationary_stages(&problem, ws),
             }
         }
         let observer = self.observer.as_deref_mut();
@@ -765,6 +765,29 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             driver.inertia_control = self.options.inertia_control;
             engine::run(&mut driver, &self.options, observer)
         })
+    }
+}
+
+/// Starts the interior stages of every step at a stationary point of its stage equations for
+/// the guessed nodes (the chord where the step has none within reach): a guess of the nodes
+/// alone then starts the joint iteration as close as the old nodes allow.
+fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+    ws: &mut Workspace<D>,
+) {
+    ws.stages.fill(StageValues::new());
+    if problem.scheme.interior_points() == 0 {
+        return;
+    }
+    let disc = problem.discretisation();
+    for (k, stages) in ws.stages.iter_mut().enumerate() {
+        let mut solved = StageValues::new();
+        if (disc.at_step(k))
+            .step_jet_from(&ws.x[k], &ws.x[k + 1], &mut solved)
+            .is_ok()
+        {
+            *stages = solved;
+        }
     }
 }
 
