@@ -748,7 +748,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
                 ws.x[k] = self.guess.state(&problem, k);
             }
             self.guess.multipliers(&mut ws.nu);
-            // A previous solution on the same grid and scheme also gives its stages.
+            // A previous solution on the same grid and scheme also gives its stages; one on
+            // another grid gives nodes close to the solution, whose stages are then solved
+            // for (from a cold guess the stages start on the chord: solving for them there
+            // costs about a quarter of a solve and does not pay).
             match self.guess.solution() {
                 Some(sol)
                     if sol.scheme == problem.scheme
@@ -756,7 +759,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
                 {
                     ws.stages.copy_from_slice(sol.stage_values())
                 }
-                _ => stationary_stages(&problem, ws),
+                Some(_) => stationary_stages(&problem, ws),
+                None => ws.stages.fill(StageValues::new()),
             }
         }
         let observer = self.observer.as_deref_mut();
@@ -769,8 +773,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
 }
 
 /// Starts the interior stages of every step at a stationary point of its stage equations for
-/// the guessed nodes (the chord where the step has none within reach): a guess of the nodes
-/// alone then starts the joint iteration as close as the old nodes allow.
+/// the guessed nodes (the chord where the step has none within reach): a warm start from a
+/// solution on another grid then starts the joint iteration as close as its nodes allow.
 fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
     ws: &mut Workspace<D>,
