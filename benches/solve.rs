@@ -14,6 +14,8 @@ mod timing;
 
 use std::hint::black_box;
 
+use ocp::__private::SMatrix;
+use ocp::__private::band::BandMatrix;
 use ocp::models::OrbitTransfer;
 use ocp::{Discretisation, Scheme};
 use ocp::{State, Vector};
@@ -83,35 +85,7 @@ fn main() {
         residual_only / hand
     );
 
-    println!("band LU of the Newton matrix alone (N = 1000, n = 4004, kl = ku = 7):");
-    {
-        let n = 4 * 1001;
-        let mut band = ocp::__private::band::BandMatrix::zeros(n, 7, 7);
-        let fill = |band: &mut ocp::__private::band::BandMatrix| {
-            band.clear();
-            for i in 0..n {
-                for j in i.saturating_sub(7)..(i + 8).min(n) {
-                    band.add(
-                        i,
-                        j,
-                        if i == j {
-                            4.0
-                        } else {
-                            ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.5
-                        },
-                    );
-                }
-            }
-        };
-        let mut rhs = vec![1.0; n];
-        let t = timing::median(21, || {
-            fill(&mut band);
-            band.factor().expect("nonsingular");
-            band.solve_in_place(&mut rhs).expect("factored");
-            black_box(&rhs);
-        });
-        println!("  assemble + factor + solve {:>9.3} ms", t * 1e3);
-    }
+    band_lu(&flat, h);
 
     full_solves(&transfer, &model);
 
@@ -141,9 +115,117 @@ fn main() {
     );
 }
 
-/// Whole full-discretisation solves against the plain hand-written solve (analytic step, band
-/// LU with compile-time widths, the same guess, rows and stopping point; not a tuned one), in
-/// the same run:
+/// The band LU of one Newton iteration (clear, assemble, factor, solve) on the Newton matrix
+/// of the polar transfer at `flat`: the tuned hand-written band solver of
+/// `polar_handwritten_solve.rs` against `ocp`'s [`BandMatrix`], assembled by `d × d` blocks and
+/// entries as the full driver does, from the same analytic step Jacobians (computed before
+/// the timing). The two solutions are compared.
+fn band_lu(flat: &[[f64; 4]], h: f64) {
+    use polar_handwritten_solve::{Band, KL, add_step};
+    let steps = flat.len() - 1;
+    let n = 4 * (steps + 1);
+    let jets: Vec<_> = (0..steps)
+        .map(|k| polar_handwritten::step(1.0, h, &flat[k], &flat[k + 1]))
+        .collect();
+    // jac[a][b] of every step as 2 × 2 blocks [r][c].
+    let blocks: Vec<StepBlocks> = (jets.iter())
+        .map(|s| {
+            std::array::from_fn(|a| {
+                std::array::from_fn(|b| {
+                    std::array::from_fn(|r| {
+                        std::array::from_fn(|c| {
+                            SMatrix::from_fn(|i, j| s.jac[a][b][2 * r + i][2 * c + j])
+                        })
+                    })
+                })
+            })
+        })
+        .collect();
+    let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+
+    let mut band = Band::new(n);
+    let mut x_hand = rhs.clone();
+    let hand = timing::median(101, || {
+        band.clear();
+        for (k, s) in jets.iter().enumerate() {
+            add_step(&mut band, k, steps, s);
+        }
+        x_hand.copy_from_slice(&rhs);
+        band.solve(&mut x_hand).expect("nonsingular");
+        black_box(&x_hand);
+    });
+    let mut ocp_band = BandMatrix::zeros(n, KL, KL);
+    let mut x_ocp = rhs.clone();
+    let ocp = timing::median(101, || {
+        ocp_band.clear();
+        assemble(&mut ocp_band, &blocks);
+        ocp_band.factor().expect("nonsingular");
+        x_ocp.copy_from_slice(&rhs);
+        ocp_band.solve_in_place(&mut x_ocp).expect("factored");
+        black_box(&x_ocp);
+    });
+    let scale = x_ocp.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let gap = (x_hand.iter().zip(&x_ocp)).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(
+        gap <= 1e-10 * scale,
+        "the two band solves differ by {gap:e}"
+    );
+    let nodes = (steps + 1) as f64;
+    println!("band LU of the Newton matrix (assemble + factor + solve), n = {n}, kl = ku = {KL}:");
+    println!(
+        "  hand-written tuned {:>7.3} ms ({:>5.1} ns/node)   ocp {:>7.3} ms ({:>5.1} ns/node)   \
+         ratio {:.2}×",
+        hand * 1e3,
+        hand / nodes * 1e9,
+        ocp * 1e3,
+        ocp / nodes * 1e9,
+        ocp / hand
+    );
+    println!("  (solutions agree to {:.1e} relative)", gap / scale);
+}
+
+/// `jac[a][b]` of one step as `2 × 2` blocks `[r][c]`.
+type StepBlocks = [[[[SMatrix<f64, 2, 2>; 2]; 2]; 2]; 2];
+
+/// The Newton matrix from the 2 × 2 blocks of the step Jacobians, in the layout of the full
+/// driver (`Kkt::visit`): initial rows, DEL rows by blocks, final rows by entries.
+fn assemble(band: &mut BandMatrix, blocks: &[StepBlocks]) {
+    let steps = blocks.len();
+    band.add(0, 0, 1.0);
+    band.add(1, 1, 1.0);
+    for (k, jac) in blocks.iter().enumerate() {
+        for b in 0..2 {
+            for c in 0..2 {
+                let col = 4 * (k + b) + 2 * c;
+                if k == 0 {
+                    band.add_matrix(2, col, &jac[0][b][1][c], -1.0);
+                } else {
+                    for r in 0..2 {
+                        band.add_matrix(4 * k + 2 * r, col, &jac[0][b][r][c], 1.0);
+                    }
+                }
+                if k + 1 < steps {
+                    for r in 0..2 {
+                        band.add_matrix(4 * (k + 1) + 2 * r, col, &jac[1][b][r][c], 1.0);
+                    }
+                } else {
+                    // p⁺_φ, −p⁺_λ.
+                    for i in 1..4 {
+                        let sign = if i == 1 { 1.0 } else { -1.0 };
+                        for j in 0..2 {
+                            let v = jac[1][b][i / 2][c][(i % 2, j)];
+                            band.add(4 * steps + i, col + j, sign * v);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    band.add(4 * steps, 4 * steps, 1.0);
+}
+
+/// Whole full-discretisation solves against the hand-written solve (analytic step, the tuned
+/// band LU, the same guess, rows and stopping point; the rest of it plain), in the same run:
 /// `solve()` (with the `Solution` and its certificate) and `solve_in` (in a workspace).
 fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
     println!("full solves (polar transfer, r_T = 2, d = 0.5, φ(T) free):");
@@ -180,6 +262,6 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
             t_in / hand
         );
     }
-    println!("  (hand: a plain hand-written solve, not a tuned one; iters: hand / ocp, whose");
-    println!("  last is the polishing step)");
+    println!("  (hand: a hand-written solve with the tuned band LU, the rest plain; iters:");
+    println!("  hand / ocp, whose last is the polishing step)");
 }
