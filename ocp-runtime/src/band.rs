@@ -151,17 +151,81 @@ impl BandMatrix {
     /// Factorises `P A = L U` in place. A pivot of magnitude at most `1e-14 · max |A|` (or
     /// not finite) is reported as singular.
     pub fn factor(&mut self) -> Result<(), SingularPivot> {
-        let (n, kl, ku) = (self.n, self.kl, self.ku);
-        let scale = max_abs(&self.data);
+        self.factored = false;
+        macro_rules! widths {
+            ($($k:literal)*) => {
+                match (self.kl, self.ku) {
+                    $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(),)*
+                    _ => {
+                        self.max_abs = max_abs(&self.data);
+                        self.eliminate_columns(0, 1e-14 * self.max_abs)
+                    }
+                }
+            };
+        }
+        // kl = ku = 4d − 1 + k (full discretisation) or 6d − 1 + k (multiple shooting).
+        widths!(3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23)?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// [`Self::factor`] for `kl = ku = K` (`R = K + 1` rows per column, `L = 2K` entries right
+    /// of each pivot). The columns with `K` rows below and `L` columns right of the pivot
+    /// inside the matrix (all but the last `L`) go through [`eliminate_column`], whose loops
+    /// have lengths known at compile time; the rest through [`Self::eliminate_columns`].
+    ///
+    /// The chain of dependent operations from one column to the next (pivot search, reciprocal,
+    /// multipliers, update of the next column) is what limits the speed, so it is kept short:
+    /// the next column's entries pass from one column to the next in registers, and the test
+    /// of the pivots waits until the end (the scale `max |A|` is gathered row by row as rows
+    /// enter the elimination, still as assembled).
+    #[inline(always)]
+    fn factor_fixed<const K: usize, const R: usize, const L: usize>(
+        &mut self,
+    ) -> Result<(), SingularPivot> {
+        debug_assert!(self.kl == K && self.ku == K && R == K + 1 && L == 2 * K);
+        let (n, w) = (self.n, self.width);
+        let interior = n.saturating_sub(L);
+        let mut scale = 0.0;
+        for i in 0..K.min(n) {
+            scale = max(scale, band_max::<L>(&self.data, i * w));
+        }
+        if interior > 0 {
+            // Column 0 of rows 0 ..= K, then the carried entries.
+            let mut column: [f64; R] = core::array::from_fn(|r| self.data[r * w + K - r]);
+            for j in 0..interior {
+                scale = max(scale, band_max::<L>(&self.data, (j + K) * w));
+                let window = &mut self.data[j * w + K..][..R * 3 * K];
+                let multipliers = &mut self.multipliers[j * K..][..K];
+                let (p, next) = eliminate_column::<K, R, L>(window, column, multipliers);
+                self.pivots[j] = j + p;
+                // Row j + 1 + K, untouched so far, holds column j + 1 in its first slot.
+                let entering = self.data[(j + 1 + K) * w];
+                column = core::array::from_fn(|r| if r < K { next[r] } else { entering });
+            }
+        }
+        for i in interior + K..n {
+            scale = max(scale, band_max::<L>(&self.data, i * w));
+        }
         self.max_abs = scale;
         let tiny = 1e-14 * scale;
-        for j in 0..n {
+        for j in 0..interior {
+            let best = self.data[j * w + K].abs();
+            if !best.is_finite() || best <= tiny {
+                return Err(SingularPivot { row: j });
+            }
+        }
+        self.eliminate_columns(interior, tiny)
+    }
+
+    /// Columns `start .. n` of the factorisation, for any widths.
+    fn eliminate_columns(&mut self, start: usize, tiny: f64) -> Result<(), SingularPivot> {
+        let (n, kl, ku, w) = (self.n, self.kl, self.ku, self.width);
+        for j in start..n {
             let last_row = (j + kl).min(n - 1);
             let last_col = (j + kl + ku).min(n - 1);
-            // Pivot: largest |A[i][j]| among rows j..=j+kl (column j sits at offset
-            // j + kl − i of row i).
-            // Row i holds column j at i·w + j + kl − i: a stride of w − 1 down the column.
-            let w = self.width;
+            // Pivot: largest |A[i][j]| among rows j..=last_row; row i holds column j at
+            // i·w + j + kl − i: a stride of w − 1 down the column.
             let column = self.data[j * w + kl..].iter().step_by(w - 1);
             let (mut p, mut best) = (j, f64::NEG_INFINITY);
             for (i, v) in (j..=last_row).zip(column) {
@@ -173,7 +237,6 @@ impl BandMatrix {
             }
             self.pivots[j] = p;
             if !best.is_finite() || best <= tiny {
-                self.factored = false;
                 return Err(SingularPivot { row: j });
             }
             let len = last_col - j + 1; // columns j..=last_col
@@ -182,27 +245,23 @@ impl BandMatrix {
                 let off_p = j + kl - p;
                 row_j[kl..kl + len].swap_with_slice(&mut row_p[off_p..off_p + len]);
             }
-            // Eliminate below the pivot: one split of the storage per column (row j above,
-            // rows j+1..=last_row below), the multiplier by the reciprocal pivot.
+            // Eliminate below the pivot (row j above, rows j+1..=last_row below), the
+            // multiplier by the reciprocal pivot.
             let (head, tail) = self.data.split_at_mut((j + 1) * w);
             let row_j = &head[j * w..];
             let inv = 1.0 / row_j[kl];
             let src = &row_j[kl + 1..kl + len];
             let multipliers = &mut self.multipliers[j * kl..(j + 1) * kl];
-            let rows = last_row - j;
-            if !eliminate_fixed(tail, (w, kl), rows, src, inv, multipliers) {
-                for (r, m) in multipliers[..rows].iter_mut().enumerate() {
-                    let off = r * w + (kl - 1 - r);
-                    let l = tail[off] * inv;
-                    tail[off] = 0.0;
-                    if l != 0.0 {
-                        axpy(-l, src, &mut tail[off + 1..off + len]);
-                    }
-                    *m = l;
+            for (r, m) in multipliers[..last_row - j].iter_mut().enumerate() {
+                let off = r * w + (kl - 1 - r);
+                let l = tail[off] * inv;
+                tail[off] = 0.0;
+                if l != 0.0 {
+                    axpy(-l, src, &mut tail[off + 1..off + len]);
                 }
+                *m = l;
             }
         }
-        self.factored = true;
         Ok(())
     }
 
@@ -289,57 +348,115 @@ fn fixed_halves<const K: usize>(x: &[f64]) -> Option<(&[f64; K], &[f64; K])> {
     Some((a.try_into().ok()?, b.try_into().ok()?))
 }
 
-/// The elimination below a pivot for the common widths: `src` (the pivot row right of the
-/// pivot) of a length known at compile time, so that each row update is a fixed-length,
-/// unrolled and vectorised loop. Returns `false` (and does nothing) for another length.
+/// One interior column of a band with `kl = ku = K`: `window` holds its `R = K + 1` rows
+/// from their entry in this column on (row `r` at `3K · r`: row stride `3K + 1`, one column
+/// further right per row), `column` the entries of the column. Chooses the pivot row (the
+/// first of the largest magnitude; NaN never chosen), swaps it to the top, eliminates the
+/// `K` rows below over the `L = 2K` columns right of the pivot and stores their multipliers.
+/// Returns the pivot's offset and the `K` updated entries of the next column (rows `1 ..= K`).
+/// A zero or non-finite pivot leaves infinities or NaN, harmless: the caller reports it.
+///
+/// The arithmetic is that of the general path (`l = a · (1 / pivot)`, `a −= l · u`). The
+/// reciprocal is taken of the largest magnitude as soon as it is known (`1 / |p|` is
+/// `|1 / p|` exactly) and signed when the pivot row is; no loop has a length unknown at
+/// compile time or index arithmetic per row.
 #[inline(always)]
-fn eliminate_fixed(
-    tail: &mut [f64],
-    (w, kl): (usize, usize),
-    rows: usize,
-    src: &[f64],
-    inv: f64,
+fn eliminate_column<const K: usize, const R: usize, const L: usize>(
+    window: &mut [f64],
+    column: [f64; R],
     multipliers: &mut [f64],
-) -> bool {
-    macro_rules! widths {
-        ($($l:literal)*) => {
-            match src.len() {
-                $($l => eliminate_rows::<$l>(tail, (w, kl), rows, src, inv, multipliers),)*
-                _ => return false,
-            }
-        };
-    }
-    // kl + ku = 8d − 2 + 2k for d ≤ 4 and k ≤ 2d terminal multipliers.
-    widths!(6 8 10 12 14 16 18 20 22 24 26 28 30 32 34 36 38 40 42 44 46);
-    true
-}
-
-/// [`eliminate_fixed`] for one width `L`.
-#[inline(always)]
-fn eliminate_rows<const L: usize>(
-    tail: &mut [f64],
-    (w, kl): (usize, usize),
-    rows: usize,
-    src: &[f64],
-    inv: f64,
-    multipliers: &mut [f64],
-) {
-    let Ok(src) = <&[f64; L]>::try_from(src) else {
-        return;
+) -> (usize, [f64; K]) {
+    let stride = 3 * K;
+    // NaN compares false: as −∞ it loses to every number, as in a scan that skips it.
+    let magnitude = column.map(|x| {
+        let a = x.abs();
+        if a > f64::NEG_INFINITY {
+            a
+        } else {
+            f64::NEG_INFINITY
+        }
+    });
+    let largest = tree_max(magnitude);
+    let reciprocal = 1.0 / largest;
+    let p = first_equal(&magnitude, largest);
+    let at = p * stride;
+    let mut next = [0.0; K];
+    let Ok(pivot_row) = <[f64; L]>::try_from(&window[at + 1..at + 1 + L]) else {
+        return (p, next);
     };
-    for (r, m) in multipliers[..rows].iter_mut().enumerate() {
-        let off = r * w + (kl - 1 - r);
-        let l = tail[off] * inv;
-        tail[off] = 0.0;
+    let sign = window[at].to_bits() & (1 << 63);
+    let inv = f64::from_bits(reciprocal.to_bits() | sign);
+    let mut rows = window.chunks_exact_mut(stride);
+    let Some(top) = rows.next() else {
+        return (p, next);
+    };
+    if p != 0 {
+        if let Some(other) = rows.nth(p - 1) {
+            top[..=L].swap_with_slice(&mut other[..=L]);
+        }
+        rows = window[stride..].chunks_exact_mut(stride);
+    }
+    for ((row, m), next) in rows.zip(multipliers).zip(&mut next) {
+        let l = row[0] * inv;
+        row[0] = 0.0;
         *m = l;
-        if l != 0.0 {
-            if let Ok(row) = <&mut [f64; L]>::try_from(&mut tail[off + 1..off + 1 + L]) {
-                for k in 0..L {
-                    row[k] -= l * src[k];
-                }
+        // A zero multiplier changes nothing (up to the sign of zeros): no branch for it.
+        if let Ok(row) = <&mut [f64; L]>::try_from(&mut row[1..=L]) {
+            for c in 0..L {
+                row[c] -= l * pivot_row[c];
             }
+            *next = row[0];
         }
     }
+    (p, next)
+}
+
+/// `max |A_ij|` over the band of the row stored at `data[start..]` (its slots `0 ..= L`; the
+/// fill slots right of them are zero until the elimination writes them), NaN ignored.
+#[inline(always)]
+fn band_max<const L: usize>(data: &[f64], start: usize) -> f64 {
+    let Some(row) = data.get(start..start + L + 1) else {
+        return 0.0;
+    };
+    let (mut even, mut odd) = (0.0, 0.0);
+    for pair in row.chunks_exact(2) {
+        (even, odd) = (max(pair[0].abs(), even), max(pair[1].abs(), odd));
+    }
+    let last = row[L].abs();
+    max(last, max(even, odd))
+}
+
+/// `a` or `b`, whichever is larger (`b` if they are equal or either is NaN): one `maxsd`.
+#[inline(always)]
+fn max(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// The largest of `v` (no NaN), by a tree of comparisons of depth `⌈log₂ R⌉`: the order
+/// does not change the result.
+#[inline(always)]
+fn tree_max<const R: usize>(mut v: [f64; R]) -> f64 {
+    let mut len = R;
+    while len > 1 {
+        let half = len.div_ceil(2);
+        for i in 0..len / 2 {
+            v[i] = max(v[i + half], v[i]);
+        }
+        len = half;
+    }
+    v[0]
+}
+
+/// The first index of `value` in `v` (the last index if it is absent), without branches.
+#[inline(always)]
+fn first_equal<const R: usize>(v: &[f64; R], value: f64) -> usize {
+    let mut first = R - 1;
+    for i in (0..R - 1).rev() {
+        if v[i] == value {
+            first = i;
+        }
+    }
+    first
 }
 
 /// `max |x_i|` (NaN entries ignored), with four running maxima so that it vectorises.
@@ -465,6 +582,62 @@ mod tests {
                 "{i}"
             );
             assert!((ax[i] - b[i]).abs() < 1e-12);
+        }
+    }
+
+    /// The fixed-width path (`kl = ku` in the dispatch list) and the general one
+    /// ([`BandMatrix::eliminate_columns`] for every column) must agree to the last bit, on a
+    /// saddle-point matrix whose pivoting crosses blocks, for several widths.
+    #[test]
+    fn fixed_width_factorisation_is_the_general_one_bit_for_bit() {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for (k, n) in [(3, 40), (7, 103), (11, 60), (7, 12)] {
+            let mut fixed = BandMatrix::zeros(n, k, k);
+            for i in 0..n {
+                for j in i.saturating_sub(k)..(i + k + 1).min(n) {
+                    // Zero diagonal blocks of 2 × 2, some exact zeros elsewhere.
+                    let v = if i / 2 == j / 2 || (i + j) % 5 == 0 {
+                        0.0
+                    } else {
+                        rnd()
+                    };
+                    fixed.add(i, j, v);
+                }
+            }
+            let mut general = fixed.clone();
+            let b: Vec<f64> = (0..n).map(|i| (i as f64).cos()).collect();
+            fixed.factor().expect("nonsingular");
+            general.max_abs = max_abs(&general.data);
+            general
+                .eliminate_columns(0, 1e-14 * general.max_abs)
+                .expect("nonsingular");
+            general.factored = true;
+            assert_eq!(fixed.pivots, general.pivots, "kl = {k}");
+            assert_eq!(fixed.max_abs.to_bits(), general.max_abs.to_bits());
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&fixed.multipliers),
+                bits(&general.multipliers),
+                "kl = {k}"
+            );
+            // Fill slots past the last column may hold zeros of either sign.
+            let upper = |m: &BandMatrix| {
+                (0..n)
+                    .flat_map(|i| (i..(i + 2 * k + 1).min(n)).map(move |j| (i, j)))
+                    .map(|(i, j)| m.data[m.index(i, j)].to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(upper(&fixed), upper(&general), "kl = {k}");
+            let (mut x, mut y) = (b.clone(), b.clone());
+            fixed.solve_in_place(&mut x).unwrap();
+            general.solve_in_place(&mut y).unwrap();
+            assert_eq!(bits(&x), bits(&y), "kl = {k}");
         }
     }
 
