@@ -22,9 +22,9 @@ use std::error::Error;
 use std::f64::consts::PI;
 use std::time::Instant;
 
+use ocp::Extremal;
 use ocp::models::{Acrobot, TwoLinkParameters};
 use ocp::prelude::*;
-use ocp::Extremal;
 
 const NAME: &str = "acrobot";
 const DEFAULT_HORIZON: f64 = 5.0;
@@ -69,7 +69,10 @@ fn solve(
     let paths = swing_paths(horizon);
     let guesses: Vec<Guess<'_, 2, 1>> = paths.iter().map(|p| Guess::path(p.as_ref())).collect();
     let found = ocp::Batch::new(2).multi_start(&coarse, &guesses);
-    let minima = found.extremals.iter().filter(|e| e.extremal == Extremal::Minimum);
+    let minima = found
+        .extremals
+        .iter()
+        .filter(|e| e.extremal == Extremal::Minimum);
     for (tried, extremal) in minima.enumerate() {
         let guess = guesses[extremal.first_guess].clone();
         let Ok(sol) = coarse.solver().initial_guess(guess).solve() else {
@@ -94,7 +97,11 @@ fn solve(
             return Ok(refined);
         }
     }
-    Err(format!("no certified minimum of the multi-start persists to N = {}", args.steps).into())
+    Err(format!(
+        "no certified minimum of the multi-start persists to N = {}",
+        args.steps
+    )
+    .into())
 }
 
 /// Warm-started solves on grids doubling from the solution's up to the requested one.

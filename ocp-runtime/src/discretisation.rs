@@ -206,6 +206,7 @@ impl<const D: usize> StageValues<D> {
 /// points), with, when asked for, the sums `Σ_j |∂g_i/∂Y_j| |Y_j|` over all control points
 /// that set the round-off floors of the stage rows.
 #[derive(Clone, Copy, Debug)]
+#[cfg_attr(not(feature = "alloc"), allow(dead_code))] // the rows serve the full discretisation
 pub(crate) struct StepRows<const D: usize> {
     pub d1: State<D>,
     pub d2: State<D>,
@@ -563,6 +564,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
 
     /// The rows of a step with `N − 2` interior points at the current stage values, from
     /// first derivatives of `L` only (what a trial point of a Newton iteration needs).
+    #[cfg_attr(not(feature = "alloc"), allow(dead_code))]
     pub(crate) fn interior_rows<const N: usize>(
         &self,
         (y0, y1): (&State<D>, &State<D>),

@@ -32,6 +32,7 @@ pub(crate) trait StepShape {
     ) -> Result<StepJet<D>, ModelError>;
 
     /// The step's rows from first derivatives of `L` only.
+    #[cfg_attr(not(feature = "alloc"), allow(dead_code))]
     fn rows<S: System<D, M>, const D: usize, const M: usize>(
         disc: &Discretisation<'_, S, D, M>,
         ends: (&State<D>, &State<D>),
