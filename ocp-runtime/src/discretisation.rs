@@ -511,6 +511,21 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         self.step_jet_from(y0, y1, &mut StageValues::new())
     }
 
+    /// The interior stages of the step `(y0, y1)` at a stationary point of its stage
+    /// equations, found by Newton from the chord (empty for the two-point schemes).
+    ///
+    /// # Errors
+    /// As [`Self::discrete_lagrangian`].
+    pub fn stationary_stages(
+        &self,
+        y0: &State<D>,
+        y1: &State<D>,
+    ) -> Result<StageValues<D>, ModelError> {
+        let mut stages = StageValues::new();
+        self.step_jet_from(y0, y1, &mut stages)?;
+        Ok(stages)
+    }
+
     /// [`Self::step_jet`] with the interior stages warm-started from (and updated in)
     /// `stages`: what a solver that keeps one [`StageValues`] per step calls.
     ///
@@ -616,16 +631,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y1: &State<D>,
         stages: &StageValues<D>,
     ) -> Result<Option<Inertia>, ModelError> {
-        match self.scheme.interior_points() {
-            0 => Ok(Some(Inertia::default())),
-            1 => self.interior_inertia_of::<3>((y0, y1), stages),
-            2 => self.interior_inertia_of::<4>((y0, y1), stages),
-            _ => self.interior_inertia_of::<5>((y0, y1), stages),
-        }
+        with_step_shape!(self.scheme, K => K::interior_inertia(self, (y0, y1), stages))
     }
 
     #[cfg(feature = "alloc")]
-    fn interior_inertia_of<const N: usize>(
+    pub(crate) fn interior_inertia_of<const N: usize>(
         &self,
         (y0, y1): (&State<D>, &State<D>),
         stages: &StageValues<D>,

@@ -785,11 +785,7 @@ fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
     }
     let disc = problem.discretisation();
     for (k, stages) in ws.stages.iter_mut().enumerate() {
-        let mut solved = StageValues::new();
-        if (disc.at_step(k))
-            .step_jet_from(&ws.x[k], &ws.x[k + 1], &mut solved)
-            .is_ok()
-        {
+        if let Ok(solved) = disc.at_step(k).stationary_stages(&ws.x[k], &ws.x[k + 1]) {
             *stages = solved;
         }
     }

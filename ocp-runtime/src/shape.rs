@@ -6,6 +6,8 @@
 
 use crate::discretisation::{Discretisation, StageUpdate, StageValues, StepJet, StepRows};
 use crate::error::ModelError;
+#[cfg(feature = "alloc")]
+use crate::inertia::Inertia;
 use crate::state::State;
 use crate::system::System;
 
@@ -30,6 +32,15 @@ pub(crate) trait StepShape {
         ends: (&State<D>, &State<D>),
         stages: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError>;
+
+    /// The inertia of the interior Hessian `H_ii` at `stages` (see
+    /// [`Discretisation::interior_inertia`]).
+    #[cfg(feature = "alloc")]
+    fn interior_inertia<S: System<D, M>, const D: usize, const M: usize>(
+        disc: &Discretisation<'_, S, D, M>,
+        ends: (&State<D>, &State<D>),
+        stages: &StageValues<D>,
+    ) -> Result<Option<Inertia>, ModelError>;
 
     /// The step's rows from first derivatives of `L` only.
     #[cfg_attr(not(feature = "alloc"), allow(dead_code))]
@@ -69,6 +80,15 @@ impl StepShape for TwoPoint {
         disc.two_point_jet(y0, y1)
     }
 
+    #[cfg(feature = "alloc")]
+    fn interior_inertia<S: System<D, M>, const D: usize, const M: usize>(
+        _: &Discretisation<'_, S, D, M>,
+        _: (&State<D>, &State<D>),
+        _: &StageValues<D>,
+    ) -> Result<Option<Inertia>, ModelError> {
+        Ok(Some(Inertia::default()))
+    }
+
     fn rows<S: System<D, M>, const D: usize, const M: usize>(
         disc: &Discretisation<'_, S, D, M>,
         (y0, y1): (&State<D>, &State<D>),
@@ -98,6 +118,15 @@ impl<const N: usize, const P: usize> StepShape for Interior<N, P> {
         stages: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError> {
         disc.condensed_jet::<N, P>(ends, stages)
+    }
+
+    #[cfg(feature = "alloc")]
+    fn interior_inertia<S: System<D, M>, const D: usize, const M: usize>(
+        disc: &Discretisation<'_, S, D, M>,
+        ends: (&State<D>, &State<D>),
+        stages: &StageValues<D>,
+    ) -> Result<Option<Inertia>, ModelError> {
+        disc.interior_inertia_of::<N>(ends, stages)
     }
 
     fn rows<S: System<D, M>, const D: usize, const M: usize>(

@@ -100,10 +100,8 @@ fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
     }
     (0..n)
         .map(|k| {
-            let mut st = StageValues::new();
             (disc.at_step(k))
-                .step_jet_from(&states[k], &states[k + 1], &mut st)
-                .map(|_| st)
+                .stationary_stages(&states[k], &states[k + 1])
                 .map_err(|e| (k, e))
         })
         .collect()
