@@ -117,8 +117,8 @@ fn main() {
 
 /// The band LU of one Newton iteration (clear, assemble, factor, solve) on the Newton matrix
 /// of the polar transfer at `flat`: the tuned hand-written band solver of
-/// `polar_handwritten_solve.rs` against `ocp`'s [`BandMatrix`], assembled by `d × d` blocks and
-/// entries as the full driver does, from the same analytic step Jacobians (computed before
+/// `polar_handwritten_solve.rs` against `ocp`'s [`BandMatrix`], assembled as the full driver
+/// does, from the same analytic step Jacobians (computed before
 /// the timing). The two solutions are compared.
 fn band_lu(flat: &[[f64; 4]], h: f64) {
     use polar_handwritten_solve::{Band, KL, add_step};
@@ -157,7 +157,6 @@ fn band_lu(flat: &[[f64; 4]], h: f64) {
     let mut ocp_band = BandMatrix::zeros(n, KL, KL);
     let mut x_ocp = rhs.clone();
     let ocp = timing::median(101, || {
-        ocp_band.clear();
         assemble(&mut ocp_band, &blocks);
         ocp_band.factor().expect("nonsingular");
         x_ocp.copy_from_slice(&rhs);
@@ -187,36 +186,51 @@ fn band_lu(flat: &[[f64; 4]], h: f64) {
 /// `jac[a][b]` of one step as `2 × 2` blocks `[r][c]`.
 type StepBlocks = [[[[SMatrix<f64, 2, 2>; 2]; 2]; 2]; 2];
 
-/// The Newton matrix from the 2 × 2 blocks of the step Jacobians, in the layout of the full
-/// driver (`Kkt::visit`): initial rows, DEL rows by blocks, final rows by entries.
+/// The Newton matrix from the 2 × 2 blocks of the step Jacobians, in the layout and the way
+/// of the full driver (`Kkt::visit`, `BandLu`): initial rows by blocks, DEL rows as whole rows,
+/// final rows by entries, the rows not written whole cleared first.
 fn assemble(band: &mut BandMatrix, blocks: &[StepBlocks]) {
     let steps = blocks.len();
+    let n = band.size();
+    band.clear_rows(0..4);
+    band.clear_rows(4 * steps..n);
     band.add(0, 0, 1.0);
     band.add(1, 1, 1.0);
-    for (k, jac) in blocks.iter().enumerate() {
-        for b in 0..2 {
-            for c in 0..2 {
-                let col = 4 * (k + b) + 2 * c;
-                if k == 0 {
-                    band.add_matrix(2, col, &jac[0][b][1][c], -1.0);
-                } else {
-                    for r in 0..2 {
-                        band.add_matrix(4 * k + 2 * r, col, &jac[0][b][r][c], 1.0);
+    for b in 0..2 {
+        for c in 0..2 {
+            band.add_matrix(2, 4 * b + 2 * c, &blocks[0][0][b][1][c], -1.0);
+        }
+    }
+    for k in 1..steps {
+        let (before, after) = (&blocks[k - 1], &blocks[k]);
+        for r in 0..2 {
+            for i in 0..2 {
+                let mut values = [0.0; 12];
+                for c in 0..2 {
+                    for j in 0..2 {
+                        let (before, after) = (&before[1], &after[0]);
+                        values[2 * c + j] = before[0][r][c][(i, j)];
+                        values[4 + 2 * c + j] = before[1][r][c][(i, j)] + after[0][r][c][(i, j)];
+                        values[8 + 2 * c + j] = after[1][r][c][(i, j)];
                     }
                 }
-                if k + 1 < steps {
-                    for r in 0..2 {
-                        band.add_matrix(4 * (k + 1) + 2 * r, col, &jac[1][b][r][c], 1.0);
-                    }
-                } else {
-                    // p⁺_φ, −p⁺_λ.
-                    for i in 1..4 {
-                        let sign = if i == 1 { 1.0 } else { -1.0 };
-                        for j in 0..2 {
-                            let v = jac[1][b][i / 2][c][(i % 2, j)];
-                            band.add(4 * steps + i, col + j, sign * v);
-                        }
-                    }
+                band.set_row(4 * k + 2 * r + i, 4 * (k - 1), &values);
+            }
+        }
+    }
+    // p⁺_φ, −p⁺_λ of the last step.
+    let last = &blocks[steps - 1];
+    for b in 0..2 {
+        for c in 0..2 {
+            let col = 4 * (steps - 1 + b) + 2 * c;
+            for i in 1..4 {
+                let sign = if i == 1 { 1.0 } else { -1.0 };
+                for j in 0..2 {
+                    band.add(
+                        4 * steps + i,
+                        col + j,
+                        sign * last[1][b][i / 2][c][(i % 2, j)],
+                    );
                 }
             }
         }

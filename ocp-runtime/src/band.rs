@@ -77,6 +77,35 @@ impl BandMatrix {
         i < self.n && j < self.n && j + self.kl >= i && j <= i + self.ku
     }
 
+    /// Sets rows `rows` to zero (before assembling them entry by entry).
+    pub fn clear_rows(&mut self, rows: core::ops::Range<usize>) {
+        let w = self.width;
+        let (start, end) = (rows.start.min(self.n), rows.end.min(self.n));
+        self.data[start * w..end.max(start) * w].fill(0.0);
+        self.factored = false;
+    }
+
+    /// Sets row `i` to `values` in columns `col .. col + values.len()` and to zero everywhere
+    /// else (the fill columns too): a whole row assembled in one pass. Returns `false` (and
+    /// changes nothing) for values that do not lie inside the band.
+    #[inline]
+    pub fn set_row(&mut self, i: usize, col: usize, values: &[f64]) -> bool {
+        let Some(last) = (col + values.len()).checked_sub(1) else {
+            return true;
+        };
+        if !(self.in_band(i, col) && self.in_band(i, last)) {
+            return false;
+        }
+        let w = self.width;
+        let start = self.index(i, col) - i * w;
+        let row = &mut self.data[i * w..(i + 1) * w];
+        row[..start].fill(0.0);
+        row[start..start + values.len()].copy_from_slice(values);
+        row[start + values.len()..].fill(0.0);
+        self.factored = false;
+        true
+    }
+
     /// `A[i][j] += value` for `(i, j)` inside the band; returns `false` (and changes nothing)
     /// for an entry outside it, which the matrix cannot represent.
     #[inline]
@@ -658,6 +687,29 @@ mod tests {
         b2.add(3, 3, 1.0);
         assert!(band.factor().is_ok());
         assert_eq!(b2.factor(), Err(SingularPivot { row: 2 }));
+    }
+
+    #[test]
+    fn a_whole_row_replaces_everything_in_its_row_and_nothing_else() {
+        let mut band = BandMatrix::zeros(6, 1, 1);
+        for i in 0..6_usize {
+            for j in i.saturating_sub(1)..(i + 2).min(6) {
+                band.add(i, j, 9.0);
+            }
+        }
+        assert!(band.set_row(2, 2, &[5.0, 6.0]));
+        assert_eq!(
+            (band.get(2, 1), band.get(2, 2), band.get(2, 3)),
+            (0.0, 5.0, 6.0)
+        );
+        assert_eq!((band.get(1, 2), band.get(3, 2)), (9.0, 9.0));
+        assert!(!band.set_row(2, 0, &[1.0, 2.0, 3.0]));
+        assert_eq!(band.get(2, 2), 5.0);
+        band.clear_rows(3..5);
+        assert_eq!(
+            (band.get(3, 3), band.get(4, 5), band.get(5, 5)),
+            (0.0, 0.0, 9.0)
+        );
     }
 
     #[test]

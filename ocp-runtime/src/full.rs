@@ -370,6 +370,10 @@ fn row_floors<const D: usize>(
             }
         }
         Part::Entry { row, col, value } => floor[row] += (value * xabs[col]).abs(),
+        Part::Row { row, col, values } => {
+            let sum = (values.iter().zip(&xabs[col..])).map(|(v, x)| (v * x).abs());
+            floor[row] += sum.sum::<f64>();
+        }
     });
 }
 

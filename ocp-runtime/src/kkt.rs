@@ -30,6 +30,13 @@ pub(crate) enum Part<'m, const D: usize> {
     },
     /// One entry.
     Entry { row: usize, col: usize, value: f64 },
+    /// A whole row: `values` in columns `col ..`, zero elsewhere. It comes before every other
+    /// part of its row (which adds to it).
+    Row {
+        row: usize,
+        col: usize,
+        values: &'m [f64],
+    },
 }
 
 /// The Jacobian of the full discretisation at one iterate, by blocks.
@@ -54,6 +61,11 @@ pub(crate) struct Regularisation<const D: usize> {
 }
 
 impl<const D: usize> Kkt<'_, D> {
+    /// The rows [`Self::visit`] reports as whole rows ([`Part::Row`]): the DEL rows.
+    pub fn whole_rows(&self) -> core::ops::Range<usize> {
+        2 * D..2 * D * self.jets.len().max(1)
+    }
+
     /// Half-bandwidth `4d − 1 + k` (both sides).
     pub fn bandwidth(multipliers: usize) -> usize {
         4 * D - 1 + multipliers
@@ -74,7 +86,7 @@ impl<const D: usize> Kkt<'_, D> {
                 blocks(D, d2 * b + c * D, &self.jets[0].jac[0][b].0[1][c], -1.0);
             }
         }
-        // DEL rows.
+        // DEL rows, whole rows over the columns of (y_{k−1}, y_k, y_{k+1}).
         for k in 1..n {
             let (before, after) = (&self.jets[k - 1], &self.jets[k]);
             let row_blocks = [
@@ -82,12 +94,20 @@ impl<const D: usize> Kkt<'_, D> {
                 before.jac[1][1] + after.jac[0][0],
                 after.jac[0][1],
             ];
-            for (b, block) in row_blocks.iter().enumerate() {
-                for r in 0..2 {
-                    for c in 0..2 {
-                        let (row, col) = (d2 * k + r * D, d2 * (k - 1 + b) + c * D);
-                        blocks(row, col, &block.0[r][c], 1.0);
+            for r in 0..2 {
+                for i in 0..D {
+                    // Columns: node b, part c, index j.
+                    let mut values = [[[0.0; D]; 2]; 3];
+                    for (b, block) in row_blocks.iter().enumerate() {
+                        for c in 0..2 {
+                            for j in 0..D {
+                                values[b][c][j] = block.0[r][c][(i, j)];
+                            }
+                        }
                     }
+                    let values = values.as_flattened().as_flattened();
+                    let (row, col) = (d2 * k + r * D + i, d2 * (k - 1));
+                    f(Part::Row { row, col, values });
                 }
             }
         }
@@ -197,13 +217,17 @@ impl BandLu {
 
 impl KktSolver for BandLu {
     fn factor<const D: usize>(&mut self, kkt: &Kkt<'_, D>) -> Result<(), SingularRow> {
-        self.band.clear();
+        // Whole rows are written as they come; the others are cleared and accumulated.
+        let whole = kkt.whole_rows();
         let band = &mut self.band;
+        band.clear_rows(0..whole.start);
+        band.clear_rows(whole.end..band.size());
         let mut inside = true;
         kkt.visit(|part| {
             inside &= match part {
                 Part::Block { row, col, m, sign } => band.add_matrix(row, col, m, sign),
                 Part::Entry { row, col, value } => band.add(row, col, value),
+                Part::Row { row, col, values } => band.set_row(row, col, values),
             }
         });
         debug_assert!(inside, "the layout fits the band");
