@@ -590,6 +590,75 @@ fn arguments_named_with_a_leading_underscore_are_read_when_used() {
     check_continuous(&UnderscoreNames, &mut rng, |r| r.state(-1.0, 1.0));
 }
 
+/// A model whose functions read only some components: the drift `q_0, q_2, q̇_1`, the anchor
+/// `q_2`, the metric `q_0` (through indices and destructuring). Its derivatives are taken on
+/// dual numbers in those variables only.
+struct SparseReads;
+
+#[ocp::ocp_system]
+impl SparseReads {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 3], v: [S; 3]) -> [S; 3] {
+        let [a, _b, c] = q;
+        let [_, w, _] = v;
+        [a * c.sin() - w * w, w / (2.0 + a * a), c * w * a]
+    }
+    fn anchor<S: ocp::Scalar>(&self, q: [S; 3]) -> [[S; 2]; 3] {
+        [[q[2].cos(), S::zero()], [S::zero(), S::one()], [q[2], S::one()]]
+    }
+    fn metric<S: ocp::Scalar>(&self, [a, _, _]: [S; 3]) -> [[S; 2]; 2] {
+        [[2.0 + a * a, 0.5 * a], [0.5 * a, 1.0 + a * a]]
+    }
+}
+
+/// The same model with every argument read in full (`let _all = q;` defeats the analysis).
+struct DenseReads;
+
+#[ocp::ocp_system]
+impl DenseReads {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 3], v: [S; 3]) -> [S; 3] {
+        let _all = (q, v);
+        let [a, _b, c] = q;
+        let [_, w, _] = v;
+        [a * c.sin() - w * w, w / (2.0 + a * a), c * w * a]
+    }
+    fn anchor<S: ocp::Scalar>(&self, q: [S; 3]) -> [[S; 2]; 3] {
+        let _all = q;
+        [[q[2].cos(), S::zero()], [S::zero(), S::one()], [q[2], S::one()]]
+    }
+    fn metric<S: ocp::Scalar>(&self, q: [S; 3]) -> [[S; 2]; 2] {
+        let _all = q;
+        let [a, _, _] = q;
+        [[2.0 + a * a, 0.5 * a], [0.5 * a, 1.0 + a * a]]
+    }
+}
+
+#[test]
+fn components_a_function_does_not_read_change_no_derivative() {
+    let mut rng = Rng::new(17);
+    for _ in 0..20 {
+        let (y, yd) = (rng.state::<3>(-1.0, 1.0), rng.state::<3>(-1.0, 1.0));
+        let jet = SparseReads.drift_jet(&y.q, &yd.q, &y.lam);
+        assert_eq!(jet, DenseReads.drift_jet(&y.q, &yd.q, &y.lam));
+        assert_eq!(
+            SparseReads.drift_costate_gradient(&y.q, &yd.q, &y.lam),
+            DenseReads.drift_costate_gradient(&y.q, &yd.q, &y.lam)
+        );
+        assert_eq!(
+            SparseReads.control_jet(&y.q, &y.lam).unwrap(),
+            DenseReads.control_jet(&y.q, &y.lam).unwrap()
+        );
+        assert_eq!(
+            SparseReads.lagrangian_jet(&y, &yd).unwrap(),
+            DenseReads.lagrangian_jet(&y, &yd).unwrap()
+        );
+        // The unread components have no derivatives; the read ones do.
+        assert_eq!(jet.jq.column(1).amax(), 0.0);
+        assert!(jet.jq.column(0).amax() > 0.0 && jet.jq.column(2).amax() > 0.0);
+        assert_eq!(jet.jv.column(0).amax() + jet.jv.column(2).amax(), 0.0);
+    }
+    check_continuous(&SparseReads, &mut rng, |r| r.state(-1.0, 1.0));
+}
+
 /// The model of the trybuild case with integer arithmetic in its bodies.
 #[allow(dead_code)]
 #[path = "ui/pass/integer_arithmetic.rs"]

@@ -22,7 +22,7 @@ use syn::spanned::Spanned as _;
 use syn::{Attribute, FnArg, Ident, ImplItem, ImplItemFn, Pat, PatIdent, Type};
 
 use crate::errors::Errors;
-use crate::ir::{Dims, Model, ModelFn, Shape};
+use crate::ir::{Dims, Model, ModelFn, Reads, Shape};
 use crate::rewrite::{self, Functions, Kind};
 use crate::{fallback, parse, validate};
 
@@ -468,24 +468,46 @@ impl<'a> Expander<'a> {
         }
     }
 
-    /// The number of dual variables of the drift's jets and the seeds of its velocity
-    /// argument (second and first order): the drift is seeded in (q, q̇), or in q only when
-    /// its body never reads q̇.
-    fn velocity_seeds(&self, drift: &ModelFn) -> (usize, TokenStream, TokenStream) {
-        let Self { p, d, n2, .. } = self;
-        if drift.reads_velocity {
-            (
-                *n2,
-                quote!(#p::seed_dual2::<#d, #n2>(v, #d)),
-                quote!(#p::seed_dual::<#d, #n2>(v, #d)),
-            )
-        } else {
-            (
-                *d,
-                quote!(#p::constant_dual2::<#d, #d>(v)),
-                quote!(#p::constant_dual::<#d, #d>(v)),
-            )
-        }
+    /// The dual variables of the components that `reads` marks read, numbered from `first`
+    /// (`Some(j)` or `None` per component), and the next free number.
+    fn variables(&self, reads: &[&Reads], first: usize) -> (Vec<Option<usize>>, usize) {
+        let mut next = first;
+        let vars = (0..self.d)
+            .map(|i| {
+                reads.iter().any(|r| r.component(i)).then(|| {
+                    next += 1;
+                    next - 1
+                })
+            })
+            .collect();
+        (vars, next)
+    }
+
+    /// `Seeds { q, v }` for the given variables, and the number of dual variables (at least
+    /// one: a function that reads nothing still gets a dual type).
+    fn seeds(
+        &self,
+        q: &[Option<usize>],
+        v: &[Option<usize>],
+        count: usize,
+    ) -> (TokenStream, usize) {
+        let p = &self.p;
+        let option = |x: &Option<usize>| match x {
+            Some(j) => quote!(::core::option::Option::Some(#j)),
+            None => quote!(::core::option::Option::None),
+        };
+        let (q, v) = (q.iter().map(option), v.iter().map(option));
+        (
+            quote!(#p::Seeds { q: [#(#q),*], v: [#(#v),*] }),
+            count.max(1),
+        )
+    }
+
+    /// The seeds of the drift: the components of `q` it reads, then those of `q̇`.
+    fn drift_seeds(&self, drift: &ModelFn) -> (TokenStream, usize) {
+        let (q, next) = self.variables(&[&drift.reads[0]], 0);
+        let (v, count) = self.variables(&[&drift.reads[1]], next);
+        self.seeds(&q, &v, count)
     }
 
     /// `drift` on `f64`, `drift_jet` on second-order duals (the drift's contribution to the
@@ -495,7 +517,7 @@ impl<'a> Expander<'a> {
         let Self {
             p, f64_, vec_d, d, ..
         } = self;
-        let (jet_n, seed_v2, seed_v1) = self.velocity_seeds(drift);
+        let (seeds, jet_n) = self.drift_seeds(drift);
         let (q_array, v_array) = (self.array_of(quote!(q)), self.array_of(quote!(v)));
         let (dual2, dual) = (
             quote!(#p::Dual2SVec64<#jet_n>),
@@ -524,8 +546,14 @@ impl<'a> Expander<'a> {
 
             #[inline]
             fn #name_jet(&self, #t q: &#vec_d, v: &#vec_d, lam: &#vec_d) -> #p::DriftJet<#d> {
-                let f = #drift_dual2(self, #t_dual2 #p::seed_dual2::<#d, #jet_n>(q, 0), #seed_v2);
-                #p::drift_jet::<#d, #jet_n>(&f, lam)
+                const SEEDS: #p::Seeds<#d> = #seeds;
+                let f = #drift_dual2(
+                    self,
+                    #t_dual2
+                    #p::seed_dual2_with::<#d, #jet_n>(q, &SEEDS.q),
+                    #p::seed_dual2_with::<#d, #jet_n>(v, &SEEDS.v),
+                );
+                #p::drift_jet::<#d, #jet_n>(&f, lam, &SEEDS)
             }
 
             #[inline]
@@ -536,8 +564,14 @@ impl<'a> Expander<'a> {
                 v: &#vec_d,
                 lam: &#vec_d,
             ) -> (#vec_d, #vec_d) {
-                let f = #drift_dual(self, #t_dual #p::seed_dual::<#d, #jet_n>(q, 0), #seed_v1);
-                #p::drift_costate_gradient::<#d, #jet_n>(&f, lam)
+                const SEEDS: #p::Seeds<#d> = #seeds;
+                let f = #drift_dual(
+                    self,
+                    #t_dual
+                    #p::seed_dual_with::<#d, #jet_n>(q, &SEEDS.q),
+                    #p::seed_dual_with::<#d, #jet_n>(v, &SEEDS.v),
+                );
+                #p::drift_costate_gradient::<#d, #jet_n>(&f, lam, &SEEDS)
             }
 
             #autonomous
@@ -633,20 +667,20 @@ impl<'a> Expander<'a> {
 
     /// The metric argument of `control_jet`: g(q) on second-order duals seeded in q (`qd`),
     /// `None` for the identity.
-    fn metric_dual(&self) -> TokenStream {
-        let Self { p, f64_, d, m, .. } = self;
+    fn metric_dual(&self, n: usize) -> TokenStream {
+        let Self { p, f64_, m, .. } = self;
         match &self.model.metric {
             // A constant metric carries no derivatives: evaluate it on f64.
-            Some(f) if !f.reads_configuration => {
+            Some(f) if !f.reads[0].any() => {
                 let metric_f64 = self.call(f, f64_.clone());
                 let q_array = self.array_of(quote!(q));
                 let t_f64 = self.time_arg(f, f64_);
-                quote!(::core::option::Option::Some(&#p::constant_matrix_dual2::<#d, #m>(
+                quote!(::core::option::Option::Some(&#p::constant_matrix_dual2::<#n, #m>(
                     &#metric_f64(self, #t_f64 #q_array)
                 )))
             }
             Some(f) => {
-                let dual2 = quote!(#p::Dual2SVec64<#d>);
+                let dual2 = quote!(#p::Dual2SVec64<#n>);
                 let metric_dual2 = self.call(f, dual2.clone());
                 let t_dual2 = self.time_arg(f, &dual2);
                 quote!(::core::option::Option::Some(&#metric_dual2(self, #t_dual2 qd)))
@@ -666,10 +700,16 @@ impl<'a> Expander<'a> {
             m,
             ..
         } = self;
-        let dual2 = quote!(#p::Dual2SVec64<#d>);
+        // The anchor and the metric are evaluated on the same duals: the components of q
+        // that either reads.
+        let mut reads = vec![&anchor.reads[0]];
+        reads.extend(self.model.metric.iter().map(|g| &g.reads[0]));
+        let (q_vars, count) = self.variables(&reads, 0);
+        let (seeds, n) = self.seeds(&q_vars, &vec![None; *d], count);
+        let dual2 = quote!(#p::Dual2SVec64<#n>);
         let anchor_dual2 = self.call(anchor, dual2.clone());
         let t_dual2 = self.time_arg(anchor, &dual2);
-        let metric_dual = self.metric_dual();
+        let metric_dual = self.metric_dual(n);
         let timed = anchor.time.is_some() || self.model.metric.iter().any(|g| g.time.is_some());
         let (name, t) = self.timed("control_jet", timed);
         let ret = quote!(::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError>);
@@ -687,9 +727,10 @@ impl<'a> Expander<'a> {
                 q: &#vec_d,
                 lam: &#vec_d,
             ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
-                let qd = #p::seed_dual2::<#d, #d>(q, 0);
+                const SEEDS: #p::Seeds<#d> = #seeds;
+                let qd = #p::seed_dual2_with::<#d, #n>(q, &SEEDS.q);
                 let a = #anchor_dual2(self, #t_dual2 qd);
-                #p::control_jet::<#d, #m>(&a, #metric_dual, lam)
+                #p::control_jet::<#d, #m, #n>(&a, #metric_dual, lam, &SEEDS.q)
             }
 
             #autonomous

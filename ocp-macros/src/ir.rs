@@ -103,12 +103,37 @@ pub struct ModelFn {
     /// The time `t`, when the function takes it first (drift, anchor, metric).
     pub time: Option<Spanned<Shape>>,
     pub ret: Spanned<Shape>,
-    /// For `drift`: whether the body reads its velocity argument.
-    pub reads_velocity: bool,
-    /// Whether the body reads its configuration argument (a `metric` that does not is
-    /// constant and is evaluated on `f64` only).
-    pub reads_configuration: bool,
+    /// What the body reads of each argument besides the time (a `metric` that reads nothing
+    /// of `q` is constant and is evaluated on `f64` only).
+    pub reads: Vec<Reads>,
     pub item: ImplItemFn,
+}
+
+/// The components of an array argument that a model function reads (see `reads.rs`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Reads {
+    /// Every component (also when the analysis cannot tell).
+    All,
+    /// Only these.
+    Components(std::collections::BTreeSet<usize>),
+}
+
+impl Reads {
+    /// Whether component `i` is read.
+    pub fn component(&self, i: usize) -> bool {
+        match self {
+            Reads::All => true,
+            Reads::Components(c) => c.contains(&i),
+        }
+    }
+
+    /// Whether anything is read.
+    pub fn any(&self) -> bool {
+        match self {
+            Reads::All => true,
+            Reads::Components(c) => !c.is_empty(),
+        }
+    }
 }
 
 /// The parsed model.

@@ -3,7 +3,8 @@
 //! A small compiler in three stages, one module each:
 //!
 //! 1. `parse.rs`: the annotated `impl` block into the typed model of `ir.rs` (which function
-//!    plays which role, and the shape of every argument and result);
+//!    plays which role, the shape of every argument and result, and which components of
+//!    its arguments a function reads: `reads.rs`);
 //! 2. `validate.rs`: the checks that need the whole model (required functions, dimensions
 //!    that agree, `m ≤ d`, …), every problem a `syn::Error` at the user's span, all reported
 //!    at once;
@@ -19,6 +20,7 @@ mod expand;
 mod fallback;
 mod ir;
 mod parse;
+mod reads;
 mod rewrite;
 mod validate;
 

@@ -1,12 +1,13 @@
 //! Stage 1: the annotated item into the typed [`Model`].
 
-use proc_macro2::{TokenStream, TokenTree};
+use proc_macro2::TokenStream;
 use quote::ToTokens;
 use syn::parse::Parser;
-use syn::{Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, Pat, ReturnType, Type};
+use syn::{Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, ReturnType, Type};
 
 use crate::errors::Errors;
 use crate::ir::{Model, ModelFn, Role, Shape, Spanned};
+use crate::reads;
 
 /// Parses the attribute arguments and the item. Returns `None` when the item is not an
 /// inherent impl block at all (the error is recorded and the item is passed on untouched).
@@ -273,8 +274,9 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
         (Some(s), Some(t)) => time_shape(t, s, &mut errs),
         _ => None,
     };
-    let reads_velocity = role != Role::Drift || reads(&f.block, typed.get(1).copied());
-    let reads_configuration = reads(&f.block, typed.first().copied());
+    let reads = (0..expected.len())
+        .map(|i| reads::reads(&f.block, typed.get(i).copied()))
+        .collect();
 
     let ok = errs.is_empty();
     if let Err(e) = errs.finish() {
@@ -290,8 +292,7 @@ fn signature(f: ImplItemFn, role: Role, errors: &mut Errors) -> Option<ModelFn> 
         args,
         time,
         ret: ret?,
-        reads_velocity,
-        reads_configuration,
+        reads,
         item: f,
     })
 }
@@ -588,21 +589,6 @@ fn shapes(
     (args, ret)
 }
 
-/// Whether `body` reads the argument `arg` (a missing argument counts as read). Only `_`
-/// discards the argument; a named binding that the body mentions is read, whatever its name
-/// (`_v` included).
-fn reads(body: &syn::Block, arg: Option<&syn::PatType>) -> bool {
-    match arg {
-        Some(arg) => {
-            let body = body.to_token_stream();
-            pattern_idents(&arg.pat)
-                .iter()
-                .any(|n| mentions(body.clone(), n))
-        }
-        None => true,
-    }
-}
-
 /// The first `f64`/`f32` in a type, if any.
 fn find_float(ty: &Type) -> Option<&Type> {
     match ty {
@@ -696,36 +682,6 @@ fn array_len(len: &Expr, errors: &mut Errors) -> Option<usize> {
          dimensions from them)",
     );
     None
-}
-
-fn pattern_idents(pat: &Pat) -> Vec<String> {
-    let mut out = Vec::new();
-    collect_idents(pat, &mut out);
-    out
-}
-
-fn collect_idents(pat: &Pat, out: &mut Vec<String>) {
-    match pat {
-        Pat::Ident(i) => out.push(i.ident.to_string()),
-        Pat::Slice(s) => s.elems.iter().for_each(|p| collect_idents(p, out)),
-        Pat::Tuple(t) => t.elems.iter().for_each(|p| collect_idents(p, out)),
-        Pat::Paren(p) => collect_idents(&p.pat, out),
-        Pat::Reference(r) => collect_idents(&r.pat, out),
-        Pat::Type(t) => collect_idents(&t.pat, out),
-        // Anything unusual counts as read.
-        Pat::Wild(_) => {}
-        _ => out.push(String::new()),
-    }
-}
-
-/// Whether `name` occurs as an identifier in `tokens` (an empty name always does).
-fn mentions(tokens: TokenStream, name: &str) -> bool {
-    name.is_empty()
-        || tokens.into_iter().any(|t| match t {
-            TokenTree::Ident(i) => i == name,
-            TokenTree::Group(g) => mentions(g.stream(), name),
-            _ => false,
-        })
 }
 
 #[cfg(test)]

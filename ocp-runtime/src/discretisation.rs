@@ -39,6 +39,7 @@ use crate::dense::{Square, factor_in_place, substitute_columns, substitute_in_pl
 use crate::error::ModelError;
 #[cfg(feature = "alloc")]
 use crate::inertia::Inertia;
+use crate::jet::LagrangianBlocks;
 use crate::scheme::{MAX_INTERIOR, Scheme};
 use crate::shape::{StepShape, with_step_shape};
 use crate::state::{Block, Matrix, State};
@@ -226,6 +227,64 @@ impl<const D: usize> StepRows<D> {
     }
 }
 
+/// `hess[a][b] += hw (α_a T_b + β_a U_b)` with `T_b = L_yy α_b + L_yẏ β_b` and
+/// `U_b = L_ẏy α_b + L_ẏẏ β_b` (2N + N² block operations instead of 4N²), written out in
+/// `(q, λ)` blocks so that the structural zeros of the new Lagrangian's Hessian cost nothing:
+///
+/// ```text
+/// T_b = [α L_qq + β L_qq̇    α L_qλ]      U_b = [α L_q̇q + β L_q̇q̇    α L_q̇λ − β I]
+///       [α L_λq + β L_λq̇    α L_λλ]            [−β I                0          ]
+/// ```
+///
+/// (`α = α_b`, `β = β_b`). The remaining terms are formed and summed in the same order as the
+/// full block expression, so the result is the same to the bit.
+fn add_node_hessian<const D: usize, const N: usize>(
+    hess: &mut [[Block<D>; N]; N],
+    l: &LagrangianBlocks<D>,
+    hw: f64,
+    (alpha, beta): (&[f64; N], &[f64; N]),
+) {
+    let minus_id = -Matrix::<D>::identity();
+    let (lq_l, lv_q, lv_l) = (l.ql.transpose(), l.qv.transpose(), l.lv.transpose());
+    for b in 0..N {
+        let (x, y) = (alpha[b], beta[b]);
+        let t = [
+            [mix(x, &l.qq, y, &l.qv), scaled(x, &l.ql)],
+            [mix(x, &lq_l, y, &l.lv), scaled(x, &l.ll)],
+        ];
+        let u = [
+            mix(x, &lv_q, y, &l.vv),
+            mix(x, &lv_l, y, &minus_id),
+            scaled(y, &minus_id),
+        ];
+        for a in 0..N {
+            let (xa, ya) = (hw * alpha[a], hw * beta[a]);
+            let block = &mut hess[a][b].0;
+            block[0][0] += mix(xa, &t[0][0], ya, &u[0]);
+            block[0][1] += mix(xa, &t[0][1], ya, &u[1]);
+            block[1][0] += mix(xa, &t[1][0], ya, &u[2]);
+            block[1][1] += scaled(xa, &t[1][1]);
+        }
+    }
+}
+
+/// `x A + y B`, skipping a term whose coefficient is zero (as [`Block::combine`]).
+#[inline]
+fn mix<const D: usize>(x: f64, a: &Matrix<D>, y: f64, b: &Matrix<D>) -> Matrix<D> {
+    match (x == 0.0, y == 0.0) {
+        (true, true) => Matrix::zeros(),
+        (false, true) => a * x,
+        (true, false) => b * y,
+        (false, false) => a * x + b * y,
+    }
+}
+
+/// `x A`, zero when `x` is.
+#[inline]
+fn scaled<const D: usize>(x: f64, a: &Matrix<D>) -> Matrix<D> {
+    if x == 0.0 { Matrix::zeros() } else { a * x }
+}
+
 /// The step action `A` of `N` control points with its gradient and Hessian.
 struct ActionJet<const D: usize, const N: usize> {
     value: f64,
@@ -337,8 +396,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         let h = self.h;
         *out = ActionJet::zeros();
         for (c, w, alpha, slope, y, velocity) in self.quadrature(points) {
-            let jet = self.model_at(c).lagrangian_jet(&y, &velocity)?;
-            let (g, hs) = (&jet.grad, &jet.hess);
+            let jet = LagrangianBlocks::of(&self.model_at(c), &y, &velocity)?;
+            let g = &jet.grad;
             let beta = slope.map(|s| s / h);
             let hw = h * w;
             out.value += hw * jet.value;
@@ -347,27 +406,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             for a in 0..N {
                 out.grad[a] += (hw * alpha[a]) * ly + (w * slope[a]) * lw;
             }
-            // hess[a][b] += hw (α_a T_b + β_a U_b) with T_b = L_yy α_b + L_yẏ β_b and
-            // U_b = L_ẏy α_b + L_ẏẏ β_b: 2N + N² block operations instead of 4N².
-            let quadrant = |r0: usize, c0: usize| {
-                Block([
-                    [hs[r0][c0], hs[r0][c0 + 1]],
-                    [hs[r0 + 1][c0], hs[r0 + 1][c0 + 1]],
-                ])
-            };
-            let (lyy, lyw, lwy, lww) = (
-                quadrant(0, 0),
-                quadrant(0, 2),
-                quadrant(2, 0),
-                quadrant(2, 2),
-            );
-            for b in 0..N {
-                let t = Block::combine(alpha[b], &lyy, beta[b], &lyw);
-                let u = Block::combine(alpha[b], &lwy, beta[b], &lww);
-                for a in 0..N {
-                    out.hess[a][b] += Block::combine(hw * alpha[a], &t, hw * beta[a], &u);
-                }
-            }
+            add_node_hessian(&mut out.hess, &jet, hw, (&alpha, &beta));
         }
         Ok(())
     }

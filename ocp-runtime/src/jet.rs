@@ -11,6 +11,7 @@ use crate::error::ModelError;
 use crate::scalar::Scalar;
 use crate::scalar::{Dual2SVec64, DualSVec64};
 use crate::state::{Matrix, State, Vector};
+use crate::system::System;
 use nalgebra::{SMatrix, SVector};
 
 /// The drift `f(q, q̇)` with its first derivatives and the second derivatives of the
@@ -100,25 +101,82 @@ impl<const D: usize> LagrangianJet<D> {
         drift: &DriftJet<D>,
         control: &ControlJet<D, M>,
     ) -> Self {
+        LagrangianBlocks::new(y, ydot, drift, control).full()
+    }
+}
+
+/// The new Lagrangian's value, gradient and the Hessian blocks of [`LagrangianJet::new`] that
+/// are not structurally `0` or `−I` (`L_qλ̇ = L_λλ̇ = L_λ̇λ̇ = 0`, `L_q̇λ̇ = −I`): what the
+/// discretisation accumulates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LagrangianBlocks<const D: usize> {
+    /// `L`.
+    pub value: f64,
+    /// `(L_q, L_λ, L_q̇, L_λ̇)`.
+    pub grad: [Vector<D>; 4],
+    /// `L_qq`.
+    pub qq: Matrix<D>,
+    /// `L_qλ`.
+    pub ql: Matrix<D>,
+    /// `L_qq̇`.
+    pub qv: Matrix<D>,
+    /// `L_λλ`.
+    pub ll: Matrix<D>,
+    /// `L_λq̇`.
+    pub lv: Matrix<D>,
+    /// `L_q̇q̇`.
+    pub vv: Matrix<D>,
+}
+
+impl<const D: usize> LagrangianBlocks<D> {
+    /// The blocks of `model`'s new Lagrangian at `(y, ẏ)`.
+    pub(crate) fn of<S: System<D, M> + ?Sized, const M: usize>(
+        model: &S,
+        y: &State<D>,
+        ydot: &State<D>,
+    ) -> Result<Self, ModelError> {
+        let drift = model.drift_jet(&y.q, &ydot.q, &y.lam);
+        let control = model.control_jet(&y.q, &y.lam)?;
+        Ok(Self::new(y, ydot, &drift, &control))
+    }
+
+    /// The blocks at `(y, ẏ)` from the drift and control jets at the same point.
+    pub(crate) fn new<const M: usize>(
+        y: &State<D>,
+        ydot: &State<D>,
+        drift: &DriftJet<D>,
+        control: &ControlJet<D, M>,
+    ) -> Self {
         let jq_lam = drift.jq.tr_mul(&y.lam);
         let jv_lam = drift.jv.tr_mul(&y.lam);
         let (value, ly, lw) = lagrangian_gradient(y, ydot, &drift.f, &jq_lam, &jv_lam, control);
-        let grad = [ly.q, ly.lam, lw.q, lw.lam];
+        Self {
+            value,
+            grad: [ly.q, ly.lam, lw.q, lw.lam],
+            qq: -drift.hqq - control.hess,
+            ql: -(drift.jq + control.d_b_lam).transpose(),
+            qv: -drift.hqv,
+            ll: -control.b,
+            lv: -drift.jv,
+            vv: -drift.hvv,
+        }
+    }
+
+    /// The full Hessian in `(q, λ, q̇, λ̇)` blocks.
+    pub(crate) fn full(&self) -> LagrangianJet<D> {
         let z = Matrix::<D>::zeros();
         let id = Matrix::<D>::identity();
-        let h_ql = -(drift.jq + control.d_b_lam).transpose();
         let hess = [
-            [-drift.hqq - control.hess, h_ql, -drift.hqv, z],
-            [h_ql.transpose(), -control.b, -drift.jv, z],
-            [
-                -drift.hqv.transpose(),
-                -drift.jv.transpose(),
-                -drift.hvv,
-                -id,
-            ],
+            [self.qq, self.ql, self.qv, z],
+            [self.ql.transpose(), self.ll, self.lv, z],
+            [self.qv.transpose(), self.lv.transpose(), self.vv, -id],
             [z, z, -id, z],
         ];
-        Self { value, grad, hess }
+        LagrangianJet {
+            value: self.value,
+            grad: self.grad,
+            hess,
+        }
     }
 }
 
@@ -163,9 +221,28 @@ pub fn seed_dual<const D: usize, const N: usize>(
     core::array::from_fn(|i| DualSVec64::from_re(x[i]).derivative(offset + i))
 }
 
-/// `x` as first-order duals that carry no derivative (constants).
-pub fn constant_dual<const D: usize, const N: usize>(x: &Vector<D>) -> [DualSVec64<N>; D] {
-    core::array::from_fn(|i| DualSVec64::from_re(x[i]))
+/// The variables of a dual-number evaluation that the components of `q` and `q̇` are:
+/// `Some(j)` for variable `j`, `None` for a component the model function does not read (it is
+/// passed as a constant, and its derivatives are zero). `#[ocp_system]` numbers only the
+/// components a function reads, so a cyclic coordinate costs nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Seeds<const D: usize> {
+    /// Variables of the components of `q`.
+    pub q: [Option<usize>; D],
+    /// Variables of the components of `q̇`.
+    pub v: [Option<usize>; D],
+}
+
+/// `x` as first-order duals in `N` variables, component `i` seeded in variable `vars[i]` (a
+/// constant where `None`).
+pub fn seed_dual_with<const D: usize, const N: usize>(
+    x: &Vector<D>,
+    vars: &[Option<usize>; D],
+) -> [DualSVec64<N>; D] {
+    core::array::from_fn(|i| match vars[i] {
+        Some(j) => DualSVec64::from_re(x[i]).derivative(j),
+        None => DualSVec64::from_re(x[i]),
+    })
 }
 
 /// `x` as second-order duals seeded in the variables `offset .. offset + D` of `N`.
@@ -176,9 +253,35 @@ pub fn seed_dual2<const D: usize, const N: usize>(
     core::array::from_fn(|i| Dual2SVec64::from_re(x[i]).derivative(offset + i))
 }
 
-/// `x` as second-order duals that carry no derivative (constants).
-pub fn constant_dual2<const D: usize, const N: usize>(x: &Vector<D>) -> [Dual2SVec64<N>; D] {
-    core::array::from_fn(|i| Dual2SVec64::from_re(x[i]))
+/// `x` as second-order duals in `N` variables, component `i` seeded in variable `vars[i]`
+/// (a constant where `None`).
+pub fn seed_dual2_with<const D: usize, const N: usize>(
+    x: &Vector<D>,
+    vars: &[Option<usize>; D],
+) -> [Dual2SVec64<N>; D] {
+    core::array::from_fn(|i| match vars[i] {
+        Some(j) => Dual2SVec64::from_re(x[i]).derivative(j),
+        None => Dual2SVec64::from_re(x[i]),
+    })
+}
+
+/// Entry `vars[i]` of `g` (0 for a component that is not a variable).
+fn spread<const D: usize, const N: usize>(
+    g: &SVector<f64, N>,
+    vars: &[Option<usize>; D],
+) -> Vector<D> {
+    Vector::from_fn(|i, _| vars[i].map_or(0.0, |k| g[k]))
+}
+
+/// The `(vars_a[i], vars_b[j])` entries of `h` (0 where either is not a variable).
+fn spread_block<const D: usize, const N: usize>(
+    h: &SMatrix<f64, N, N>,
+    (vars_a, vars_b): (&[Option<usize>; D], &[Option<usize>; D]),
+) -> Matrix<D> {
+    Matrix::from_fn(|i, j| match (vars_a[i], vars_b[j]) {
+        (Some(k), Some(l)) => h[(k, l)],
+        _ => 0.0,
+    })
 }
 
 /// A constant `M × M` matrix as second-order duals (no derivative parts).
@@ -221,65 +324,44 @@ fn sub_block<const D: usize, const N: usize>(
     Matrix::from_fn(|i, j| m[(r * D + i, c * D + j)])
 }
 
-/// Unpacks `f(q, q̇)` evaluated on `Dual2SVec64<N>` (N = 2d, seeds `q` then `q̇`) into a
+/// Unpacks `f(q, q̇)` evaluated on `Dual2SVec64<N>` (seeded as `seeds` says) into a
 /// [`DriftJet`], contracting the component Hessians with `λ`: `∇²s = Σ_i λ_i ∇²f_i`.
-///
-/// A drift that does not read `q̇` is evaluated on `Dual2SVec64<d>` with `q` seeds only
-/// (`N = d`); then the `q̇` blocks are zero.
 pub fn drift_jet<const D: usize, const N: usize>(
     f: &[Dual2SVec64<N>; D],
     lam: &Vector<D>,
+    seeds: &Seeds<D>,
 ) -> DriftJet<D> {
-    const { assert!(N == 2 * D || N == D) };
-    let mut jet = DriftJet {
-        f: Vector::from_fn(|i, _| f[i].re),
-        jq: Matrix::zeros(),
-        jv: Matrix::zeros(),
-        hqq: Matrix::zeros(),
-        hqv: Matrix::zeros(),
-        hvv: Matrix::zeros(),
-    };
+    let mut jq = Matrix::<D>::zeros();
+    let mut jv = Matrix::<D>::zeros();
     let mut h = SMatrix::<f64, N, N>::zeros();
     for (i, fi) in f.iter().enumerate() {
         let g = gradient2(fi);
-        for j in 0..D {
-            jet.jq[(i, j)] = g[j];
-        }
-        if N == 2 * D {
-            for j in 0..D {
-                jet.jv[(i, j)] = g[D + j];
-            }
-        }
+        jq.set_row(i, &spread(&g, &seeds.q).transpose());
+        jv.set_row(i, &spread(&g, &seeds.v).transpose());
         h += hessian2(fi) * lam[i];
     }
-    jet.hqq = sub_block(&h, 0, 0);
-    if N == 2 * D {
-        jet.hqv = sub_block(&h, 0, 1);
-        jet.hvv = sub_block(&h, 1, 1);
+    DriftJet {
+        f: Vector::from_fn(|i, _| f[i].re),
+        jq,
+        jv,
+        hqq: spread_block(&h, (&seeds.q, &seeds.q)),
+        hqv: spread_block(&h, (&seeds.q, &seeds.v)),
+        hvv: spread_block(&h, (&seeds.v, &seeds.v)),
     }
-    jet
 }
 
-/// `(∂f/∂q)ᵀλ` and `(∂f/∂q̇)ᵀλ` from `f` evaluated on first-order duals (N = 2d, seeds `q` then
-/// `q̇`; or, for a drift that does not read `q̇`, N = d with seeds `q` only, and then the second
-/// vector is zero).
+/// `(∂f/∂q)ᵀλ` and `(∂f/∂q̇)ᵀλ` from `f` evaluated on first-order duals (seeded as `seeds`
+/// says).
 pub fn drift_costate_gradient<const D: usize, const N: usize>(
     f: &[DualSVec64<N>; D],
     lam: &Vector<D>,
+    seeds: &Seeds<D>,
 ) -> (Vector<D>, Vector<D>) {
-    const { assert!(N == 2 * D || N == D) };
     let mut g = SVector::<f64, N>::zeros();
     for (fi, l) in f.iter().zip(lam.iter()) {
         g += gradient(fi) * *l;
     }
-    if N == 2 * D {
-        (
-            Vector::from_fn(|i, _| g[i]),
-            Vector::from_fn(|i, _| g[D + i]),
-        )
-    } else {
-        (Vector::from_fn(|i, _| g[i]), Vector::zeros())
-    }
+    (spread(&g, &seeds.q), spread(&g, &seeds.v))
 }
 
 /// Solves `g z = w` by Cholesky (`g` symmetric positive definite; only its lower triangle is
@@ -343,15 +425,16 @@ fn check_symmetric<S: Scalar, const M: usize>(g: &[[S; M]; M]) -> Result<(), Mod
     Ok(())
 }
 
-/// Builds the [`ControlJet`] from `ρ(q)` and `g(q)` evaluated on `Dual2SVec64<d>` seeded in
-/// `q` (`metric = None` means `g = I`):
+/// Builds the [`ControlJet`] from `ρ(q)` and `g(q)` evaluated on `Dual2SVec64<N>`, `q`
+/// seeded in the variables `q_vars` (`metric = None` means `g = I`):
 /// `w = ρᵀλ`, `z = g⁻¹ w = u`, `c = ½ w·z`, `bλ = ρ z`, `b = ρ g⁻¹ ρᵀ`.
-pub fn control_jet<const D: usize, const M: usize>(
-    anchor: &[[Dual2SVec64<D>; M]; D],
-    metric: Option<&[[Dual2SVec64<D>; M]; M]>,
+pub fn control_jet<const D: usize, const M: usize, const N: usize>(
+    anchor: &[[Dual2SVec64<N>; M]; D],
+    metric: Option<&[[Dual2SVec64<N>; M]; M]>,
     lam: &Vector<D>,
+    q_vars: &[Option<usize>; D],
 ) -> Result<ControlJet<D, M>, ModelError> {
-    let mut w = [Dual2SVec64::<D>::from_re(0.0); M];
+    let mut w = [Dual2SVec64::<N>::from_re(0.0); M];
     for (a, wa) in w.iter_mut().enumerate() {
         for i in 0..D {
             *wa += anchor[i][a] * lam[i];
@@ -364,13 +447,13 @@ pub fn control_jet<const D: usize, const M: usize>(
         }
         None => w,
     };
-    let mut c = Dual2SVec64::<D>::from_re(0.0);
+    let mut c = Dual2SVec64::<N>::from_re(0.0);
     for a in 0..M {
         c += w[a] * z[a];
     }
     c *= 0.5;
-    let b_lam: [Dual2SVec64<D>; D] = core::array::from_fn(|i| {
-        let mut s = Dual2SVec64::<D>::from_re(0.0);
+    let b_lam: [Dual2SVec64<N>; D] = core::array::from_fn(|i| {
+        let mut s = Dual2SVec64::<N>::from_re(0.0);
         for a in 0..M {
             s += anchor[i][a] * z[a];
         }
@@ -395,11 +478,11 @@ pub fn control_jet<const D: usize, const M: usize>(
     };
     Ok(ControlJet {
         cost: c.re,
-        grad: gradient2(&c),
-        hess: hessian2(&c),
+        grad: spread(&gradient2(&c), q_vars),
+        hess: spread_block(&hessian2(&c), (q_vars, q_vars)),
         b: rho * ginv_rhot,
         b_lam: Vector::from_fn(|i, _| b_lam[i].re),
-        d_b_lam: Matrix::from_fn(|i, j| gradient2(&b_lam[i])[j]),
+        d_b_lam: Matrix::from_fn(|i, j| q_vars[j].map_or(0.0, |k| gradient2(&b_lam[i])[k])),
         u: SVector::from_fn(|a, _| z[a].re),
     })
 }

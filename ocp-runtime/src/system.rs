@@ -2,7 +2,7 @@
 //! objects of the new Lagrangian that follow from it.
 
 use crate::error::ModelError;
-use crate::jet::{self, ControlJet, DriftJet, LagrangianJet, TerminalJet};
+use crate::jet::{self, ControlJet, DriftJet, LagrangianBlocks, LagrangianJet, TerminalJet};
 use crate::state::{Matrix, State, Vector};
 use nalgebra::{SMatrix, SVector};
 
@@ -199,9 +199,7 @@ pub trait System<const D: usize, const M: usize> {
         y: &State<D>,
         ydot: &State<D>,
     ) -> Result<LagrangianJet<D>, ModelError> {
-        let drift = self.drift_jet(&y.q, &ydot.q, &y.lam);
-        let control = self.control_jet(&y.q, &y.lam)?;
-        Ok(LagrangianJet::new(y, ydot, &drift, &control))
+        Ok(LagrangianBlocks::of(self, y, ydot)?.full())
     }
 
     /// The Legendre transform `p = ∂L/∂ẏ`:
