@@ -12,6 +12,15 @@ mod polar_handwritten_solve;
 #[path = "support/timing.rs"]
 mod timing;
 
+#[path = "../examples/support/counting_alloc.rs"]
+mod counting_alloc;
+
+#[path = "../examples/support/receding.rs"]
+mod receding;
+
+#[global_allocator]
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
+
 use std::hint::black_box;
 
 use ocp::__private::SMatrix;
@@ -88,6 +97,8 @@ fn main() {
     band_lu(&flat, h);
 
     full_solves(&transfer, &model);
+
+    receding_horizon();
 
     println!("shooting drivers, N = 1000 (same discrete equations):");
     let mut iterations = 0;
@@ -240,16 +251,22 @@ fn assemble(band: &mut BandMatrix, blocks: &[StepBlocks]) {
 
 /// Whole full-discretisation solves against the hand-written solve (analytic step, the tuned
 /// band LU, the same guess, rows and stopping point; the rest of it plain), in the same run:
-/// `solve()` (with the `Solution` and its certificate) and `solve_in` (in a workspace).
+/// `solve()` (with the `Solution` and its certificate) and `solve_in` (in a workspace); then
+/// how the times grow from N = 10⁴ to 10⁵.
 fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
     println!("full solves (polar transfer, r_T = 2, d = 0.5, φ(T) free):");
     println!(
-        "  {:>6} {:>10} {:>6} {:>12} {:>12} {:>9} {:>9}",
+        "  {:>6} {:>10} {:>8} {:>12} {:>12} {:>9} {:>9}",
         "N", "hand [ms]", "iters", "solve [ms]", "solve_in", "ratio", "ratio_in"
     );
-    for n in [100, 1000, 10_000] {
-        let reps = if n >= 10_000 { 5 } else { 21 };
-        let (mut iterations, mut hand_iterations) = (0, 0);
+    let mut times = Vec::new();
+    for n in [100, 1000, 10_000, 100_000] {
+        let reps = match n {
+            100_000 => 3,
+            10_000 => 5,
+            _ => 21,
+        };
+        let (mut iterations, mut hand_iterations) = ((0, 0), 0);
         let hand = timing::median(reps, || {
             let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
             hand_iterations = s.iterations;
@@ -258,7 +275,7 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
         let problem = transfer.polar_problem(model, n);
         let t = timing::median(reps, || {
             let sol = problem.solve().expect("converges");
-            iterations = sol.iterations();
+            iterations = (sol.iterations, sol.linearisations);
             black_box(sol.cost());
         });
         let mut ws = problem.workspace();
@@ -266,16 +283,51 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
             black_box(problem.solve_in(&mut ws).expect("converges"));
         });
         println!(
-            "  {:>6} {:>10.3} {:>6} {:>12.3} {:>12.3} {:>8.2}× {:>8.2}×",
+            "  {:>6} {:>10.3} {:>8} {:>12.3} {:>12.3} {:>8.2}× {:>8.2}×",
             n,
             hand * 1e3,
-            format!("{hand_iterations}/{iterations}"),
+            format!("{hand_iterations}/{}({})", iterations.0, iterations.1),
             t * 1e3,
             t_in * 1e3,
             t / hand,
             t_in / hand
         );
+        times.push((hand, t, t_in));
     }
     println!("  (hand: a hand-written solve with the tuned band LU, the rest plain; iters:");
-    println!("  hand / ocp, whose last is the polishing step)");
+    println!(
+        "  hand / ocp (its linearisations; the other iterations reuse the last factorisation))"
+    );
+    let ((h4, s4, i4), (h5, s5, i5)) = (times[2], times[3]);
+    println!(
+        "  t(10⁵)/t(10⁴): hand {:.1}, solve {:.1}, solve_in {:.1}",
+        h5 / h4,
+        s5 / s4,
+        i5 / i4
+    );
+}
+
+/// The warm-started re-solves of the receding-horizon example (N = 40, 240 periods).
+fn receding_horizon() {
+    let settings = receding::Settings::default();
+    let out = receding::run(settings).expect("the first solve converges");
+    if let Some((period, e)) = &out.failed {
+        println!("receding horizon: a solve failed at period {period}: {e}");
+        return;
+    }
+    let solves = out.times.len().max(1) as f64;
+    println!(
+        "receding horizon (N = {}, {} warm-started re-solves): median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        settings.steps,
+        out.times.len(),
+        out.quantile(0.5) * 1e6,
+        out.quantile(0.99) * 1e6,
+        out.quantile(1.0) * 1e6
+    );
+    println!(
+        "  {:.2} iterations ({:.2} linearisations) per solve, {} heap allocations in the loop",
+        out.iterations as f64 / solves,
+        out.linearisations as f64 / solves,
+        out.allocations
+    );
 }

@@ -603,7 +603,11 @@ impl SparseReads {
         [a * c.sin() - w * w, w / (2.0 + a * a), c * w * a]
     }
     fn anchor<S: ocp::Scalar>(&self, q: [S; 3]) -> [[S; 2]; 3] {
-        [[q[2].cos(), S::zero()], [S::zero(), S::one()], [q[2], S::one()]]
+        [
+            [q[2].cos(), S::zero()],
+            [S::zero(), S::one()],
+            [q[2], S::one()],
+        ]
     }
     fn metric<S: ocp::Scalar>(&self, [a, _, _]: [S; 3]) -> [[S; 2]; 2] {
         [[2.0 + a * a, 0.5 * a], [0.5 * a, 1.0 + a * a]]
@@ -623,7 +627,11 @@ impl DenseReads {
     }
     fn anchor<S: ocp::Scalar>(&self, q: [S; 3]) -> [[S; 2]; 3] {
         let _all = q;
-        [[q[2].cos(), S::zero()], [S::zero(), S::one()], [q[2], S::one()]]
+        [
+            [q[2].cos(), S::zero()],
+            [S::zero(), S::one()],
+            [q[2], S::one()],
+        ]
     }
     fn metric<S: ocp::Scalar>(&self, q: [S; 3]) -> [[S; 2]; 2] {
         let _all = q;

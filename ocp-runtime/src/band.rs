@@ -350,17 +350,17 @@ impl BandMatrix {
             let x = &b[i + 1..=hi];
             let s = match fixed_halves::<K>(right).zip(fixed_halves::<K>(x)) {
                 Some(((a0, a1), (x0, x1))) if K > 0 => {
-                    // Left to right, as the general case: the same rounding for every width.
+                    // Right to left, as the general case: the same rounding for every width.
                     let mut sum = 0.0;
-                    for k in 0..K {
-                        sum += a0[k] * x0[k];
-                    }
-                    for k in 0..K {
+                    for k in (0..K).rev() {
                         sum += a1[k] * x1[k];
+                    }
+                    for k in (0..K).rev() {
+                        sum += a0[k] * x0[k];
                     }
                     sum
                 }
-                _ => dot(right, x),
+                _ => dot_from_the_right(right, x),
             };
             b[i] = (b[i] - s) / pivot;
         }
@@ -505,14 +505,16 @@ fn max_abs(x: &[f64]) -> f64 {
     acc.iter().fold(m, |m, &v| if v > m { v } else { m })
 }
 
-/// `x · y` over the common length, summed left to right (no iterator adapters, one bounds
-/// check).
+/// `x · y` over the common length, summed right to left (no iterator adapters, one bounds
+/// check). In the back substitution the rightmost unknowns are the oldest: summed first, the
+/// products of the newest one waits on, the last, is the only one on the critical path from
+/// one row to the next.
 #[inline(always)]
-fn dot(x: &[f64], y: &[f64]) -> f64 {
+fn dot_from_the_right(x: &[f64], y: &[f64]) -> f64 {
     let n = x.len().min(y.len());
     let (x, y) = (&x[..n], &y[..n]);
     let mut sum = 0.0;
-    for k in 0..n {
+    for k in (0..n).rev() {
         sum += x[k] * y[k];
     }
     sum

@@ -155,8 +155,11 @@ impl History {
 /// What a solve in a workspace reports (the solution stays in the workspace).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveReport {
-    /// Newton iterations.
+    /// Newton iterations (simplified steps included).
     pub iterations: usize,
+    /// Linearisations (Jacobian evaluations and factorisations) among them: the others are
+    /// simplified Newton steps with the last factorisation.
+    pub linearisations: usize,
     /// Final residual `‖F‖∞`.
     pub residual: f64,
     /// Which test stopped the solve.
@@ -227,11 +230,12 @@ pub(crate) trait Driver {
     fn residual_norm(&self) -> f64;
     /// Linearises at the current iterate and computes the Newton direction.
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError>;
-    /// The direction of the polishing step: by default a full [`Self::direction`]; a driver
-    /// that keeps its last factorisation solves with it instead (a simplified Newton step,
-    /// which from an iterate in the quadratic phase gains about as much as the last step did).
-    fn polishing_direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
-        self.direction(tolerance)
+    /// The simplified Newton direction `−F'(x₀)⁻¹F(x)` with the factorisation of the last
+    /// linearisation (at `x₀`), if the driver keeps it and it is the plain Newton matrix (not
+    /// shifted); `None` otherwise. Its floor and step ratios are ∞: the round-off test is made
+    /// on full directions only.
+    fn reused_direction(&mut self) -> Option<Result<Direction, SolveError>> {
+        None
     }
     /// Puts `x + αΔ` in the trial slot with its residual; returns its `(‖F‖₂, ‖F‖∞)`.
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError>;
@@ -257,6 +261,13 @@ pub(crate) trait Driver {
 pub type Observer<'a> = &'a mut (dyn FnMut(&IterationReport) + Send);
 
 /// Runs Newton from the driver's current iterate.
+///
+/// After a full step that reduced `‖F‖₂` at least [`REUSE_CONTRACTION`]-fold (the quadratic
+/// phase), the next iterations first try the simplified Newton step with the same
+/// factorisation ([`Driver::reused_direction`]): kept when its full step at least halves
+/// `‖F‖₂`, reused again while it contracts that well; otherwise the iteration linearises
+/// afresh. A simplified step costs a residual evaluation and a substitution instead of a
+/// linearisation and a factorisation.
 pub(crate) fn run<'o>(
     driver: &mut impl Driver,
     options: &NewtonOptions,
@@ -269,56 +280,140 @@ pub(crate) fn run<'o>(
             obs(&report);
         }
     };
-    let mut iteration = 0;
+    let mut state = LoopState::default();
     let mut previous = f64::INFINITY;
-    let mut failed_searches = 0;
-    let mut penalty = 0.0;
     loop {
         let res = driver.residual();
         driver.history().record(res);
+        let count = state.count;
         if res <= options.tolerance {
             return Ok(converged(
                 driver,
                 options,
-                (iteration, previous, res),
+                (count, previous, res),
                 &mut notify,
             ));
         }
-        if iteration >= options.max_iterations {
+        if count.iterations >= options.max_iterations {
             return Err(SolveError::NotConverged {
-                iterations: iteration,
+                iterations: count.iterations,
                 residual: res,
                 last_iterate: driver.iterate(),
             });
         }
-        let direction = driver
-            .direction(options.tolerance)
-            .map_err(|e| e.at_iteration(iteration))?;
-        if direction.floor_ratio <= FLOOR_FACTOR && direction.step_ratio <= 1.0 {
-            return Ok(report(iteration, Termination::RoundOff, driver.history()));
-        }
-        let searched = line_search(driver, options, &direction, &mut penalty)
-            .map_err(|e| e.at_iteration(iteration))?;
-        let ended = after_search(
-            driver,
-            (&direction, &searched),
-            (iteration, res),
-            &mut failed_searches,
-        );
-        if let Some(outcome) = ended {
-            return outcome;
-        }
-        let alpha = searched.alpha;
-        driver.accept();
-        notify(IterationReport {
-            iteration,
-            residual: res,
-            step_length: alpha,
-            step_norm: direction.step_norm,
-        });
+        let simplified = state
+            .reuse
+            .then(|| simplified_step(driver, count.iterations, res));
+        let step = match simplified.flatten() {
+            Some((step, contraction)) => {
+                state.reuse = contraction <= REUSE_CONTRACTION;
+                step
+            }
+            None => match newton_iteration(driver, options, &mut state, res) {
+                Iteration::Step(step) => step,
+                Iteration::End(outcome) => return outcome,
+            },
+        };
+        notify(step);
         previous = res;
-        iteration += 1;
+        state.count.iterations += 1;
     }
+}
+
+/// What the loop carries from one iteration to the next.
+#[derive(Clone, Copy, Debug, Default)]
+struct LoopState {
+    count: Count,
+    /// Consecutive line searches without any decrease.
+    failed_searches: usize,
+    /// The penalty weight of the merit (inertia-controlled steps).
+    penalty: f64,
+    /// Whether the next iteration tries the simplified step first.
+    reuse: bool,
+}
+
+/// What a full Newton iteration did.
+enum Iteration {
+    /// It took a step (accepted, the report of it).
+    Step(IterationReport),
+    /// The solve ends.
+    End(Result<SolveReport, SolveError>),
+}
+
+/// One full Newton iteration from the current iterate (residual `res`): linearisation,
+/// round-off test, line search, the tests after it, and the step.
+fn newton_iteration(
+    driver: &mut impl Driver,
+    options: &NewtonOptions,
+    state: &mut LoopState,
+    res: f64,
+) -> Iteration {
+    let iteration = state.count.iterations;
+    let direction = match driver.direction(options.tolerance) {
+        Ok(d) => d,
+        Err(e) => return Iteration::End(Err(e.at_iteration(iteration))),
+    };
+    state.count.linearisations += 1;
+    if direction.floor_ratio <= FLOOR_FACTOR && direction.step_ratio <= 1.0 {
+        let done = report(state.count, Termination::RoundOff, driver.history());
+        return Iteration::End(Ok(done));
+    }
+    let searched = match line_search(driver, options, &direction, &mut state.penalty) {
+        Ok(s) => s,
+        Err(e) => return Iteration::End(Err(e.at_iteration(iteration))),
+    };
+    let failed = &mut state.failed_searches;
+    let ended = after_search(driver, (&direction, &searched), (state.count, res), failed);
+    if let Some(outcome) = ended {
+        return Iteration::End(outcome);
+    }
+    driver.accept();
+    state.reuse = searched.alpha == 1.0
+        && !direction.regularised
+        && searched.f1 <= REUSE_CONTRACTION * searched.f0;
+    Iteration::Step(IterationReport {
+        iteration,
+        residual: res,
+        step_length: searched.alpha,
+        step_norm: direction.step_norm,
+    })
+}
+
+/// Iterations and linearisations so far.
+#[derive(Clone, Copy, Debug, Default)]
+struct Count {
+    iterations: usize,
+    linearisations: usize,
+}
+
+/// Contraction of `‖F‖₂` by the last step below which the next one reuses its factorisation.
+const REUSE_CONTRACTION: f64 = 0.1;
+
+/// The simplified Newton step from the current iterate (residual `res`), kept if it at least
+/// halves `‖F‖₂`: its report and the contraction `‖F(x⁺)‖₂ / ‖F(x)‖₂`. `None` (nothing
+/// changed) when the driver has no factorisation to reuse, the step leaves the model's domain
+/// or does not contract.
+fn simplified_step(
+    driver: &mut impl Driver,
+    iteration: usize,
+    res: f64,
+) -> Option<(IterationReport, f64)> {
+    let direction = driver.reused_direction()?.ok()?;
+    let f0 = driver.residual_norm();
+    let (f1, _) = driver.trial(1.0).ok()?;
+    // NaN (a trial outside the model's domain) does not contract either.
+    let contracts = f1 <= 0.5 * f0;
+    if !contracts {
+        return None;
+    }
+    driver.accept();
+    let step = IterationReport {
+        iteration,
+        residual: res,
+        step_length: 1.0,
+        step_norm: direction.step_norm,
+    };
+    Some((step, f1 / f0))
 }
 
 /// What a line search found along a direction.
@@ -368,17 +463,13 @@ fn line_search(
 fn after_search(
     driver: &mut impl Driver,
     (direction, searched): (&Direction, &Searched),
-    (iteration, res): (usize, f64),
+    (count, res): (Count, f64),
     failed_searches: &mut usize,
 ) -> Option<Result<SolveReport, SolveError>> {
     let (f0, f1) = (searched.f0, searched.f1);
     let failed = !searched.on_merit && f1 >= f0;
     if failed && direction.floor_ratio <= STAGNATION_FACTOR {
-        return Some(Ok(report(
-            iteration,
-            Termination::Stagnation,
-            driver.history(),
-        )));
+        return Some(Ok(report(count, Termination::Stagnation, driver.history())));
     }
     // A line search that ends at the smallest step without any decrease, several times
     // in a row, means the linearisation no longer describes F: more iterations of the
@@ -387,7 +478,7 @@ fn after_search(
     *failed_searches = if failed { *failed_searches + 1 } else { 0 };
     if *failed_searches >= FAILED_SEARCHES {
         return Some(Err(SolveError::NotConverged {
-            iterations: iteration + 1,
+            iterations: count.iterations + 1,
             residual: res,
             last_iterate: driver.iterate(),
         }));
@@ -398,45 +489,63 @@ fn after_search(
         driver.accept();
         let r = driver.residual();
         driver.history().record(r);
-        let done = report(iteration + 1, Termination::RoundOff, driver.history());
+        let done = Count {
+            iterations: count.iterations + 1,
+            ..count
+        };
+        let done = report(done, Termination::RoundOff, driver.history());
         return Some(Ok(done));
     }
     None
 }
 
 /// The report of a solve that stopped after `iterations` iterations.
-fn report(iterations: usize, termination: Termination, history: &History) -> SolveReport {
+fn report(count: Count, termination: Termination, history: &History) -> SolveReport {
     SolveReport {
-        iterations,
+        iterations: count.iterations,
+        linearisations: count.linearisations,
         residual: history.last(),
         termination,
     }
 }
 
-/// The end of a solve whose residual `res` met the tolerance at `iteration`.
+/// The end of a solve whose residual `res` met the tolerance after `count`.
 ///
-/// In the quadratic phase (the last step gained more than 100×; never on a warm start that is
-/// converged already) one more step brings the iterate to round-off, and with it the discrete
-/// Noether momenta, whose drift is the accumulated residual. That step may reuse the last
-/// factorisation (see [`Driver::polishing_direction`]): from such an iterate a simplified
-/// Newton step gains about what the last full step did. Kept if the residual stays within the tolerance; never an
-/// error.
+/// While the solve contracts (the last step gained more than [`POLISH_GAIN`]×; never on a
+/// warm start that is converged already) more steps bring the iterate to round-off, and with
+/// it the discrete Noether momenta, whose drift is the accumulated residual. They reuse the
+/// last factorisation where the driver keeps it (see [`Driver::reused_direction`]): a
+/// simplified step gains about what the last step did, so they go on while each gains that
+/// much, at most [`POLISH_STEPS`]. Each is kept if the residual stays within the tolerance;
+/// never an error.
 fn converged(
     driver: &mut impl Driver,
     options: &NewtonOptions,
-    (mut iteration, previous, res): (usize, f64, f64),
+    (mut count, mut previous, mut res): (Count, f64, f64),
     notify: &mut impl FnMut(IterationReport),
 ) -> SolveReport {
-    if driver.polishes() && iteration > 0 && previous > 100.0 * res {
-        if let Some(step) = polish(driver, options, iteration, res) {
-            let r = driver.residual();
-            driver.history().record(r);
-            notify(step);
-            iteration += 1;
-        }
+    let mut polished = 0;
+    while driver.polishes()
+        && count.iterations > 0
+        && previous > POLISH_GAIN * res
+        && polished < POLISH_STEPS
+    {
+        let Some(step) = polish(driver, options, &mut count, res) else {
+            break;
+        };
+        (previous, res) = (res, driver.residual());
+        driver.history().record(res);
+        notify(step);
+        count.iterations += 1;
+        polished += 1;
     }
-    report(iteration, Termination::Tolerance, driver.history())
+    report(count, Termination::Tolerance, driver.history())
 }
+
+/// The gain of the last step above which a converged solve polishes.
+const POLISH_GAIN: f64 = 10.0;
+/// At most this many polishing steps.
+const POLISH_STEPS: usize = 3;
 
 /// One (possibly simplified) Newton step from a converged iterate, accepted if it lowers
 /// `‖F‖∞` or keeps it within the tolerance: from an iterate in the quadratic phase the step
@@ -446,17 +555,23 @@ fn converged(
 fn polish(
     driver: &mut impl Driver,
     options: &NewtonOptions,
-    iteration: usize,
+    count: &mut Count,
     res: f64,
 ) -> Option<IterationReport> {
-    let direction = driver.polishing_direction(options.tolerance).ok()?;
+    let direction = match driver.reused_direction() {
+        Some(direction) => direction.ok()?,
+        None => {
+            count.linearisations += 1;
+            driver.direction(options.tolerance).ok()?
+        }
+    };
     let (_, polished) = driver.trial(1.0).ok()?;
     if !(polished < res || polished <= options.tolerance) {
         return None;
     }
     driver.accept();
     Some(IterationReport {
-        iteration,
+        iteration: count.iterations,
         residual: res,
         step_length: 1.0,
         step_norm: direction.step_norm,

@@ -182,6 +182,9 @@ pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     /// Whether steps are inertia-controlled, and the last primal shift `δ` (0: none).
     inertia_control: bool,
     last_shift: f64,
+    /// The shift of the matrix in the solver: a simplified step reuses it only when it is
+    /// the Newton matrix itself (0).
+    factored_shift: f64,
     shape: PhantomData<K>,
 }
 
@@ -198,6 +201,7 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             problem: *problem,
             inertia_control: false,
             last_shift: 0.0,
+            factored_shift: 0.0,
             ws,
             shape: PhantomData,
         }
@@ -583,6 +587,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             }),
         };
         let steps = ws.jets.len();
+        self.factored_shift = shift;
         ws.solver
             .factor(&kkt)
             .map_err(|p| SolveError::SingularJacobian {
@@ -608,29 +613,31 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         Ok(direction)
     }
 
-    fn polishing_direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
-        if K::INTERIOR > 0 {
-            // The condensed rows need the stages' Hessians at the new point.
-            return self.direction(tolerance);
+    fn reused_direction(&mut self) -> Option<Result<Direction, SolveError>> {
+        // The condensed rows need the stages' Hessians at the new point; a shifted matrix is
+        // not the Newton matrix.
+        if K::INTERIOR > 0 || self.factored_shift > 0.0 {
+            return None;
         }
-        // The factors of the last direction are still in the solver.
         let ws = &mut *self.ws;
         let nodes = ws.delta.len();
         ws.delta.copy_from_slice(&ws.residual[..nodes]);
-        newton_correction(&mut ws.solver, &mut ws.delta)?;
+        if let Err(e) = newton_correction(&mut ws.solver, &mut ws.delta) {
+            return Some(Err(e));
+        }
         let step_norm = engine::amax(&ws.delta);
         if !step_norm.is_finite() {
-            return Err(SolveError::SingularJacobian {
+            return Some(Err(SolveError::SingularJacobian {
                 iteration: 0,
                 node: 0,
-            });
+            }));
         }
-        Ok(Direction {
+        Some(Ok(Direction {
             step_norm,
             floor_ratio: f64::INFINITY,
             step_ratio: f64::INFINITY,
             regularised: false,
-        })
+        }))
     }
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {

@@ -64,8 +64,10 @@ pub struct Solution<const D: usize, const M: usize> {
     pub momentum_maps: Vec<Vec<f64>>,
     /// Names of the symmetries (as in the model).
     pub symmetry_names: &'static [&'static str],
-    /// Newton iterations.
+    /// Newton iterations (simplified steps with the last factorisation included).
     pub iterations: usize,
+    /// Linearisations (Jacobian evaluations and factorisations) among the iterations.
+    pub linearisations: usize,
     /// Residual `‖F‖∞` before every iteration and at the end (the first 64 entries).
     pub residual_history: Vec<f64>,
     /// Final residual `‖F‖∞`.
@@ -232,6 +234,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             momentum_maps,
             symmetry_names: S::SYMMETRIES,
             iterations: report.iterations,
+            linearisations: report.linearisations,
             residual_history: history.entries().to_vec(),
             final_residual: report.residual,
             termination: report.termination,

@@ -1,0 +1,167 @@
+//! The receding-horizon orbit raising of `receding_horizon.rs`, shared with the `solve`
+//! bench: at every control period the problem "reach the circular orbit r_T within the
+//! horizon" is re-solved from the plant's current state, warm-started from the previous
+//! solution shifted by one period, and the first control is applied to a simulated plant (RK4,
+//! with a 3 % thrust error the controller does not know about). Heap allocations inside the
+//! loop are counted by the [`counting_alloc`](super::counting_alloc) allocator, which the
+//! binary must install.
+
+use std::time::Instant;
+
+use super::counting_alloc::allocations;
+use ocp::models::OrbitPolar;
+use ocp::prelude::*;
+
+/// The settings: control periods, steps per horizon, target radius.
+#[derive(Clone, Copy, Debug)]
+pub struct Settings {
+    pub periods: usize,
+    pub steps: usize,
+    pub r_target: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            periods: 240,
+            steps: 40,
+            r_target: 1.5,
+        }
+    }
+}
+
+/// What a run measured.
+#[derive(Debug)]
+pub struct Outcome {
+    /// Wall-clock time of every warm-started solve, sorted.
+    pub times: Vec<f64>,
+    /// Newton iterations and linearisations over all of them.
+    pub iterations: usize,
+    pub linearisations: usize,
+    /// Heap allocations inside the control loop.
+    pub allocations: usize,
+    /// The period and error of a failed solve, if one failed.
+    pub failed: Option<(usize, SolveError)>,
+    /// The plant's final state and the applied `∫ ½ u²`.
+    pub q: Vector<2>,
+    pub v: Vector<2>,
+    pub cost: f64,
+}
+
+impl Outcome {
+    fn new(periods: usize, (q, v): (Vector<2>, Vector<2>)) -> Self {
+        Self {
+            times: Vec::with_capacity(periods),
+            iterations: 0,
+            linearisations: 0,
+            allocations: 0,
+            failed: None,
+            q,
+            v,
+            cost: 0.0,
+        }
+    }
+
+    /// The `p`-quantile of the solve times (`p` in `[0, 1]`).
+    pub fn quantile(&self, p: f64) -> f64 {
+        let n = self.times.len();
+        if n == 0 {
+            return f64::NAN;
+        }
+        self.times[((p * n as f64) as usize).min(n - 1)]
+    }
+}
+
+/// The true plant `q̈ = f(q, q̇) + ρ(q) u` over one period with `u` held, by RK4 substeps.
+fn advance(model: &OrbitPolar, (q, v): (&mut Vector<2>, &mut Vector<2>), u: f64, dt: f64) {
+    let substeps = 8;
+    let h = dt / substeps as f64;
+    let acc = |q: &Vector<2>, v: &Vector<2>| model.drift(q, v) + model.anchor(q) * u;
+    for _ in 0..substeps {
+        let (k1q, k1v) = (*v, acc(q, v));
+        let (q2, v2) = (*q + k1q * (0.5 * h), *v + k1v * (0.5 * h));
+        let (k2q, k2v) = (v2, acc(&q2, &v2));
+        let (q3, v3) = (*q + k2q * (0.5 * h), *v + k2v * (0.5 * h));
+        let (k3q, k3v) = (v3, acc(&q3, &v3));
+        let (q4, v4) = (*q + k3q * h, *v + k3v * h);
+        let (k4q, k4v) = (v4, acc(&q4, &v4));
+        *q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
+        *v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+    }
+}
+
+/// The control of the plan's first step (at its midpoint), which the plant gets.
+fn first_control(model: &OrbitPolar, ws: &ocp::Workspace<2>) -> Result<f64, SolveError> {
+    let (y0, y1) = (ws.states()[0], ws.states()[1]);
+    let mid = 0.5 * (y0 + y1);
+    let u = model
+        .control(&mid.q, &mid.lam)
+        .map_err(|source| SolveError::Model {
+            iteration: 0,
+            node: 0,
+            source,
+        })?;
+    Ok(u[0])
+}
+
+/// The horizon: the Hohmann transfer time to `r_target` (the control period is one grid step).
+pub fn horizon(r_target: f64) -> f64 {
+    std::f64::consts::PI * ((1.0 + r_target) / 2.0).powf(1.5)
+}
+
+/// Runs the control loop; `Err` when the first (cold) solve fails.
+pub fn run(settings: Settings) -> Result<Outcome, SolveError> {
+    let Settings {
+        periods,
+        steps,
+        r_target: rt,
+    } = settings;
+    let model = OrbitPolar { mu: 1.0 };
+    let dt = horizon(rt) / steps as f64;
+    let target = Final::fixed([rt, 0.0], [0.0, rt.powf(-1.5)]).free_q(1);
+    let problem = |q: &Vector<2>, v: &Vector<2>| {
+        Problem::new(&model, horizon(rt), steps)
+            .initial([q[0], q[1]], [v[0], v[1]])
+            .final_conditions(target)
+    };
+    let thrust_error = 1.03;
+    let (mut q, mut v) = (Vector::from([1.0, 0.0]), Vector::from([0.0, 1.0]));
+    let mut ws = problem(&q, &v).workspace();
+    problem(&q, &v).solve_in(&mut ws)?;
+    let mut out = Outcome::new(periods, (q, v));
+    let before = allocations();
+    for period in 0..periods {
+        if period > 0 {
+            ws.shift_left(1);
+            let start = Instant::now();
+            let report = problem(&q, &v)
+                .initial_guess(Guess::Current)
+                .solve_in(&mut ws);
+            let elapsed = start.elapsed().as_secs_f64();
+            match report {
+                Ok(r) => {
+                    out.iterations += r.iterations;
+                    out.linearisations += r.linearisations;
+                }
+                Err(e) => {
+                    out.failed = Some((period, e));
+                    break;
+                }
+            }
+            out.times.push(elapsed);
+        }
+        let u = match first_control(&model, &ws) {
+            Ok(u) => u,
+            Err(e) => {
+                out.failed = Some((period, e));
+                break;
+            }
+        };
+        out.cost += 0.5 * u * u * dt;
+        advance(&model, (&mut q, &mut v), thrust_error * u, dt);
+    }
+    out.allocations = allocations() - before;
+    out.times.sort_by(f64::total_cmp);
+    (out.q, out.v) = (q, v);
+    Ok(out)
+}
