@@ -905,6 +905,12 @@ fn private_body(f: &ModelFn, model: &Model, table: &Functions) -> ImplItemFn {
     let mut body = rewritten(&f.item, &f.scalar, model, table);
     body.vis = syn::Visibility::Inherited;
     body.attrs.retain(|a| !is_interface_attribute(a));
+    // The model functions are instantiated in the user's crate, on dual numbers, and called
+    // once per quadrature node: `#[inline]` lets them be inlined there across codegen units
+    // (cargo's default release profile has 16), unless the user said otherwise.
+    if !body.attrs.iter().any(|a| a.path().is_ident("inline")) {
+        body.attrs.push(syn::parse_quote!(#[inline]));
+    }
     body
 }
 

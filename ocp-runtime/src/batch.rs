@@ -21,7 +21,7 @@ use crate::error::SolveError;
 use crate::full::Workspace;
 use crate::guess::Guess;
 use crate::problem::Problem;
-use crate::solution::{Solution, Trajectory};
+use crate::solution::Solution;
 use crate::system::System;
 
 /// The outcome of one job of a batch.
@@ -300,13 +300,8 @@ impl Batch {
         solve.validate()?;
         let ws = Reusable::fitting(workspace, &problem);
         let report = solve.solve_in(ws)?;
-        let trajectory = Trajectory {
-            states: &ws.x,
-            momenta: &ws.momenta,
-            nu: &ws.nu,
-            stages: &ws.stages,
-        };
-        Solution::new(&problem, trajectory, &report, &ws.history)
+        let (trajectory, history) = ws.trajectory();
+        Solution::new(&problem, trajectory, &report, history)
     }
 }
 

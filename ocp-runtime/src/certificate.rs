@@ -253,13 +253,19 @@ impl ActionHessian {
     }
 }
 
+/// Storage a certificate works in instead of allocating its own (a full-discretisation
+/// workspace's step jets and Hessian).
+pub(crate) struct Scratch<'s, const D: usize> {
+    pub jets: &'s mut Vec<StepJet<D>>,
+    pub hessian: &'s mut Option<ActionHessian>,
+}
+
 /// The certificate of the discrete trajectory `states` (with its interior `stages`, empty for
-/// the two-point schemes) and terminal multipliers `nu`.
+/// the two-point schemes) and terminal multipliers `nu`, in `scratch` if given.
 pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
-    states: &[State<D>],
-    stages: &[StageValues<D>],
-    nu: &[f64],
+    (states, stages, nu): (&[State<D>], &[StageValues<D>], &[f64]),
+    scratch: Option<Scratch<'_, D>>,
 ) -> Certificate {
     let n = problem.steps;
     let interior = problem.scheme.interior_points() * D * n;
@@ -269,8 +275,13 @@ pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
         negative: nodes.negative + interior,
         zero: 0,
     };
+    let (mut jets, mut hessian) = (Vec::new(), None);
+    let scratch = scratch.unwrap_or(Scratch {
+        jets: &mut jets,
+        hessian: &mut hessian,
+    });
     let inertia = (states.len() == n + 1)
-        .then(|| hessian_inertia(problem, (states, stages, nu)))
+        .then(|| hessian_inertia(problem, (states, stages, nu), scratch))
         .flatten();
     Certificate::from_inertia(inertia, minimum)
 }
@@ -280,10 +291,13 @@ pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
 fn hessian_inertia<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
     (states, stages, nu): (&[State<D>], &[StageValues<D>], &[f64]),
+    scratch: Scratch<'_, D>,
 ) -> Option<Inertia> {
     let disc = problem.discretisation();
     let mut stage_inertia = Inertia::default();
-    let mut jets = Vec::with_capacity(problem.steps);
+    let jets = scratch.jets;
+    jets.clear();
+    jets.reserve(problem.steps);
     for k in 0..problem.steps {
         let (y0, y1) = (&states[k], &states[k + 1]);
         let mut st = stages.get(k).copied().unwrap_or_default();
@@ -293,8 +307,10 @@ fn hessian_inertia<S: System<D, M>, const D: usize, const M: usize>(
     }
     let last = jets.last()?.d2;
     let end = (&states[problem.steps], &last, nu);
-    let mut hessian = ActionHessian::with_capacity::<D>(problem.steps, problem.multipliers());
-    let condensed = hessian.inertia(problem, &jets, end, 0.0)?;
+    let hessian = (scratch.hessian).get_or_insert_with(|| {
+        ActionHessian::with_capacity::<D>(problem.steps, problem.multipliers())
+    });
+    let condensed = hessian.inertia(problem, jets, end, 0.0)?;
     Some(condensed + stage_inertia)
 }
 
@@ -304,7 +320,16 @@ fn add_step_block<const D: usize>(
     (rows, cols): (&NodeUnknowns<D>, &NodeUnknowns<D>),
     block: &Block<D>,
 ) {
-    for (r, c, i, j) in Block::<D>::entries() {
-        add_symmetric(band, rows[r][i], cols[c][j], block.0[r][c][(i, j)]);
+    // In the order of `Block::entries`, the unknown of a row looked up once.
+    for (r, row_unknowns) in rows.iter().enumerate() {
+        for (c, col_unknowns) in cols.iter().enumerate() {
+            let m = &block.0[r][c];
+            for (i, row) in row_unknowns.iter().enumerate() {
+                let Some(row) = *row else { continue };
+                for (j, col) in col_unknowns.iter().enumerate() {
+                    add_symmetric(band, Some(row), *col, m[(i, j)]);
+                }
+            }
+        }
     }
 }

@@ -69,6 +69,7 @@ pub struct StepJet<const D: usize> {
 
 impl<const D: usize> StepJet<D> {
     /// All zero (storage before the first evaluation).
+    #[inline]
     pub fn zeros() -> Self {
         Self {
             value: 0.0,
@@ -217,6 +218,7 @@ pub(crate) struct StepRows<const D: usize> {
 
 impl<const D: usize> StepRows<D> {
     /// The rows of a two-point step (no interior rows).
+    #[inline]
     pub(crate) fn ends(d1: State<D>, d2: State<D>) -> Self {
         Self {
             d1,
@@ -238,6 +240,7 @@ impl<const D: usize> StepRows<D> {
 ///
 /// (`α = α_b`, `β = β_b`). The remaining terms are formed and summed in the same order as the
 /// full block expression, so the result is the same to the bit.
+#[inline]
 fn add_node_hessian<const D: usize, const N: usize>(
     hess: &mut [[Block<D>; N]; N],
     l: &LagrangianBlocks<D>,
@@ -293,6 +296,7 @@ struct ActionJet<const D: usize, const N: usize> {
 }
 
 impl<const D: usize, const N: usize> ActionJet<D, N> {
+    #[inline]
     fn zeros() -> Self {
         Self {
             value: 0.0,
@@ -367,6 +371,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
 
     /// The quadrature points of the step through `points`: `(c_i, w_i, α, β, y(c_i),
     /// ẏ(c_i))` with `α_j = ℓ_j(c_i)`, `β_j = ℓ'_j(c_i)` (not yet divided by `h`).
+    #[inline]
     fn quadrature<'p, const N: usize>(
         &self,
         points: &'p [State<D>; N],
@@ -388,6 +393,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
 
     /// `A`, its gradient and Hessian in the control points, into `out` (a large value for
     /// d = 10 and five control points: filled in place, not returned).
+    #[inline]
     fn action_jet<const N: usize>(
         &self,
         points: &[State<D>; N],
@@ -412,6 +418,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     }
 
     /// The step jet of a two-point scheme: `L_d = A`.
+    #[inline]
     pub(crate) fn two_point_jet(
         &self,
         y0: &State<D>,
@@ -640,6 +647,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
 
     /// `(D1 L_d, D2 L_d)` of a two-point step (the module formula with `α = (1 − c, c)`,
     /// `ℓ' = (−1, 1)`, written out: the residual is the hot path of every line search).
+    #[inline]
     pub(crate) fn two_point_rows(
         &self,
         y0: &State<D>,

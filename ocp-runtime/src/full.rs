@@ -14,7 +14,7 @@ use alloc::{vec, vec::Vec};
 use core::marker::PhantomData;
 
 use crate::boundary::{Final, FinalRows, Initial};
-use crate::certificate::ActionHessian;
+use crate::certificate::{ActionHessian, Scratch};
 use crate::discretisation::{Discretisation, StageUpdate, StageValues, StepJet, StepRows};
 use crate::engine::{
     self, Direction, Driver, FLOOR_FACTOR, History, STAGNATION_FACTOR, SolveReport,
@@ -61,9 +61,9 @@ pub struct Workspace<const D: usize> {
     /// How each step's stages move in the last linearisation's Newton step.
     updates: Vec<StageUpdate<D>>,
     solver: BandLu,
-    /// The symmetric Hessian of the discrete action, for inertia-controlled steps: made by
-    /// the first such solve in the workspace (the only allocation of a solve in it), none
-    /// otherwise.
+    /// The symmetric Hessian of the discrete action, for inertia-controlled steps and the
+    /// certificate of a `Solution`: made by the first solve in the workspace that needs it
+    /// (the only allocation of a solve in it), none otherwise.
     hessian: Option<ActionHessian>,
     pub(crate) history: History,
 }
@@ -99,6 +99,23 @@ impl<const D: usize> Workspace<D> {
             hessian: None,
             history: History::default(),
         }
+    }
+
+    /// The current iterate as a trajectory for a [`Solution`], with the step jets and the
+    /// Hessian storage lent to its certificate (scratch once the solve has ended), and the
+    /// residual history.
+    pub(crate) fn trajectory(&mut self) -> (Trajectory<'_, D>, &History) {
+        let trajectory = Trajectory {
+            states: &self.x,
+            momenta: &self.momenta,
+            nu: &self.nu,
+            stages: &self.stages,
+            scratch: Some(Scratch {
+                jets: &mut self.jets,
+                hessian: &mut self.hessian,
+            }),
+        };
+        (trajectory, &self.history)
     }
 
     /// Grid intervals `N` the workspace was made for.
@@ -730,13 +747,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         self.validate()?;
         let mut ws = self.problem.workspace();
         let report = self.solve_in(&mut ws)?;
-        let trajectory = Trajectory {
-            states: &ws.x,
-            momenta: &ws.momenta,
-            nu: &ws.nu,
-            stages: &ws.stages,
-        };
-        Solution::new(&self.problem, trajectory, &report, &ws.history)
+        let (trajectory, history) = ws.trajectory();
+        Solution::new(&self.problem, trajectory, &report, history)
     }
 
     /// [`Solve::solve`] in a caller's workspace (made for the same `N` and multipliers),

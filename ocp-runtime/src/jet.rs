@@ -130,6 +130,7 @@ pub(crate) struct LagrangianBlocks<const D: usize> {
 
 impl<const D: usize> LagrangianBlocks<D> {
     /// The blocks of `model`'s new Lagrangian at `(y, ẏ)`.
+    #[inline]
     pub(crate) fn of<S: System<D, M> + ?Sized, const M: usize>(
         model: &S,
         y: &State<D>,
@@ -141,6 +142,7 @@ impl<const D: usize> LagrangianBlocks<D> {
     }
 
     /// The blocks at `(y, ẏ)` from the drift and control jets at the same point.
+    #[inline]
     pub(crate) fn new<const M: usize>(
         y: &State<D>,
         ydot: &State<D>,
@@ -182,6 +184,7 @@ impl<const D: usize> LagrangianBlocks<D> {
 
 /// `L = −λ̇·q̇ − λ·f − c` from `f = f(q, q̇)` and the running cost `c = ½ λᵀbλ`: the one place
 /// the value of the new Lagrangian is written.
+#[inline]
 pub(crate) fn lagrangian_value<const D: usize>(
     y: &State<D>,
     ydot: &State<D>,
@@ -196,6 +199,7 @@ pub(crate) fn lagrangian_value<const D: usize>(
 /// ```text
 /// L_q = −(∂f/∂q)ᵀλ − ∇c     L_λ = −f − bλ     L_q̇ = −λ̇ − (∂f/∂q̇)ᵀλ     L_λ̇ = −q̇
 /// ```
+#[inline]
 pub(crate) fn lagrangian_gradient<const D: usize, const M: usize>(
     y: &State<D>,
     ydot: &State<D>,
@@ -235,6 +239,7 @@ pub struct Seeds<const D: usize> {
 
 /// `x` as first-order duals in `N` variables, component `i` seeded in variable `vars[i]` (a
 /// constant where `None`).
+#[inline]
 pub fn seed_dual_with<const D: usize, const N: usize>(
     x: &Vector<D>,
     vars: &[Option<usize>; D],
@@ -255,6 +260,7 @@ pub fn seed_dual2<const D: usize, const N: usize>(
 
 /// `x` as second-order duals in `N` variables, component `i` seeded in variable `vars[i]`
 /// (a constant where `None`).
+#[inline]
 pub fn seed_dual2_with<const D: usize, const N: usize>(
     x: &Vector<D>,
     vars: &[Option<usize>; D],
@@ -266,6 +272,7 @@ pub fn seed_dual2_with<const D: usize, const N: usize>(
 }
 
 /// Entry `vars[i]` of `g` (0 for a component that is not a variable).
+#[inline]
 fn spread<const D: usize, const N: usize>(
     g: &SVector<f64, N>,
     vars: &[Option<usize>; D],
@@ -274,6 +281,7 @@ fn spread<const D: usize, const N: usize>(
 }
 
 /// The `(vars_a[i], vars_b[j])` entries of `h` (0 where either is not a variable).
+#[inline]
 fn spread_block<const D: usize, const N: usize>(
     h: &SMatrix<f64, N, N>,
     (vars_a, vars_b): (&[Option<usize>; D], &[Option<usize>; D]),
@@ -285,6 +293,7 @@ fn spread_block<const D: usize, const N: usize>(
 }
 
 /// A constant `M × M` matrix as second-order duals (no derivative parts).
+#[inline]
 pub fn constant_matrix_dual2<const N: usize, const M: usize>(
     g: &[[f64; M]; M],
 ) -> [[Dual2SVec64<N>; M]; M] {
@@ -292,6 +301,7 @@ pub fn constant_matrix_dual2<const N: usize, const M: usize>(
 }
 
 /// Gradient of a first-order dual (zero where nothing was seeded).
+#[inline]
 pub fn gradient<const N: usize>(x: &DualSVec64<N>) -> SVector<f64, N> {
     #[cfg(feature = "std")]
     return x.eps.0.unwrap_or_else(SVector::zeros);
@@ -300,6 +310,7 @@ pub fn gradient<const N: usize>(x: &DualSVec64<N>) -> SVector<f64, N> {
 }
 
 /// Gradient of a second-order dual.
+#[inline]
 pub fn gradient2<const N: usize>(x: &Dual2SVec64<N>) -> SVector<f64, N> {
     #[cfg(feature = "std")]
     return x.v1.0.map(|m| m.transpose()).unwrap_or_else(SVector::zeros);
@@ -308,6 +319,7 @@ pub fn gradient2<const N: usize>(x: &Dual2SVec64<N>) -> SVector<f64, N> {
 }
 
 /// Hessian of a second-order dual.
+#[inline]
 pub fn hessian2<const N: usize>(x: &Dual2SVec64<N>) -> SMatrix<f64, N, N> {
     #[cfg(feature = "std")]
     return x.v2.0.unwrap_or_else(SMatrix::zeros);
@@ -326,6 +338,7 @@ fn sub_block<const D: usize, const N: usize>(
 
 /// Unpacks `f(q, q̇)` evaluated on `Dual2SVec64<N>` (seeded as `seeds` says) into a
 /// [`DriftJet`], contracting the component Hessians with `λ`: `∇²s = Σ_i λ_i ∇²f_i`.
+#[inline]
 pub fn drift_jet<const D: usize, const N: usize>(
     f: &[Dual2SVec64<N>; D],
     lam: &Vector<D>,
@@ -352,6 +365,7 @@ pub fn drift_jet<const D: usize, const N: usize>(
 
 /// `(∂f/∂q)ᵀλ` and `(∂f/∂q̇)ᵀλ` from `f` evaluated on first-order duals (seeded as `seeds`
 /// says).
+#[inline]
 pub fn drift_costate_gradient<const D: usize, const N: usize>(
     f: &[DualSVec64<N>; D],
     lam: &Vector<D>,
@@ -366,6 +380,7 @@ pub fn drift_costate_gradient<const D: usize, const N: usize>(
 
 /// Solves `g z = w` by Cholesky (`g` symmetric positive definite; only its lower triangle is
 /// read), in any scalar. The pivots are checked on their real parts.
+#[inline]
 pub fn cholesky_solve<S: Scalar, const M: usize>(
     g: &[[S; M]; M],
     w: &[S; M],
@@ -428,6 +443,7 @@ fn check_symmetric<S: Scalar, const M: usize>(g: &[[S; M]; M]) -> Result<(), Mod
 /// Builds the [`ControlJet`] from `ρ(q)` and `g(q)` evaluated on `Dual2SVec64<N>`, `q`
 /// seeded in the variables `q_vars` (`metric = None` means `g = I`):
 /// `w = ρᵀλ`, `z = g⁻¹ w = u`, `c = ½ w·z`, `bλ = ρ z`, `b = ρ g⁻¹ ρᵀ`.
+#[inline]
 pub fn control_jet<const D: usize, const M: usize, const N: usize>(
     anchor: &[[Dual2SVec64<N>; M]; D],
     metric: Option<&[[Dual2SVec64<N>; M]; M]>,

@@ -421,6 +421,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             momenta: &ws.momenta,
             nu: ws.nu(),
             stages: &ws.stages,
+            scratch: None,
         };
         Solution::new(&self.problem, trajectory, &report, &ws.history)
     }

@@ -327,6 +327,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
             momenta: &momenta,
             nu: ws.nu(),
             stages: &stages,
+            scratch: None,
         };
         Solution::new(&problem, trajectory, &report, &ws.history)
     }

@@ -6,7 +6,7 @@ use std::io::{self, Write};
 
 use nalgebra::SVector;
 
-use crate::certificate::{Certificate, certify};
+use crate::certificate::{Certificate, Scratch, certify};
 use crate::discretisation::{Discretisation, StageValues};
 use crate::engine::{History, SolveReport, Termination};
 use crate::error::{ModelError, SolveError};
@@ -24,6 +24,8 @@ pub(crate) struct Trajectory<'s, const D: usize> {
     pub nu: &'s [f64],
     /// Interior stage values of every step, or empty (then recomputed from the nodes).
     pub stages: &'s [StageValues<D>],
+    /// Storage for the certificate (a full-discretisation workspace's), or `None`.
+    pub scratch: Option<Scratch<'s, D>>,
 }
 
 /// A converged discrete trajectory with everything derived from it.
@@ -192,6 +194,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             momenta,
             nu,
             stages,
+            scratch,
         } = trajectory;
         let (h, n) = (problem.step(), problem.steps);
         let at = |(node, source)| SolveError::Model {
@@ -217,7 +220,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             });
         }
         let (hamiltonian, momentum_maps) = node_outputs(&disc, (states, momenta)).map_err(at)?;
-        let certificate = certify(problem, states, &stages, nu);
+        let certificate = certify(problem, (states, &stages, nu), scratch);
         Ok(Self {
             model: S::NAME,
             scheme: problem.scheme,

@@ -23,16 +23,19 @@ pub struct State<const D: usize> {
 
 impl<const D: usize> State<D> {
     /// `(q, λ)`.
+    #[inline]
     pub fn new(q: Vector<D>, lam: Vector<D>) -> Self {
         Self { q, lam }
     }
 
     /// `(0, 0)`.
+    #[inline]
     pub fn zeros() -> Self {
         Self::new(Vector::zeros(), Vector::zeros())
     }
 
     /// From the flat layout `[q_1 … q_d, λ_1 … λ_d]`.
+    #[inline]
     pub fn from_slice(x: &[f64]) -> Self {
         Self::new(
             Vector::from_fn(|i, _| x[i]),
@@ -41,27 +44,32 @@ impl<const D: usize> State<D> {
     }
 
     /// Writes the flat layout `[q_1 … q_d, λ_1 … λ_d]` into `out[..2d]`.
+    #[inline]
     pub fn write_to(&self, out: &mut [f64]) {
         out[..D].copy_from_slice(self.q.as_slice());
         out[D..2 * D].copy_from_slice(self.lam.as_slice());
     }
 
     /// Part `0` (q) or `1` (λ).
+    #[inline]
     pub fn part(&self, i: usize) -> &Vector<D> {
         if i == 0 { &self.q } else { &self.lam }
     }
 
     /// Euclidean dot product in `R^{2d}`.
+    #[inline]
     pub fn dot(&self, other: &Self) -> f64 {
         self.q.dot(&other.q) + self.lam.dot(&other.lam)
     }
 
     /// Largest absolute entry.
+    #[inline]
     pub fn amax(&self) -> f64 {
         self.q.amax().max(self.lam.amax())
     }
 
     /// Whether every entry is finite.
+    #[inline]
     pub fn is_finite(&self) -> bool {
         self.q.iter().chain(self.lam.iter()).all(|x| x.is_finite())
     }
@@ -69,11 +77,13 @@ impl<const D: usize> State<D> {
 
 impl<const D: usize> Add for State<D> {
     type Output = Self;
+    #[inline]
     fn add(self, o: Self) -> Self {
         Self::new(self.q + o.q, self.lam + o.lam)
     }
 }
 impl<const D: usize> AddAssign for State<D> {
+    #[inline]
     fn add_assign(&mut self, o: Self) {
         self.q += o.q;
         self.lam += o.lam;
@@ -81,18 +91,21 @@ impl<const D: usize> AddAssign for State<D> {
 }
 impl<const D: usize> Sub for State<D> {
     type Output = Self;
+    #[inline]
     fn sub(self, o: Self) -> Self {
         Self::new(self.q - o.q, self.lam - o.lam)
     }
 }
 impl<const D: usize> Neg for State<D> {
     type Output = Self;
+    #[inline]
     fn neg(self) -> Self {
         Self::new(-self.q, -self.lam)
     }
 }
 impl<const D: usize> Mul<State<D>> for f64 {
     type Output = State<D>;
+    #[inline]
     fn mul(self, s: State<D>) -> State<D> {
         State::new(s.q * self, s.lam * self)
     }
@@ -105,22 +118,26 @@ pub struct Block<const D: usize>(pub [[Matrix<D>; 2]; 2]);
 
 impl<const D: usize> Block<D> {
     /// The zero block.
+    #[inline]
     pub fn zeros() -> Self {
         Self([[Matrix::zeros(); 2]; 2])
     }
 
     /// The index tuples `(row part, column part, i, j)` of all entries, entry `(i, j)` of
     /// block `[row part][column part]`.
+    #[inline]
     pub fn entries() -> impl Iterator<Item = (usize, usize, usize, usize)> {
         (0..4 * D * D).map(|e| (e / (2 * D * D), (e / (D * D)) % 2, (e / D) % D, e % D))
     }
 
     /// Entry `(i, j)` of the full `2d × 2d` matrix.
+    #[inline]
     pub fn get(&self, i: usize, j: usize) -> f64 {
         self.0[i / D][j / D][(i % D, j % D)]
     }
 
     /// `A x`.
+    #[inline]
     pub fn mul_state(&self, x: &State<D>) -> State<D> {
         let b = &self.0;
         State::new(
@@ -131,6 +148,7 @@ impl<const D: usize> Block<D> {
 
     /// `|A| |x|` (entrywise absolute values): how far a row of `A x` can move when every
     /// entry of `x` moves by its own size.
+    #[inline]
     pub fn abs_mul_state(&self, x: &State<D>) -> State<D> {
         let b = &self.0;
         let (q, lam) = (x.q.abs(), x.lam.abs());
@@ -158,6 +176,7 @@ impl<const D: usize> Block<D> {
     }
 
     /// `A B`.
+    #[inline]
     pub fn mul(&self, other: &Self) -> Self {
         let (a, b) = (&self.0, &other.0);
         Self([
@@ -173,6 +192,7 @@ impl<const D: usize> Block<D> {
     }
 
     /// Sets column `j` of the full `2d × 2d` matrix.
+    #[inline]
     pub fn set_column(&mut self, j: usize, column: &State<D>) {
         let (part, c) = (j / D, j % D);
         self.0[0][part].set_column(c, &column.q);
@@ -180,6 +200,7 @@ impl<const D: usize> Block<D> {
     }
 
     /// Column `j` of the full `2d × 2d` matrix.
+    #[inline]
     pub fn column(&self, j: usize) -> State<D> {
         let (part, c) = (j / D, j % D);
         State::new(
@@ -189,6 +210,7 @@ impl<const D: usize> Block<D> {
     }
 
     /// `Aᵀ`.
+    #[inline]
     pub fn transpose(&self) -> Self {
         let b = &self.0;
         Self([
@@ -200,12 +222,14 @@ impl<const D: usize> Block<D> {
 
 impl<const D: usize> Add for Block<D> {
     type Output = Self;
+    #[inline]
     fn add(mut self, o: Self) -> Self {
         self += o;
         self
     }
 }
 impl<const D: usize> AddAssign for Block<D> {
+    #[inline]
     fn add_assign(&mut self, o: Self) {
         for r in 0..2 {
             for c in 0..2 {
@@ -216,6 +240,7 @@ impl<const D: usize> AddAssign for Block<D> {
 }
 impl<const D: usize> Neg for Block<D> {
     type Output = Self;
+    #[inline]
     fn neg(self) -> Self {
         Self(self.0.map(|row| row.map(|m| -m)))
     }

@@ -7,8 +7,20 @@
 #[path = "../../tests/support/polar_handwritten.rs"]
 mod polar_handwritten;
 
+#[path = "../../tests/support/polar_handwritten_solve.rs"]
+mod polar_handwritten_solve;
+
 #[path = "../../benches/support/timing.rs"]
 mod timing;
+
+#[path = "../../examples/support/counting_alloc.rs"]
+mod counting_alloc;
+
+#[path = "../../examples/support/receding.rs"]
+mod receding;
+
+#[global_allocator]
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 use std::hint::black_box;
 
@@ -62,12 +74,24 @@ fn main() {
     if std::env::args().any(|a| a == "--step-only") {
         return;
     }
-    println!("whole solves:");
+    println!("whole solves (ratio: to the hand-written solve in the same run):");
     for n in [100, 1000] {
+        let hand = timing::median(21, || {
+            let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
+            black_box(s.nodes[n][1]);
+        });
         let problem = transfer.polar_problem(&model, n);
+        let t = timing::median(21, || drop(black_box(problem.solve())));
         let mut ws = problem.workspace();
-        let t = timing::median(21, || drop(black_box(problem.solve_in(&mut ws))));
-        println!("  full, N = {n:<5}              {:>9.3} ms", t * 1e3);
+        let t_in = timing::median(21, || drop(black_box(problem.solve_in(&mut ws))));
+        println!(
+            "  full, N = {n:<5} hand {:.3} ms, solve {:.3} ms ({:.2}×), solve_in {:.3} ms ({:.2}×)",
+            hand * 1e3,
+            t * 1e3,
+            t / hand,
+            t_in * 1e3,
+            t_in / hand
+        );
     }
     let problem = transfer.polar_problem(&model, 1000);
     let t = timing::median(11, || drop(black_box(problem.solve_single_shooting())));
@@ -85,5 +109,22 @@ fn main() {
         let mut ws = problem.workspace();
         let t = timing::median(51, || drop(black_box(problem.solve_in(&mut ws))));
         println!("  full, {scheme}, N = {n:<3}        {:>9.3} ms", t * 1e3);
+    }
+    receding_horizon();
+}
+
+/// The receding-horizon loop of `examples/receding_horizon.rs`.
+fn receding_horizon() {
+    match receding::run(receding::Settings::default()) {
+        Ok(out) if out.failed.is_none() => println!(
+            "receding horizon (N = 40), {} warm-started re-solves: median {:.1} µs, p99 {:.1} µs, max {:.1} µs, {} allocations",
+            out.times.len(),
+            out.quantile(0.5) * 1e6,
+            out.quantile(0.99) * 1e6,
+            out.quantile(1.0) * 1e6,
+            out.allocations
+        ),
+        Ok(out) => println!("receding horizon: a solve failed: {:?}", out.failed),
+        Err(e) => println!("receding horizon: the first solve failed: {e}"),
     }
 }
