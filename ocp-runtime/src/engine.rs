@@ -511,13 +511,14 @@ fn report(count: Count, termination: Termination, history: &History) -> SolveRep
 
 /// The end of a solve whose residual `res` met the tolerance after `count`.
 ///
-/// While the solve contracts (the last step gained more than [`POLISH_GAIN`]×; never on a
-/// warm start that is converged already) more steps bring the iterate to round-off, and with
-/// it the discrete Noether momenta, whose drift is the accumulated residual. They reuse the
-/// last factorisation where the driver keeps it (see [`Driver::reused_direction`]): a
-/// simplified step gains about what the last step did, so they go on while each gains that
-/// much, at most [`POLISH_STEPS`]. Each is kept if the residual stays within the tolerance;
-/// never an error.
+/// While the solve contracts (never on a warm start that is converged already) more steps
+/// bring the iterate to round-off, and with it the discrete Noether momenta, whose drift is
+/// the accumulated residual. Where the driver keeps its last factorisation (see
+/// [`Driver::reused_direction`]) these are simplified steps, which gain about what the last
+/// step did: they go on while each gains more than [`POLISH_GAIN`]×, at most
+/// [`POLISH_STEPS`]. Otherwise one full step polishes, from the quadratic phase only (the
+/// last step gained more than [`QUADRATIC_GAIN`]×). Each is kept if the residual stays within
+/// the tolerance; never an error.
 fn converged(
     driver: &mut impl Driver,
     options: &NewtonOptions,
@@ -530,7 +531,7 @@ fn converged(
         && previous > POLISH_GAIN * res
         && polished < POLISH_STEPS
     {
-        let Some(step) = polish(driver, options, &mut count, res) else {
+        let Some(step) = polish(driver, options, &mut count, (previous, res, polished)) else {
             break;
         };
         (previous, res) = (res, driver.residual());
@@ -542,8 +543,10 @@ fn converged(
     report(count, Termination::Tolerance, driver.history())
 }
 
-/// The gain of the last step above which a converged solve polishes.
+/// The gain of the last step above which a converged solve polishes with simplified steps.
 const POLISH_GAIN: f64 = 10.0;
+/// The same for its one full polishing step.
+const QUADRATIC_GAIN: f64 = 100.0;
 /// At most this many polishing steps.
 const POLISH_STEPS: usize = 3;
 
@@ -556,14 +559,15 @@ fn polish(
     driver: &mut impl Driver,
     options: &NewtonOptions,
     count: &mut Count,
-    res: f64,
+    (previous, res, polished): (f64, f64, usize),
 ) -> Option<IterationReport> {
     let direction = match driver.reused_direction() {
         Some(direction) => direction.ok()?,
-        None => {
+        None if polished == 0 && previous > QUADRATIC_GAIN * res => {
             count.linearisations += 1;
             driver.direction(options.tolerance).ok()?
         }
+        None => return None,
     };
     let (_, polished) = driver.trial(1.0).ok()?;
     if !(polished < res || polished <= options.tolerance) {
