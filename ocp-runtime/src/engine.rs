@@ -287,12 +287,8 @@ pub(crate) fn run<'o>(
         driver.history().record(res);
         let count = state.count;
         if res <= options.tolerance {
-            return Ok(converged(
-                driver,
-                options,
-                (count, previous, res),
-                &mut notify,
-            ));
+            let last = (state.simplified, &mut notify);
+            return Ok(converged(driver, options, (count, previous, res), last));
         }
         if count.iterations >= options.max_iterations {
             return Err(SolveError::NotConverged {
@@ -307,10 +303,14 @@ pub(crate) fn run<'o>(
         let step = match simplified.flatten() {
             Some((step, contraction)) => {
                 state.reuse = contraction <= REUSE_CONTRACTION;
+                state.simplified = true;
                 step
             }
             None => match newton_iteration(driver, options, &mut state, res) {
-                Iteration::Step(step) => step,
+                Iteration::Step(step) => {
+                    state.simplified = false;
+                    step
+                }
                 Iteration::End(outcome) => return outcome,
             },
         };
@@ -330,6 +330,8 @@ struct LoopState {
     penalty: f64,
     /// Whether the next iteration tries the simplified step first.
     reuse: bool,
+    /// Whether the last step was a simplified one.
+    simplified: bool,
 }
 
 /// What a full Newton iteration did.
@@ -511,63 +513,62 @@ fn report(count: Count, termination: Termination, history: &History) -> SolveRep
 
 /// The end of a solve whose residual `res` met the tolerance after `count`.
 ///
-/// While the solve contracts (never on a warm start that is converged already) more steps
-/// bring the iterate to round-off, and with it the discrete Noether momenta, whose drift is
-/// the accumulated residual. Where the driver keeps its last factorisation (see
-/// [`Driver::reused_direction`]) these are simplified steps, which gain about what the last
-/// step did: they go on while each gains more than [`POLISH_GAIN`]×, at most
-/// [`POLISH_STEPS`]. Otherwise one full step polishes, from the quadratic phase only (the
-/// last step gained more than [`QUADRATIC_GAIN`]×). Each is kept if the residual stays within
-/// the tolerance; never an error.
+/// While the solve contracts (never on a warm start that is converged already) one more step
+/// brings the iterate to round-off, and with it the discrete Noether momenta, whose drift is
+/// the accumulated residual. A step that gained more than [`QUADRATIC_GAIN`]× (a full step of
+/// the quadratic phase, or a simplified one that contracts that fast) leaves a residual whose
+/// correction the last factorisation computes to well below itself: the polishing step may
+/// reuse it (see [`Driver::reused_direction`]). After a simplified step that gained less
+/// (more than [`POLISH_GAIN`]×), the residual carries the old Jacobian's error, smooth along
+/// the grid, which would add up in the momenta, and a simplified step would remove only part
+/// of it: a full step leaves rounding noise only. Kept if the residual stays within the
+/// tolerance; never an error.
 fn converged(
     driver: &mut impl Driver,
     options: &NewtonOptions,
-    (mut count, mut previous, mut res): (Count, f64, f64),
-    notify: &mut impl FnMut(IterationReport),
+    (mut count, previous, res): (Count, f64, f64),
+    (simplified, notify): (bool, &mut impl FnMut(IterationReport)),
 ) -> SolveReport {
-    let mut polished = 0;
-    while driver.polishes()
-        && count.iterations > 0
-        && previous > POLISH_GAIN * res
-        && polished < POLISH_STEPS
-    {
-        let Some(step) = polish(driver, options, &mut count, (previous, res, polished)) else {
-            break;
-        };
-        (previous, res) = (res, driver.residual());
-        driver.history().record(res);
-        notify(step);
-        count.iterations += 1;
-        polished += 1;
+    let quadratic = previous > QUADRATIC_GAIN * res;
+    let contracting = quadratic || (simplified && previous > POLISH_GAIN * res);
+    if driver.polishes() && count.iterations > 0 && contracting {
+        if let Some(step) = polish(driver, options, &mut count, (res, !quadratic)) {
+            let r = driver.residual();
+            driver.history().record(r);
+            notify(step);
+            count.iterations += 1;
+        }
     }
     report(count, Termination::Tolerance, driver.history())
 }
 
-/// The gain of the last step above which a converged solve polishes with simplified steps.
+/// The gain of a simplified step after which a converged solve polishes.
 const POLISH_GAIN: f64 = 10.0;
-/// The same for its one full polishing step.
+/// The same after a full step.
 const QUADRATIC_GAIN: f64 = 100.0;
-/// At most this many polishing steps.
-const POLISH_STEPS: usize = 3;
 
-/// One (possibly simplified) Newton step from a converged iterate, accepted if it lowers
-/// `‖F‖∞` or keeps it within the tolerance: from an iterate in the quadratic phase the step
-/// takes the unknowns to round-off, while a residual already at its round-off floor (the
-/// stage rows of the higher-order schemes sit at `ε |∂g/∂Y| |Y|`, which grows with the
-/// degree and with `1/h`) only shows noise.
+/// One Newton step from a converged iterate (simplified unless `full`, where the driver
+/// can), accepted if it lowers `‖F‖∞` or keeps it within the tolerance: from an iterate in
+/// the quadratic phase the step takes the unknowns to round-off, while a residual already at
+/// its round-off floor (the stage rows of the higher-order schemes sit at `ε |∂g/∂Y| |Y|`,
+/// which grows with the degree and with `1/h`) only shows noise.
 fn polish(
     driver: &mut impl Driver,
     options: &NewtonOptions,
     count: &mut Count,
-    (previous, res, polished): (f64, f64, usize),
+    (res, full): (f64, bool),
 ) -> Option<IterationReport> {
-    let direction = match driver.reused_direction() {
+    let reused = if full {
+        None
+    } else {
+        driver.reused_direction()
+    };
+    let direction = match reused {
         Some(direction) => direction.ok()?,
-        None if polished == 0 && previous > QUADRATIC_GAIN * res => {
+        None => {
             count.linearisations += 1;
             driver.direction(options.tolerance).ok()?
         }
-        None => return None,
     };
     let (_, polished) = driver.trial(1.0).ok()?;
     if !(polished < res || polished <= options.tolerance) {
