@@ -57,8 +57,7 @@ fn main() {
         for k in 0..1000 {
             black_box(
                 Discretisation::new(&model, Scheme::Midpoint, h)
-                    .step_jet(black_box(&nodes[k]), &nodes[k + 1])
-                    .ok(),
+                    .step_jet(black_box(&nodes[k]), &nodes[k + 1]),
             );
         }
     }) / 1000.0;
@@ -76,8 +75,7 @@ fn main() {
         for k in 0..1000 {
             black_box(
                 Discretisation::new(&model, Scheme::Midpoint, h)
-                    .slot_derivatives(black_box(&nodes[k]), &nodes[k + 1])
-                    .ok(),
+                    .slot_derivatives(black_box(&nodes[k]), &nodes[k + 1]),
             );
         }
     }) / 1000.0;
