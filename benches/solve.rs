@@ -55,10 +55,9 @@ fn main() {
     let reps = 51;
     let generated = timing::median(reps, || {
         for k in 0..1000 {
-            black_box(
-                Discretisation::new(&model, Scheme::Midpoint, h)
-                    .step_jet(black_box(&nodes[k]), &nodes[k + 1]),
-            );
+            let jet = Discretisation::new(&model, Scheme::Midpoint, h)
+                .step_jet(black_box(&nodes[k]), &nodes[k + 1]);
+            black_box(&jet);
         }
     }) / 1000.0;
     let hand = timing::median(reps, || {
@@ -73,10 +72,9 @@ fn main() {
     }) / 1000.0;
     let residual_only = timing::median(reps, || {
         for k in 0..1000 {
-            black_box(
-                Discretisation::new(&model, Scheme::Midpoint, h)
-                    .slot_derivatives(black_box(&nodes[k]), &nodes[k + 1]),
-            );
+            let rows = Discretisation::new(&model, Scheme::Midpoint, h)
+                .slot_derivatives(black_box(&nodes[k]), &nodes[k + 1]);
+            black_box(&rows);
         }
     }) / 1000.0;
     println!("per step (residual + Jacobian blocks), polar midpoint:");

@@ -238,6 +238,37 @@ fn discrete_noether_for_the_polar_transfer() {
     }
 }
 
+/// The simplified Newton steps (the last factorisation reused) leave the old Jacobian's error
+/// in the residual, smooth along the grid, which the discrete momenta would add up; the
+/// polishing keeps them conserved to round-off all the same.
+#[test]
+fn simplified_steps_keep_the_noether_momenta_at_round_off() {
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    for scheme in [Scheme::Midpoint, Scheme::Trapezoidal] {
+        for n in [1000, 2000] {
+            let sol = transfer
+                .polar_problem(&model, n)
+                .scheme(scheme)
+                .solve()
+                .unwrap();
+            let drift = sol.noether_drift(0).unwrap();
+            eprintln!(
+                "{scheme:?} N = {n}: {} iterations, {} linearisations, drift {drift:.2e}",
+                sol.iterations, sol.linearisations
+            );
+            assert!(sol.linearisations < sol.iterations, "no simplified steps");
+            assert!(
+                drift < 1e-12,
+                "{scheme:?} N = {n}: max |I_k − I_0| = {drift:e}"
+            );
+        }
+    }
+}
+
 #[test]
 fn discrete_noether_for_the_three_rotations_of_so3() {
     let model = Kepler3 {

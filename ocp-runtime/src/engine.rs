@@ -513,31 +513,50 @@ fn report(count: Count, termination: Termination, history: &History) -> SolveRep
 
 /// The end of a solve whose residual `res` met the tolerance after `count`.
 ///
-/// While the solve contracts (never on a warm start that is converged already) one more step
-/// brings the iterate to round-off, and with it the discrete Noether momenta, whose drift is
-/// the accumulated residual. A step that gained more than [`QUADRATIC_GAIN`]× (a full step of
-/// the quadratic phase, or a simplified one that contracts that fast) leaves a residual whose
-/// correction the last factorisation computes to well below itself: the polishing step may
-/// reuse it (see [`Driver::reused_direction`]). After a simplified step that gained less
-/// (more than [`POLISH_GAIN`]×), the residual carries the old Jacobian's error, smooth along
-/// the grid, which would add up in the momenta, and a simplified step would remove only part
-/// of it: a full step leaves rounding noise only. Kept if the residual stays within the
-/// tolerance; never an error.
+/// While the solve contracts (never on a warm start that is converged already) more steps
+/// bring the iterate to round-off, and with it the discrete Noether momenta, whose drift is
+/// the accumulated residual:
+///
+/// - after a step that gained more than [`QUADRATIC_GAIN`]× (a full step of the quadratic
+///   phase, or a simplified one that contracts that fast), one step with the last
+///   factorisation where the driver keeps it (see [`Driver::reused_direction`]);
+/// - after a simplified step that gained `g` > [`POLISH_GAIN`]×, `⌈3 / log₁₀ g⌉` of them: a
+///   simplified step leaves the old Jacobian's error in the residual, smooth along the grid,
+///   where the momenta add it up, and each one shrinks it by about `g`, whatever `‖F‖∞`
+///   (already at its noise) shows;
+/// - after a simplified step that gained less, one full step.
+///
+/// Each is kept if the residual stays within the tolerance; never an error.
 fn converged(
     driver: &mut impl Driver,
     options: &NewtonOptions,
     (mut count, previous, res): (Count, f64, f64),
     (simplified, notify): (bool, &mut impl FnMut(IterationReport)),
 ) -> SolveReport {
-    let quadratic = previous > QUADRATIC_GAIN * res;
-    let contracting = quadratic || (simplified && previous > POLISH_GAIN * res);
-    if driver.polishes() && count.iterations > 0 && contracting {
-        if let Some(step) = polish(driver, options, &mut count, (res, !quadratic)) {
-            let r = driver.residual();
-            driver.history().record(r);
-            notify(step);
-            count.iterations += 1;
+    let gain = previous / res;
+    let (steps, full) = if gain > QUADRATIC_GAIN {
+        (1, false)
+    } else if simplified && gain > POLISH_GAIN {
+        // Each simplified step shrinks the old Jacobian's error by about the last gain,
+        // whatever ‖F‖∞ (at its noise floor) shows: enough of them for a thousandfold.
+        ((3.0 / gain.log10()).ceil() as usize, false)
+    } else if simplified {
+        (1, true)
+    } else {
+        (0, false)
+    };
+    let mut res = res;
+    for _ in 0..steps {
+        if !(driver.polishes() && count.iterations > 0) {
+            break;
         }
+        let Some(step) = polish(driver, options, &mut count, (res, full)) else {
+            break;
+        };
+        res = driver.residual();
+        driver.history().record(res);
+        notify(step);
+        count.iterations += 1;
     }
     report(count, Termination::Tolerance, driver.history())
 }

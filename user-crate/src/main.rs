@@ -51,7 +51,7 @@ fn main() {
     let disc = Discretisation::new(&model, Scheme::Midpoint, h);
     let generated = timing::median(51, || {
         for k in 0..1000 {
-            black_box(disc.step_jet(black_box(&nodes[k]), &nodes[k + 1]));
+            black_box(&disc.step_jet(black_box(&nodes[k]), &nodes[k + 1]));
         }
     }) / 1000.0;
     let hand = timing::median(51, || {
