@@ -539,7 +539,7 @@ fn converged(
     } else if simplified && gain > POLISH_GAIN {
         // Each simplified step shrinks the old Jacobian's error by about the last gain,
         // whatever ‖F‖∞ (at its noise floor) shows: enough of them for a thousandfold.
-        ((3.0 / gain.log10()).ceil() as usize, false)
+        (steps_for_a_thousandfold(gain), false)
     } else if simplified {
         (1, true)
     } else {
@@ -559,6 +559,17 @@ fn converged(
         count.iterations += 1;
     }
     report(count, Termination::Tolerance, driver.history())
+}
+
+/// The number of steps that each gain `gain` (> 1) takes to gain a thousandfold,
+/// `⌈3 / log₁₀ gain⌉`.
+fn steps_for_a_thousandfold(gain: f64) -> usize {
+    let (mut steps, mut gained) = (1, gain);
+    while gained < 1e3 && steps < 10 {
+        gained *= gain;
+        steps += 1;
+    }
+    steps
 }
 
 /// The gain of a simplified step after which a converged solve polishes.
