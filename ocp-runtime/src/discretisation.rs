@@ -247,6 +247,10 @@ fn add_node_hessian<const D: usize, const N: usize>(
     hw: f64,
     (alpha, beta): (&[f64; N], &[f64; N]),
 ) {
+    let mirrored = N == 2 && alpha[0] == alpha[1] && beta[0] == -beta[1];
+    if mirrored && alpha[0] != 0.0 && beta[1] != 0.0 && hw != 0.0 {
+        return add_mirrored_node_hessian(hess, l, hw, (alpha[0], beta[1]));
+    }
     let minus_id = -Matrix::<D>::identity();
     let (lq_l, lv_q, lv_l) = (l.ql.transpose(), l.qv.transpose(), l.lv.transpose());
     for b in 0..N {
@@ -267,6 +271,38 @@ fn add_node_hessian<const D: usize, const N: usize>(
             block[0][1] += mix(xa, &t[0][1], ya, &u[1]);
             block[1][0] += mix(xa, &t[1][0], ya, &u[2]);
             block[1][1] += scaled(xa, &t[1][1]);
+        }
+    }
+}
+
+/// [`add_node_hessian`] at a node where the two control points have the same value weight
+/// `α` and opposite slopes `∓β` (the midpoint rule; all nonzero): `T_b = T ± S`,
+/// `U_b = U ± V` and `hw (α T_b ± β U_b)` with the products formed once for both signs.
+/// Negation is exact, so the result is the same to the bit. (Called with `N = 2` only.)
+fn add_mirrored_node_hessian<const D: usize, const N: usize>(
+    hess: &mut [[Block<D>; N]; N],
+    l: &LagrangianBlocks<D>,
+    hw: f64,
+    (alpha, beta): (f64, f64),
+) {
+    let minus_id = -Matrix::<D>::identity();
+    let (lq_l, lv_q, lv_l) = (l.ql.transpose(), l.qv.transpose(), l.lv.transpose());
+    let t = [l.qq * alpha, l.ql * alpha, lq_l * alpha, l.ll * alpha];
+    let s = [l.qv * beta, l.lv * beta];
+    let u = [lv_q * alpha, lv_l * alpha];
+    let v = [l.vv * beta, minus_id * beta];
+    let (xa, ya) = (hw * alpha, hw * beta);
+    for (b, sign_b) in [(0, -1.0), (1, 1.0)] {
+        let tb = [t[0] + s[0] * sign_b, t[1], t[2] + s[1] * sign_b, t[3]];
+        let ub = [u[0] + v[0] * sign_b, u[1] + v[1] * sign_b, v[1] * sign_b];
+        let p = [tb[0] * xa, tb[1] * xa, tb[2] * xa, tb[3] * xa];
+        let q = [ub[0] * ya, ub[1] * ya, ub[2] * ya];
+        for (a, sign_a) in [(0, -1.0), (1, 1.0)] {
+            let block = &mut hess[a][b].0;
+            block[0][0] += p[0] + q[0] * sign_a;
+            block[0][1] += p[1] + q[1] * sign_a;
+            block[1][0] += p[2] + q[2] * sign_a;
+            block[1][1] += p[3];
         }
     }
 }
