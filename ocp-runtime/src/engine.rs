@@ -547,11 +547,13 @@ fn converged(
     } else {
         (0, false)
     };
+    let steps = if driver.polishes() && count.iterations > 0 {
+        steps
+    } else {
+        0
+    };
     let mut res = res;
     for _ in 0..steps {
-        if !(driver.polishes() && count.iterations > 0) {
-            break;
-        }
         let Some(step) = polish(driver, options, &mut count, (res, full)) else {
             break;
         };
