@@ -42,7 +42,7 @@ use crate::inertia::Inertia;
 use crate::jet::LagrangianBlocks;
 use crate::scheme::{MAX_INTERIOR, Scheme};
 use crate::shape::{StepShape, with_step_shape};
-use crate::state::{Block, Matrix, State};
+use crate::state::{Block, Matrix, State, mix, scaled};
 use crate::system::{AtTime, System};
 
 /// Newton iterations allowed on the interior stage equations of one step.
@@ -305,23 +305,6 @@ fn add_mirrored_node_hessian<const D: usize, const N: usize>(
             block[1][1] += p[3];
         }
     }
-}
-
-/// `x A + y B`, skipping a term whose coefficient is zero (as [`Block::combine`]).
-#[inline]
-fn mix<const D: usize>(x: f64, a: &Matrix<D>, y: f64, b: &Matrix<D>) -> Matrix<D> {
-    match (x == 0.0, y == 0.0) {
-        (true, true) => Matrix::zeros(),
-        (false, true) => a * x,
-        (true, false) => b * y,
-        (false, false) => a * x + b * y,
-    }
-}
-
-/// `x A`, zero when `x` is.
-#[inline]
-fn scaled<const D: usize>(x: f64, a: &Matrix<D>) -> Matrix<D> {
-    if x == 0.0 { Matrix::zeros() } else { a * x }
 }
 
 /// The step action `A` of `N` control points with its gradient and Hessian.

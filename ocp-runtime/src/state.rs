@@ -161,18 +161,9 @@ impl<const D: usize> Block<D> {
     /// `x A + y B`, skipping a term whose coefficient is zero.
     #[inline]
     pub fn combine(x: f64, a: &Self, y: f64, b: &Self) -> Self {
-        let mut out = Self::zeros();
-        for r in 0..2 {
-            for c in 0..2 {
-                out.0[r][c] = match (x == 0.0, y == 0.0) {
-                    (true, true) => Matrix::zeros(),
-                    (false, true) => a.0[r][c] * x,
-                    (true, false) => b.0[r][c] * y,
-                    (false, false) => a.0[r][c] * x + b.0[r][c] * y,
-                };
-            }
-        }
-        out
+        Self(core::array::from_fn(|r| {
+            core::array::from_fn(|c| mix(x, &a.0[r][c], y, &b.0[r][c]))
+        }))
     }
 
     /// `A B`.
@@ -244,4 +235,22 @@ impl<const D: usize> Neg for Block<D> {
     fn neg(self) -> Self {
         Self(self.0.map(|row| row.map(|m| -m)))
     }
+}
+
+/// `x A + y B` of `d × d` blocks, skipping a term whose coefficient is zero (exact zeros where
+/// a coefficient is, whatever the other matrix holds).
+#[inline]
+pub(crate) fn mix<const D: usize>(x: f64, a: &Matrix<D>, y: f64, b: &Matrix<D>) -> Matrix<D> {
+    match (x == 0.0, y == 0.0) {
+        (true, true) => Matrix::zeros(),
+        (false, true) => a * x,
+        (true, false) => b * y,
+        (false, false) => a * x + b * y,
+    }
+}
+
+/// `x A`, zero when `x` is.
+#[inline]
+pub(crate) fn scaled<const D: usize>(x: f64, a: &Matrix<D>) -> Matrix<D> {
+    if x == 0.0 { Matrix::zeros() } else { a * x }
 }
