@@ -1,6 +1,7 @@
-//! Checks that run with either derivative backend: num-dual (default, `std`) and the crate's
-//! own dual numbers (`--no-default-features --features alloc`, the `no_std` configuration):
-//! the generated code must give the same numbers.
+//! Checks that run in either configuration: with `std` (default), where model functions are
+//! compiled against num-dual's `DualNum`, and without (`--no-default-features --features
+//! alloc`, the `no_std` configuration), where they are compiled against the crate's
+//! `Elementary`: the generated code must give the same numbers.
 
 mod support;
 

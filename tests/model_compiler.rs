@@ -667,6 +667,85 @@ fn components_a_function_does_not_read_change_no_derivative() {
     check_continuous(&SparseReads, &mut rng, |r| r.state(-1.0, 1.0));
 }
 
+/// num-dual's second-order duals in `N` variables, `x` seeded from variable `offset`.
+fn num_dual_seeded<const D: usize, const N: usize>(
+    x: &Vector<D>,
+    offset: usize,
+) -> [num_dual::Dual2SVec64<N>; D] {
+    core::array::from_fn(|i| num_dual::Dual2SVec64::from_re(x[i]).derivative(offset + i))
+}
+
+/// Gradient and Hessian of a num-dual second-order dual.
+fn num_dual_parts<const N: usize>(
+    x: &num_dual::Dual2SVec64<N>,
+) -> (
+    ocp::nalgebra::SVector<f64, N>,
+    ocp::nalgebra::SMatrix<f64, N, N>,
+) {
+    let g =
+        x.v1.0
+            .map_or_else(ocp::nalgebra::SVector::zeros, |m| m.transpose());
+    (g, x.v2.0.unwrap_or_else(ocp::nalgebra::SMatrix::zeros))
+}
+
+/// The generated code evaluates model functions on the crate's own dual numbers, seeded only
+/// where a function reads; num-dual evaluates the same functions here with every variable
+/// seeded, and the control terms are formed from its results by hand.
+#[test]
+fn generated_jets_equal_num_dual_on_the_same_model_functions() {
+    let mut rng = Rng::new(18);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-13 * (1.0 + b.abs());
+    for _ in 0..20 {
+        let (y, yd) = (rng.state::<3>(-1.0, 1.0), rng.state::<3>(-1.0, 1.0));
+        let jet = SparseReads.drift_jet(&y.q, &yd.q, &y.lam);
+        let f = SparseReads.drift(num_dual_seeded::<3, 6>(&y.q, 0), num_dual_seeded(&yd.q, 3));
+        let mut s_hess = ocp::nalgebra::SMatrix::<f64, 6, 6>::zeros();
+        for i in 0..3 {
+            let (g, h) = num_dual_parts(&f[i]);
+            assert!(close(jet.f[i], f[i].re));
+            for j in 0..3 {
+                assert!(close(jet.jq[(i, j)], g[j]) && close(jet.jv[(i, j)], g[3 + j]));
+            }
+            s_hess += h * y.lam[i];
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!(close(jet.hqq[(i, j)], s_hess[(i, j)]));
+                assert!(close(jet.hqv[(i, j)], s_hess[(i, 3 + j)]));
+                assert!(close(jet.hvv[(i, j)], s_hess[(3 + i, 3 + j)]));
+            }
+        }
+        // c = ½ wᵀ g⁻¹ w with w = ρᵀλ, the 2 × 2 metric inverted by its adjugate.
+        let q = num_dual_seeded::<3, 3>(&y.q, 0);
+        let (rho, g) = (SparseReads.anchor(q), SparseReads.metric(q));
+        let w: [_; 2] = core::array::from_fn(|a| {
+            (0..3).fold(num_dual::Dual2SVec64::from(0.0), |acc, i| {
+                acc + rho[i][a] * y.lam[i]
+            })
+        });
+        let det = g[0][0] * g[1][1] - g[0][1] * g[1][0];
+        let z = [
+            (g[1][1] * w[0] - g[0][1] * w[1]) / det,
+            (g[0][0] * w[1] - g[1][0] * w[0]) / det,
+        ];
+        let cost = (w[0] * z[0] + w[1] * z[1]) * 0.5;
+        let control = SparseReads.control_jet(&y.q, &y.lam).unwrap();
+        let (cg, ch) = num_dual_parts(&cost);
+        assert!(close(control.cost, cost.re));
+        for i in 0..3 {
+            assert!(close(control.grad[i], cg[i]));
+            let b_lam = rho[i][0] * z[0] + rho[i][1] * z[1];
+            assert!(close(control.b_lam[i], b_lam.re));
+            let (bg, _) = num_dual_parts(&b_lam);
+            for j in 0..3 {
+                assert!(close(control.hess[(i, j)], ch[(i, j)]));
+                assert!(close(control.d_b_lam[(i, j)], bg[j]));
+            }
+        }
+        assert!(close(control.u[0], z[0].re) && close(control.u[1], z[1].re));
+    }
+}
+
 /// The model of the trybuild case with integer arithmetic in its bodies.
 #[allow(dead_code)]
 #[path = "ui/pass/integer_arithmetic.rs"]

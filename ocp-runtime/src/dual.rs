@@ -1,13 +1,17 @@
-//! Dual numbers for builds without `std` (where num-dual, which needs `std`, is not
-//! available): first order in `N` variables ([`Dual`]) and second order ([`Dual2`]), with the
-//! elementary functions through `libm`. Same semantics as num-dual's `DualSVec64<N>` and
-//! `Dual2SVec64<N>`, and the same methods (see [`crate::scalar::Elementary`]).
+//! The dual numbers the generated code evaluates model functions on: first order in `N`
+//! variables ([`Dual`]) and second order ([`Dual2`]), with the elementary functions through
+//! `libm`. Same semantics as num-dual's `DualSVec64<N>` and `Dual2SVec64<N>`, and the same
+//! methods (see [`crate::scalar::Elementary`]); with `std` they implement num-dual's
+//! `DualNum` (see `interop.rs`).
+
+#[cfg(feature = "std")]
+mod interop;
 
 use core::cmp::Ordering;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
 /// `re + Σ eps_i ε_i`: value and gradient.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Dual<const N: usize> {
     /// Value.
     pub re: f64,
@@ -16,7 +20,7 @@ pub struct Dual<const N: usize> {
 }
 
 /// Value, gradient and Hessian.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Dual2<const N: usize> {
     /// Value.
     pub re: f64,
@@ -269,6 +273,13 @@ macro_rules! dual_impls {
         impl<const N: usize> DivAssign<f64> for $t<N> {
             fn div_assign(&mut self, o: f64) {
                 *self = *self / o;
+            }
+        }
+        /// Compares the values only (as num-dual does), so that a model function takes the
+        /// same branches on dual numbers as on `f64`.
+        impl<const N: usize> PartialEq for $t<N> {
+            fn eq(&self, o: &Self) -> bool {
+                self.re == o.re
             }
         }
         impl<const N: usize> PartialOrd for $t<N> {

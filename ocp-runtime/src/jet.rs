@@ -303,28 +303,19 @@ pub fn constant_matrix_dual2<const N: usize, const M: usize>(
 /// Gradient of a first-order dual (zero where nothing was seeded).
 #[inline]
 pub fn gradient<const N: usize>(x: &DualSVec64<N>) -> SVector<f64, N> {
-    #[cfg(feature = "std")]
-    return x.eps.0.unwrap_or_else(SVector::zeros);
-    #[cfg(not(feature = "std"))]
-    return SVector::from(x.eps);
+    SVector::from(x.eps)
 }
 
 /// Gradient of a second-order dual.
 #[inline]
 pub fn gradient2<const N: usize>(x: &Dual2SVec64<N>) -> SVector<f64, N> {
-    #[cfg(feature = "std")]
-    return x.v1.0.map(|m| m.transpose()).unwrap_or_else(SVector::zeros);
-    #[cfg(not(feature = "std"))]
-    return SVector::from(x.v1);
+    SVector::from(x.v1)
 }
 
 /// Hessian of a second-order dual.
 #[inline]
 pub fn hessian2<const N: usize>(x: &Dual2SVec64<N>) -> SMatrix<f64, N, N> {
-    #[cfg(feature = "std")]
-    return x.v2.0.unwrap_or_else(SMatrix::zeros);
-    #[cfg(not(feature = "std"))]
-    return SMatrix::from_fn(|i, j| x.v2[i][j]);
+    SMatrix::from_fn(|i, j| x.v2[i][j])
 }
 
 /// Copies the `(r, c)` `D × D` block of an `N × N` matrix.

@@ -1,10 +1,11 @@
 //! The scalar type model functions are written in.
 //!
 //! A model function is written once, generic over `S: Scalar`, and is evaluated on `f64` for
-//! values and on dual numbers for derivatives. With the `std` feature (default) `Scalar` is
-//! num-dual's [`DualNum`](num_dual::DualNum) over `f64`; without it, the same operations are
-//! provided by [`Elementary`] on this crate's own dual numbers ([`crate::dual`]), so that a
-//! model that compiles in one configuration compiles in the other. Either way a model can use
+//! values and on dual numbers for derivatives: this crate's own ([`crate::dual`]), whose
+//! derivative parts are plain arrays. With the `std` feature (default) `Scalar` is num-dual's
+//! [`DualNum`](num_dual::DualNum) over `f64` (which the crate's duals implement, and which
+//! num-dual's own types satisfy too); without it, the same operations are provided by
+//! [`Elementary`], so that a model that compiles in one configuration compiles in the other. Either way a model can use
 //! `+ - * /`, unary `-`, `S * f64`, `==`, `<`, `S::from(f64)`, `S::zero()`, `S::one()`, `.sum()`
 //! and `.product()` of scalars, and the methods of [`Elementary`]: `recip powi powf powd sqrt
 //! cbrt exp exp2 exp_m1 ln log log2 log10 ln_1p sin cos tan sin_cos asin acos atan atan2 sinh
@@ -208,24 +209,18 @@ macro_rules! dual_scalar {
 
 #[cfg(feature = "std")]
 mod backend {
+    use super::{IntoScalar, Scalar};
     use num_dual::{Dual2_64, Dual64, HyperDual64};
-    dual_scalar!(Dual64, Dual2_64, HyperDual64, #[N] DualSVec64<N>, #[N] Dual2SVec64<N>);
-
-    use super::{IntoScalar, Scalar};
-    pub use num_dual::{Dual2SVec64, DualSVec64};
+    // num-dual's own types stay scalars: a model can be evaluated on them directly.
+    dual_scalar!(Dual64, Dual2_64, HyperDual64, #[N] num_dual::DualSVec64<N>,
+        #[N] num_dual::Dual2SVec64<N>);
 }
 
-#[cfg(not(feature = "std"))]
-mod backend {
-    /// First-order duals in `N` variables (this crate's, as num-dual needs `std`).
-    pub type DualSVec64<const N: usize> = crate::dual::Dual<N>;
-    /// Second-order duals in `N` variables.
-    pub type Dual2SVec64<const N: usize> = crate::dual::Dual2<N>;
-    dual_scalar!(#[N] DualSVec64<N>, #[N] Dual2SVec64<N>);
-    use super::{IntoScalar, Scalar};
-}
-
-pub use backend::{Dual2SVec64, DualSVec64};
+/// First-order duals in `N` variables: what the generated code evaluates first derivatives on.
+pub type DualSVec64<const N: usize> = crate::dual::Dual<N>;
+/// Second-order duals in `N` variables: what the generated code evaluates second derivatives on.
+pub type Dual2SVec64<const N: usize> = crate::dual::Dual2<N>;
+dual_scalar!(#[N] DualSVec64<N>, #[N] Dual2SVec64<N>);
 
 #[cfg(not(feature = "std"))]
 impl Elementary for f64 {
