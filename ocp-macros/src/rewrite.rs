@@ -15,6 +15,11 @@
 //! (an integer next to a scalar), `2.0 * self.mu` is lifted (a float next to anything), and
 //! `i + 1` or `n - 1` are left alone. Index expressions, casts, ranges, `%`, the exponents of
 //! `powi`/`powf` and the base of `log` are never rewritten.
+//!
+//! Where exactly one operand is known to be a scalar, the operation becomes a method of the
+//! other operand's `Operand` implementation (`2.0 * x` → `Operand::<S>::times(2.0, x)`): a
+//! plain number then stays a constant, and the product scales the derivative parts instead of
+//! multiplying by a dual number whose derivatives are all zero. The value is the same.
 
 use std::collections::HashMap;
 
@@ -161,11 +166,7 @@ impl Lift<'_> {
         if self.plain > 0 {
             return;
         }
-        let mut inner = &*e;
-        // `lift((a + b))` would warn about the parentheses.
-        while let Expr::Paren(p) = inner {
-            inner = &p.expr;
-        }
+        let inner = without_parentheses(e);
         let (s, krate) = (self.scalar, self.krate);
         let tokens: TokenStream = quote!(#krate::__private::lift::<#s, _>(#inner));
         *e = Expr::Verbatim(tokens);
@@ -373,7 +374,13 @@ impl Lift<'_> {
             Expr::Paren(p) => self.expr(&mut p.expr),
             Expr::Group(g) => self.expr(&mut g.expr),
             Expr::Unary(u) => self.unary(u),
-            Expr::Binary(b) => self.binary(b),
+            Expr::Binary(b) => {
+                let (kind, replacement) = self.binary(b);
+                if let Some(replacement) = replacement {
+                    *e = replacement;
+                }
+                kind
+            }
             Expr::Assign(a) => self.assign(a),
             // Integer contexts: leave alone.
             Expr::Index(ix) => {
@@ -425,11 +432,17 @@ impl Lift<'_> {
     /// Binary operators, by what they do to their operands: arithmetic lifts them, `%`, bit
     /// operations and shifts keep them as written, compound assignments lift the right-hand
     /// side into a scalar target, and comparisons and `&&`, `||` only visit them.
-    fn binary(&mut self, b: &mut ExprBinary) -> Kind {
+    /// The kind of `b`, and the expression that replaces it if it is rewritten as a whole.
+    fn binary(&mut self, b: &mut ExprBinary) -> (Kind, Option<Expr>) {
+        if is_arithmetic(&b.op) {
+            return self.arithmetic(b);
+        }
+        (self.other_binary(b), None)
+    }
+
+    fn other_binary(&mut self, b: &mut ExprBinary) -> Kind {
         let op = &b.op;
-        if is_arithmetic(op) {
-            self.arithmetic(b)
-        } else if is_plain_operator(op) {
+        if is_plain_operator(op) {
             self.plain_operation(b)
         } else if is_compound(op) {
             self.compound_assignment(b)
@@ -639,34 +652,60 @@ impl Lift<'_> {
         self.bind(pat, Kind::Unknown);
     }
 
-    fn arithmetic(&mut self, b: &mut ExprBinary) -> Kind {
+    fn arithmetic(&mut self, b: &mut ExprBinary) -> (Kind, Option<Expr>) {
         let l = self.expr(&mut b.left);
         let r = self.expr(&mut b.right);
         if is_constant(&b.left) && is_constant(&b.right) {
-            return if l == Kind::Int && r == Kind::Int {
-                Kind::Int
-            } else {
-                Kind::Float
-            };
+            let both_int = l == Kind::Int && r == Kind::Int;
+            return (if both_int { Kind::Int } else { Kind::Float }, None);
         }
         let scalar = l == Kind::Scalar || r == Kind::Scalar;
         let integer = (l == Kind::Int && matches!(r, Kind::Int | Kind::Unknown))
             || (r == Kind::Int && l == Kind::Unknown);
         if !scalar && integer {
-            return Kind::Int;
+            return (Kind::Int, None);
         }
         if self.plain > 0 {
-            return if scalar {
+            let kind = if scalar {
                 Kind::Scalar
             } else if l == Kind::Float || r == Kind::Float {
                 Kind::Float
             } else {
                 Kind::Unknown
             };
+            return (kind, None);
+        }
+        if (l == Kind::Scalar) != (r == Kind::Scalar) {
+            return (Kind::Scalar, Some(self.mixed(b, l == Kind::Scalar)));
         }
         self.lift(&mut b.left);
         self.lift(&mut b.right);
-        Kind::Scalar
+        (Kind::Scalar, None)
+    }
+
+    /// `a ∘ s` or `s ∘ a` with `s` a scalar and `a` anything else, as the [`Operand`] method
+    /// of `a` (`ocp::__private::Operand`): a plain number stays a constant instead of becoming
+    /// a dual number with zero derivatives.
+    fn mixed(&self, b: &ExprBinary, scalar_left: bool) -> Expr {
+        let (s, krate) = (self.scalar, self.krate);
+        let (operand, scalar) = if scalar_left {
+            (&*b.right, &*b.left)
+        } else {
+            (&*b.left, &*b.right)
+        };
+        let (operand, scalar) = (without_parentheses(operand), without_parentheses(scalar));
+        let method = match (&b.op, scalar_left) {
+            (BinOp::Mul(_), _) => "times",
+            (BinOp::Add(_), _) => "plus",
+            (BinOp::Sub(_), false) => "minus",
+            (BinOp::Sub(_), true) => "subtracted_from",
+            (BinOp::Div(_), false) => "over",
+            _ => "divides",
+        };
+        let method = Ident::new(method, proc_macro2::Span::call_site());
+        Expr::Verbatim(quote!(
+            #krate::__private::Operand::<#s>::#method(#operand, #scalar)
+        ))
     }
 
     fn call(&mut self, c: &mut syn::ExprCall) -> Kind {
@@ -844,6 +883,14 @@ fn literal_kind(lit: &Lit) -> Kind {
     }
 }
 
+/// `e` without its outer parentheses (as a function argument they would draw a warning).
+fn without_parentheses(mut e: &Expr) -> &Expr {
+    while let Expr::Paren(p) = e {
+        e = &p.expr;
+    }
+    e
+}
+
 fn is_arithmetic(op: &BinOp) -> bool {
     matches!(
         op,
@@ -955,6 +1002,7 @@ mod tests {
             .to_token_stream()
             .to_string()
             .replace(":: ocp :: __private :: lift :: < S , _ >", "L")
+            .replace(":: ocp :: __private :: Operand :: < S > :: ", "O::")
     }
 
     #[test]
@@ -962,16 +1010,50 @@ mod tests {
         assert_eq!(rewritten("{ 2.0 * x }"), "{ L (2.0) * L (x) }");
         assert_eq!(
             rewritten("{ -self.mu / (r * r) }"),
-            "{ L (- self . mu) / L (L (r) * L (r)) }"
+            "{ O::over (- self . mu , L (r) * L (r)) }"
         );
         // An integer literal next to a scalar.
         assert_eq!(
             rewritten_with("{ 2 * v[1] }", &["v: [S; 2]"]),
-            "{ L (2) * L (v [1]) }"
+            "{ O::times (2 , v [1]) }"
         );
         assert_eq!(
             rewritten("{ 2 * self.spring(q) }"),
-            "{ L (2) * L (self . spring (q)) }"
+            "{ O::times (2 , self . spring (q)) }"
+        );
+    }
+
+    #[test]
+    fn a_plain_operand_beside_a_scalar_stays_a_constant() {
+        let args = ["v: [S; 2]"];
+        assert_eq!(
+            rewritten_with("{ v[0] * 3.0 }", &args),
+            "{ O::times (3.0 , v [0]) }"
+        );
+        assert_eq!(
+            rewritten_with("{ 1.0 + v[0] }", &args),
+            "{ O::plus (1.0 , v [0]) }"
+        );
+        assert_eq!(
+            rewritten_with("{ 1.0 - v[0] }", &args),
+            "{ O::minus (1.0 , v [0]) }"
+        );
+        assert_eq!(
+            rewritten_with("{ v[0] - self.k }", &args),
+            "{ O::subtracted_from (self . k , v [0]) }"
+        );
+        assert_eq!(
+            rewritten_with("{ 2.0 / v[0] }", &args),
+            "{ O::over (2.0 , v [0]) }"
+        );
+        assert_eq!(
+            rewritten_with("{ v[0] / 2.0 }", &args),
+            "{ O::divides (2.0 , v [0]) }"
+        );
+        // Two scalars are both lifted (the identity).
+        assert_eq!(
+            rewritten_with("{ v[0] * (v[1] - 1.0) }", &args),
+            "{ L (v [0]) * L (O::subtracted_from (1.0 , v [1])) }"
         );
     }
 
@@ -999,7 +1081,7 @@ mod tests {
                 &["q: [S; 3]"]
             ),
             "{ let mut acc = L (0.0) ; for i in 0 .. 3 { let j = (i + 1) % 3 ; \
-             acc += L (L (q [j]) * L (2.0)) ; } }"
+             acc += L (O::times (2.0 , q [j])) ; } }"
         );
         assert_eq!(
             rewritten("{ let mut j = 0; while j < 3 { j += 1; } let k = j + 1; }"),
@@ -1011,7 +1093,7 @@ mod tests {
                 "{ for (i, x) in q.into_iter().enumerate() { i * x; } }",
                 &["q: [S; 3]"]
             ),
-            "{ for (i , x) in q . into_iter () . enumerate () { L (i) * L (x) ; } }"
+            "{ for (i , x) in q . into_iter () . enumerate () { O::times (i , x) ; } }"
         );
         // Integer parameters of helpers and typed locals.
         assert_eq!(

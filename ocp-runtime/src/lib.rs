@@ -107,7 +107,7 @@ pub mod __private {
         pub use crate::dual::{Dual, Dual2};
     }
     pub use crate::jet::*;
-    pub use crate::scalar::lift;
     pub use crate::scalar::{Dual2SVec64, DualSVec64};
+    pub use crate::scalar::{Operand, lift};
     pub use nalgebra::{SMatrix, SVector};
 }

@@ -181,12 +181,58 @@ pub fn lift<S, A: IntoScalar<S>>(a: A) -> S {
     a.into_scalar()
 }
 
+/// The operand beside a scalar `s` in a model body's arithmetic, when the macro cannot tell
+/// from the syntax that it is a scalar too: a plain number, which stays a constant (`s * c`
+/// scales the derivative parts instead of multiplying by a dual number whose derivatives are
+/// zero), or `S` itself. Each method gives the same value as the operation on
+/// [`lift`]ed operands (products and sums commute exactly, `c − s = −(s − c)` exactly).
+pub trait Operand<S> {
+    /// `self · s`.
+    fn times(self, s: S) -> S;
+    /// `self + s`.
+    fn plus(self, s: S) -> S;
+    /// `self − s`.
+    fn minus(self, s: S) -> S;
+    /// `self / s`.
+    fn over(self, s: S) -> S;
+    /// `s − self`.
+    fn subtracted_from(self, s: S) -> S;
+    /// `s / self`.
+    fn divides(self, s: S) -> S;
+}
+
 macro_rules! plain_number {
     ($($t:ty),*) => {$(
         impl<S: Scalar> IntoScalar<S> for $t {
             #[inline(always)]
             fn into_scalar(self) -> S {
                 S::from(self as f64)
+            }
+        }
+        impl<S: Scalar> Operand<S> for $t {
+            #[inline(always)]
+            fn times(self, s: S) -> S {
+                s * (self as f64)
+            }
+            #[inline(always)]
+            fn plus(self, s: S) -> S {
+                s + (self as f64)
+            }
+            #[inline(always)]
+            fn minus(self, s: S) -> S {
+                -(s - (self as f64))
+            }
+            #[inline(always)]
+            fn over(self, s: S) -> S {
+                S::from(self as f64) / s
+            }
+            #[inline(always)]
+            fn subtracted_from(self, s: S) -> S {
+                s - (self as f64)
+            }
+            #[inline(always)]
+            fn divides(self, s: S) -> S {
+                s / (self as f64)
             }
         }
     )*};
@@ -204,12 +250,38 @@ macro_rules! dual_scalar {
                 self
             }
         }
+        impl$(<const $generic: usize>)? Operand<$t> for $t {
+            #[inline(always)]
+            fn times(self, s: $t) -> $t {
+                self * s
+            }
+            #[inline(always)]
+            fn plus(self, s: $t) -> $t {
+                self + s
+            }
+            #[inline(always)]
+            fn minus(self, s: $t) -> $t {
+                self - s
+            }
+            #[inline(always)]
+            fn over(self, s: $t) -> $t {
+                self / s
+            }
+            #[inline(always)]
+            fn subtracted_from(self, s: $t) -> $t {
+                s - self
+            }
+            #[inline(always)]
+            fn divides(self, s: $t) -> $t {
+                s / self
+            }
+        }
     )*};
 }
 
 #[cfg(feature = "std")]
 mod backend {
-    use super::{IntoScalar, Scalar};
+    use super::{IntoScalar, Operand, Scalar};
     use num_dual::{Dual2_64, Dual64, HyperDual64};
     // num-dual's own types stay scalars: a model can be evaluated on them directly.
     dual_scalar!(Dual64, Dual2_64, HyperDual64, #[N] num_dual::DualSVec64<N>,
