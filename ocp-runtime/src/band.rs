@@ -319,6 +319,13 @@ impl BandMatrix {
     #[inline(always)]
     fn substitute<const K: usize>(&self, b: &mut [f64]) {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
+        let b = &mut b[..n];
+        // Columns with all `K` multipliers inside the matrix, rows with all `2K` entries.
+        let (columns, rows) = if K > 0 {
+            (n.saturating_sub(K), n.saturating_sub(2 * K))
+        } else {
+            (0, 0)
+        };
         for j in 0..n {
             let p = self.pivots[j];
             if p != j {
@@ -328,28 +335,28 @@ impl BandMatrix {
             if bj == 0.0 {
                 continue;
             }
-            let rows = (j + kl).min(n - 1) - j;
-            let multipliers = &self.multipliers[j * kl..j * kl + rows];
-            let target = &mut b[j + 1..j + 1 + rows];
-            match (
-                <&[f64; K]>::try_from(multipliers),
-                <&mut [f64; K]>::try_from(target),
-            ) {
-                (Ok(m), Ok(t)) if K > 0 => {
+            let (m, t) = (&self.multipliers[j * kl..], &mut b[j + 1..]);
+            match (m.first_chunk::<K>(), t.first_chunk_mut::<K>()) {
+                (Some(m), Some(t)) if j < columns => {
                     for r in 0..K {
                         t[r] -= bj * m[r];
                     }
                 }
-                _ => axpy(-bj, multipliers, &mut b[j + 1..j + 1 + rows]),
+                _ => {
+                    let rows = (j + kl).min(n - 1) - j;
+                    axpy(
+                        -bj,
+                        &self.multipliers[j * kl..j * kl + rows],
+                        &mut b[j + 1..j + 1 + rows],
+                    );
+                }
             }
         }
         for i in (0..n).rev() {
-            let hi = (i + kl + ku).min(n - 1);
-            let row = &self.data[i * self.width + kl..i * self.width + kl + (hi - i) + 1];
-            let (pivot, right) = (row[0], &row[1..]);
-            let x = &b[i + 1..=hi];
-            let s = match fixed_halves::<K>(right).zip(fixed_halves::<K>(x)) {
-                Some(((a0, a1), (x0, x1))) if K > 0 => {
+            let start = i * self.width + kl;
+            let (right, x) = (&self.data[start + 1..], &b[i + 1..]);
+            let s = match (halves::<K>(right), halves::<K>(x)) {
+                (Some((a0, a1)), Some((x0, x1))) if i < rows => {
                     // Right to left, as the general case: the same rounding for every width.
                     let mut sum = 0.0;
                     for k in (0..K).rev() {
@@ -360,21 +367,21 @@ impl BandMatrix {
                     }
                     sum
                 }
-                _ => dot_from_the_right(right, x),
+                _ => {
+                    let len = (i + kl + ku).min(n - 1) - i;
+                    dot_from_the_right(&right[..len], &x[..len])
+                }
             };
-            b[i] = (b[i] - s) / pivot;
+            b[i] = (b[i] - s) / self.data[start];
         }
     }
 }
 
-/// `x` as two arrays of `K` entries, if it has exactly `2K`.
+/// The first `2K` entries of `x` as two arrays, if it has that many.
 #[inline(always)]
-fn fixed_halves<const K: usize>(x: &[f64]) -> Option<(&[f64; K], &[f64; K])> {
-    if x.len() != 2 * K {
-        return None;
-    }
-    let (a, b) = x.split_at(K);
-    Some((a.try_into().ok()?, b.try_into().ok()?))
+fn halves<const K: usize>(x: &[f64]) -> Option<(&[f64; K], &[f64; K])> {
+    let (a, rest) = x.split_first_chunk::<K>()?;
+    Some((a, rest.first_chunk::<K>()?))
 }
 
 /// One interior column of a band with `kl = ku = K`: `window` holds its `R = K + 1` rows
