@@ -247,10 +247,6 @@ fn add_node_hessian<const D: usize, const N: usize>(
     hw: f64,
     (alpha, beta): (&[f64; N], &[f64; N]),
 ) {
-    let mirrored = N == 2 && alpha[0] == alpha[1] && beta[0] == -beta[1];
-    if mirrored && alpha[0] != 0.0 && beta[1] != 0.0 && hw != 0.0 {
-        return add_mirrored_node_hessian(hess, l, hw, (alpha[0], beta[1]));
-    }
     let minus_id = -Matrix::<D>::identity();
     let (lq_l, lv_q, lv_l) = (l.ql.transpose(), l.qv.transpose(), l.lv.transpose());
     for b in 0..N {
@@ -275,36 +271,46 @@ fn add_node_hessian<const D: usize, const N: usize>(
     }
 }
 
-/// [`add_node_hessian`] at a node where the two control points have the same value weight
-/// `α` and opposite slopes `∓β` (the midpoint rule; all nonzero): `T_b = T ± S`,
-/// `U_b = U ± V` and `hw (α T_b ± β U_b)` with the products formed once for both signs.
-/// Negation is exact, so the result is the same to the bit. (Called with `N = 2` only.)
-fn add_mirrored_node_hessian<const D: usize, const N: usize>(
-    hess: &mut [[Block<D>; N]; N],
+/// The Hessian blocks `jac[a][b]` of a two-point step whose one quadrature node gives both
+/// points the value weight `α` and the slopes `∓β` (the midpoint rule), written out: with
+/// `P = hw α² H_yy`, `Q = hw α β H_yẏ`, `R = hw β² H_ẏẏ` (see
+/// [`LagrangianBlocks::hessian_parts`]) block `[a][b]` is `P + s_b Q + s_a Qᵀ + s_a s_b R`
+/// (`s_0 = −1`, `s_1 = 1`). In `(q, λ)` parts, with `A = hw α² L_qq`, `V = hw β² L_q̇q̇`,
+/// `S± = hw α β (L_qq̇ ± L_qq̇ᵀ)`, `C = hw α² L_qλ`, `G = hw α β L_λq̇`, `Λ = hw α² L_λλ`,
+/// `y = hw β²`:
+///
+/// ```text
+/// [0][0] = [A + V − S₊   C − yI − Gᵀ]    [0][1] = [A − V + S₋   C + yI − Gᵀ]
+///          [Cᵀ − yI − G  Λ          ]             [Cᵀ + yI + G  Λ          ]
+/// [1][1] = [A + V + S₊   C − yI + Gᵀ]    [1][0] = [0][1]ᵀ
+///          [Cᵀ − yI + G  Λ          ]
+/// ```
+#[inline]
+fn mirrored_step_hessian<const D: usize>(
     l: &LagrangianBlocks<D>,
     hw: f64,
     (alpha, beta): (f64, f64),
-) {
-    let minus_id = -Matrix::<D>::identity();
-    let (lq_l, lv_q, lv_l) = (l.ql.transpose(), l.qv.transpose(), l.lv.transpose());
-    let t = [l.qq * alpha, l.ql * alpha, lq_l * alpha, l.ll * alpha];
-    let s = [l.qv * beta, l.lv * beta];
-    let u = [lv_q * alpha, lv_l * alpha];
-    let v = [l.vv * beta, minus_id * beta];
-    let (xa, ya) = (hw * alpha, hw * beta);
-    for (b, sign_b) in [(0, -1.0), (1, 1.0)] {
-        let tb = [t[0] + s[0] * sign_b, t[1], t[2] + s[1] * sign_b, t[3]];
-        let ub = [u[0] + v[0] * sign_b, u[1] + v[1] * sign_b, v[1] * sign_b];
-        let p = [tb[0] * xa, tb[1] * xa, tb[2] * xa, tb[3] * xa];
-        let q = [ub[0] * ya, ub[1] * ya, ub[2] * ya];
-        for (a, sign_a) in [(0, -1.0), (1, 1.0)] {
-            let block = &mut hess[a][b].0;
-            block[0][0] += p[0] + q[0] * sign_a;
-            block[0][1] += p[1] + q[1] * sign_a;
-            block[1][0] += p[2] + q[2] * sign_a;
-            block[1][1] += p[3];
-        }
-    }
+) -> [[Block<D>; 2]; 2] {
+    let (x, y, z) = (hw * alpha * alpha, hw * beta * beta, hw * alpha * beta);
+    let (a, v, c, lam) = (l.qq * x, l.vv * y, l.ql * x, l.ll * x);
+    let (zqv, g) = (l.qv * z, l.lv * z);
+    let (s_plus, s_minus) = (zqv + zqv.transpose(), zqv - zqv.transpose());
+    let y_id = Matrix::<D>::identity() * y;
+    let (c_minus, c_plus) = (c - y_id, c + y_id);
+    let (ct_minus, ct_plus) = (c_minus.transpose(), c_plus.transpose());
+    let gt = g.transpose();
+    let (a_plus_v, a_minus_v) = (a + v, a - v);
+    let j01 = Block([[a_minus_v + s_minus, c_plus - gt], [ct_plus + g, lam]]);
+    [
+        [
+            Block([[a_plus_v - s_plus, c_minus - gt], [ct_minus - g, lam]]),
+            j01,
+        ],
+        [
+            j01.transpose(),
+            Block([[a_plus_v + s_plus, c_minus + gt], [ct_minus + g, lam]]),
+        ],
+    ]
 }
 
 /// The step action `A` of `N` control points with its gradient and Hessian.
@@ -443,6 +449,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y0: &State<D>,
         y1: &State<D>,
     ) -> Result<StepJet<D>, ModelError> {
+        if let Some(jet) = self.mirrored_jet(y0, y1) {
+            return jet;
+        }
         let mut jet = ActionJet::zeros();
         self.action_jet::<2>(&[*y0, *y1], &mut jet)?;
         Ok(StepJet {
@@ -450,6 +459,43 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             d1: jet.grad[0],
             d2: jet.grad[1],
             jac: jet.hess,
+        })
+    }
+
+    /// [`Self::two_point_jet`] of a scheme with one quadrature node at which both points have
+    /// the same value weight and opposite slopes (the midpoint rule): the accumulation of
+    /// [`Self::action_jet`] for that one node, written straight into the step jet. `None` for
+    /// any other scheme.
+    #[inline]
+    fn mirrored_jet(&self, y0: &State<D>, y1: &State<D>) -> Option<Result<StepJet<D>, ModelError>> {
+        let points = [*y0, *y1];
+        let mut nodes = self.quadrature(&points);
+        let (c, w, alpha, slope, y, velocity) = nodes.next()?;
+        if nodes.next().is_some() || alpha[0] != alpha[1] || slope[0] != -slope[1] {
+            return None;
+        }
+        Some(self.mirrored_node_jet((c, w, alpha, slope), &y, &velocity))
+    }
+
+    /// The step jet of [`Self::mirrored_jet`] at its node `(c, w)`, with the points' weights and
+    /// slopes and the interpolated `(y, ẏ)` there.
+    #[inline]
+    fn mirrored_node_jet(
+        &self,
+        (c, w, alpha, slope): (f64, f64, [f64; 2], [f64; 2]),
+        y: &State<D>,
+        velocity: &State<D>,
+    ) -> Result<StepJet<D>, ModelError> {
+        let jet = LagrangianBlocks::of(&self.model_at(c), y, velocity)?;
+        let hw = self.h * w;
+        let ly = State::new(jet.grad[0], jet.grad[1]);
+        let lw = State::new(jet.grad[2], jet.grad[3]);
+        let grad = |a: usize| (hw * alpha[a]) * ly + (w * slope[a]) * lw;
+        Ok(StepJet {
+            value: hw * jet.value,
+            d1: grad(0),
+            d2: grad(1),
+            jac: mirrored_step_hessian(&jet, hw, (alpha[0], slope[1] / self.h)),
         })
     }
 
