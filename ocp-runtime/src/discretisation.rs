@@ -449,11 +449,16 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         y0: &State<D>,
         y1: &State<D>,
     ) -> Result<StepJet<D>, ModelError> {
-        if let Some(jet) = self.mirrored_jet(y0, y1) {
-            return jet;
+        let points = [*y0, *y1];
+        let mut nodes = self.quadrature(&points);
+        if let (Some(node), None) = (nodes.next(), nodes.next()) {
+            let (alpha, slope) = (node.2, node.3);
+            if alpha[0] == alpha[1] && slope[0] == -slope[1] {
+                return self.mirrored_node_jet(node);
+            }
         }
         let mut jet = ActionJet::zeros();
-        self.action_jet::<2>(&[*y0, *y1], &mut jet)?;
+        self.action_jet::<2>(&points, &mut jet)?;
         Ok(StepJet {
             value: jet.value,
             d1: jet.grad[0],
@@ -464,29 +469,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
 
     /// [`Self::two_point_jet`] of a scheme with one quadrature node at which both points have
     /// the same value weight and opposite slopes (the midpoint rule): the accumulation of
-    /// [`Self::action_jet`] for that one node, written straight into the step jet. `None` for
-    /// any other scheme.
-    #[inline]
-    fn mirrored_jet(&self, y0: &State<D>, y1: &State<D>) -> Option<Result<StepJet<D>, ModelError>> {
-        let points = [*y0, *y1];
-        let mut nodes = self.quadrature(&points);
-        let (c, w, alpha, slope, y, velocity) = nodes.next()?;
-        if nodes.next().is_some() || alpha[0] != alpha[1] || slope[0] != -slope[1] {
-            return None;
-        }
-        Some(self.mirrored_node_jet((c, w, alpha, slope), &y, &velocity))
-    }
-
-    /// The step jet of [`Self::mirrored_jet`] at its node `(c, w)`, with the points' weights and
-    /// slopes and the interpolated `(y, ẏ)` there.
+    /// [`Self::action_jet`] for that one node, written straight into the step jet. `node` is
+    /// what [`Self::quadrature`] gives for it.
     #[inline]
     fn mirrored_node_jet(
         &self,
-        (c, w, alpha, slope): (f64, f64, [f64; 2], [f64; 2]),
-        y: &State<D>,
-        velocity: &State<D>,
+        (c, w, alpha, slope, y, velocity): (f64, f64, [f64; 2], [f64; 2], State<D>, State<D>),
     ) -> Result<StepJet<D>, ModelError> {
-        let jet = LagrangianBlocks::of(&self.model_at(c), y, velocity)?;
+        let jet = LagrangianBlocks::of(&self.model_at(c), &y, &velocity)?;
         let hw = self.h * w;
         let ly = State::new(jet.grad[0], jet.grad[1]);
         let lw = State::new(jet.grad[2], jet.grad[3]);
