@@ -60,6 +60,16 @@ impl<const N: usize> Dual<N> {
             eps,
         }
     }
+    /// `q = a / b` from `a = q b`: `q' = (a' − q b') / b`.
+    #[inline]
+    fn quotient(self, o: Self) -> Self {
+        let (q, r) = (self.re / o.re, 1.0 / o.re);
+        let mut eps = [0.0; N];
+        for i in 0..N {
+            eps[i] = (self.eps[i] - q * o.eps[i]) * r;
+        }
+        Self { re: q, eps }
+    }
     #[inline]
     fn sum(self, o: Self, sign: f64) -> Self {
         let mut eps = self.eps;
@@ -141,6 +151,23 @@ impl<const N: usize> Dual2<N> {
             v2,
         }
     }
+    /// `q = a / b` from `a = q b`: `q' = (a' − q b') / b`,
+    /// `q'' = (a'' − q b'' − q' b'ᵀ − b' q'ᵀ) / b`.
+    #[inline]
+    fn quotient(self, o: Self) -> Self {
+        let (q, r) = (self.re / o.re, 1.0 / o.re);
+        let mut v1 = [0.0; N];
+        for i in 0..N {
+            v1[i] = (self.v1[i] - q * o.v1[i]) * r;
+        }
+        let mut v2 = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                v2[i][j] = (self.v2[i][j] - q * o.v2[i][j] - v1[i] * o.v1[j] - o.v1[i] * v1[j]) * r;
+            }
+        }
+        Self { re: q, v1, v2 }
+    }
     #[inline]
     fn sum(self, o: Self, sign: f64) -> Self {
         let mut out = self;
@@ -195,7 +222,7 @@ macro_rules! dual_impls {
             type Output = Self;
             #[inline]
             fn div(self, o: Self) -> Self {
-                self.product(o.recip_dual())
+                self.quotient(o)
             }
         }
         impl<const N: usize> Neg for $t<N> {
