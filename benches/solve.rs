@@ -80,7 +80,7 @@ fn main() {
     println!("per step (residual + Jacobian blocks), polar midpoint:");
     println!("  hand-written analytic   {:>9.1} ns", hand * 1e9);
     println!(
-        "  generated (num-dual)    {:>9.1} ns   ratio {:.2}×",
+        "  generated              {:>9.1} ns   ratio {:.2}×",
         generated * 1e9,
         generated / hand
     );
