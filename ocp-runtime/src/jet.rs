@@ -335,23 +335,44 @@ pub fn drift_jet<const D: usize, const N: usize>(
     lam: &Vector<D>,
     seeds: &Seeds<D>,
 ) -> DriftJet<D> {
-    let mut jq = Matrix::<D>::zeros();
-    let mut jv = Matrix::<D>::zeros();
-    let mut h = SMatrix::<f64, N, N>::zeros();
-    for (i, fi) in f.iter().enumerate() {
-        let g = gradient2(fi);
-        jq.set_row(i, &spread(&g, &seeds.q).transpose());
-        jv.set_row(i, &spread(&g, &seeds.v).transpose());
-        h += hessian2(fi) * lam[i];
+    // ∇²s = Σ_i λ_i ∇²f_i, entry by entry on the duals' own arrays.
+    let mut h = [[0.0; N]; N];
+    for (fi, l) in f.iter().zip(lam.iter()) {
+        for (row, fi_row) in h.iter_mut().zip(fi.v2.iter()) {
+            for (e, x) in row.iter_mut().zip(fi_row.iter()) {
+                *e += *l * *x;
+            }
+        }
     }
-    DriftJet {
+    let mut jet = DriftJet {
         f: Vector::from_fn(|i, _| f[i].re),
-        jq,
-        jv,
-        hqq: spread_block(&h, (&seeds.q, &seeds.q)),
-        hqv: spread_block(&h, (&seeds.q, &seeds.v)),
-        hvv: spread_block(&h, (&seeds.v, &seeds.v)),
+        jq: Matrix::zeros(),
+        jv: Matrix::zeros(),
+        hqq: Matrix::zeros(),
+        hqv: Matrix::zeros(),
+        hvv: Matrix::zeros(),
+    };
+    for j in 0..D {
+        for i in 0..D {
+            if let Some(k) = seeds.q[j] {
+                jet.jq[(i, j)] = f[i].v1[k];
+            }
+            if let Some(k) = seeds.v[j] {
+                jet.jv[(i, j)] = f[i].v1[k];
+            }
+            let (qi, vi, qj, vj) = (seeds.q[i], seeds.v[i], seeds.q[j], seeds.v[j]);
+            if let (Some(k), Some(l)) = (qi, qj) {
+                jet.hqq[(i, j)] = h[k][l];
+            }
+            if let (Some(k), Some(l)) = (qi, vj) {
+                jet.hqv[(i, j)] = h[k][l];
+            }
+            if let (Some(k), Some(l)) = (vi, vj) {
+                jet.hvv[(i, j)] = h[k][l];
+            }
+        }
     }
+    jet
 }
 
 /// `(∂f/∂q)ᵀλ` and `(∂f/∂q̇)ᵀλ` from `f` evaluated on first-order duals (seeded as `seeds`
