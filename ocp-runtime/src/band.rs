@@ -352,6 +352,9 @@ impl BandMatrix {
                 }
             }
         }
+        // `b[i + 1]`, the unknown the row below has just found, kept in a register: read back
+        // from memory it would wait for its own store.
+        let mut newest = 0.0;
         for i in (0..n).rev() {
             let start = i * self.width + kl;
             let (right, x) = (&self.data[start + 1..], &b[i + 1..]);
@@ -362,10 +365,10 @@ impl BandMatrix {
                     for k in (0..K).rev() {
                         sum += a1[k] * x1[k];
                     }
-                    for k in (0..K).rev() {
+                    for k in (1..K).rev() {
                         sum += a0[k] * x0[k];
                     }
-                    sum
+                    sum + a0[0] * newest
                 }
                 _ => {
                     let len = (i + kl + ku).min(n - 1) - i;
@@ -373,6 +376,7 @@ impl BandMatrix {
                 }
             };
             b[i] = (b[i] - s) / self.data[start];
+            newest = b[i];
         }
     }
 }
