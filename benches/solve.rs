@@ -53,23 +53,27 @@ fn main() {
         .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
         .collect();
     let reps = 51;
-    let generated = timing::median(reps, || {
-        for k in 0..1000 {
-            let jet = Discretisation::new(&model, Scheme::Midpoint, h)
-                .step_jet(black_box(&nodes[k]), &nodes[k + 1]);
-            black_box(&jet);
-        }
-    }) / 1000.0;
-    let hand = timing::median(reps, || {
-        for k in 0..1000 {
-            black_box(polar_handwritten::step(
-                1.0,
-                h,
-                black_box(&flat[k]),
-                &flat[k + 1],
-            ));
-        }
-    }) / 1000.0;
+    let (generated, hand) = timing::medians_interleaved(
+        reps,
+        || {
+            for k in 0..1000 {
+                let jet = Discretisation::new(&model, Scheme::Midpoint, h)
+                    .step_jet(black_box(&nodes[k]), &nodes[k + 1]);
+                black_box(&jet);
+            }
+        },
+        || {
+            for k in 0..1000 {
+                black_box(polar_handwritten::step(
+                    1.0,
+                    h,
+                    black_box(&flat[k]),
+                    &flat[k + 1],
+                ));
+            }
+        },
+    );
+    let (generated, hand) = (generated / 1000.0, hand / 1000.0);
     let residual_only = timing::median(reps, || {
         for k in 0..1000 {
             let rows = Discretisation::new(&model, Scheme::Midpoint, h)
@@ -152,24 +156,27 @@ fn band_lu(flat: &[[f64; 4]], h: f64) {
 
     let mut band = Band::new(n);
     let mut x_hand = rhs.clone();
-    let hand = timing::median(101, || {
-        band.clear();
-        for (k, s) in jets.iter().enumerate() {
-            add_step(&mut band, k, steps, s);
-        }
-        x_hand.copy_from_slice(&rhs);
-        band.solve(&mut x_hand).expect("nonsingular");
-        black_box(&x_hand);
-    });
     let mut ocp_band = BandMatrix::zeros(n, KL, KL);
     let mut x_ocp = rhs.clone();
-    let ocp = timing::median(101, || {
-        assemble(&mut ocp_band, &blocks);
-        ocp_band.factor().expect("nonsingular");
-        x_ocp.copy_from_slice(&rhs);
-        ocp_band.solve_in_place(&mut x_ocp).expect("factored");
-        black_box(&x_ocp);
-    });
+    let (hand, ocp) = timing::medians_interleaved(
+        101,
+        || {
+            band.clear();
+            for (k, s) in jets.iter().enumerate() {
+                add_step(&mut band, k, steps, s);
+            }
+            x_hand.copy_from_slice(&rhs);
+            band.solve(&mut x_hand).expect("nonsingular");
+            black_box(&x_hand);
+        },
+        || {
+            assemble(&mut ocp_band, &blocks);
+            ocp_band.factor().expect("nonsingular");
+            x_ocp.copy_from_slice(&rhs);
+            ocp_band.solve_in_place(&mut x_ocp).expect("factored");
+            black_box(&x_ocp);
+        },
+    );
     let scale = x_ocp.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let gap = (x_hand.iter().zip(&x_ocp)).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(
@@ -263,11 +270,6 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
             _ => 21,
         };
         let (mut iterations, mut hand_iterations) = ((0, 0), 0);
-        let hand = timing::median(reps, || {
-            let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
-            hand_iterations = s.iterations;
-            black_box(s.nodes[n][1]);
-        });
         let problem = transfer.polar_problem(model, n);
         let t = timing::median(reps, || {
             let sol = problem.solve().expect("converges");
@@ -275,9 +277,17 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
             black_box(sol.cost());
         });
         let mut ws = problem.workspace();
-        let t_in = timing::median(reps, || {
-            black_box(problem.solve_in(&mut ws).expect("converges"));
-        });
+        let (hand, t_in) = timing::medians_interleaved(
+            reps,
+            || {
+                let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
+                hand_iterations = s.iterations;
+                black_box(s.nodes[n][1]);
+            },
+            || {
+                black_box(problem.solve_in(&mut ws).expect("converges"));
+            },
+        );
         println!(
             "  {:>6} {:>10.3} {:>8} {:>12.3} {:>12.3} {:>8.2}× {:>8.2}×",
             n,

@@ -26,3 +26,23 @@ pub fn median_of_50ms(mut f: impl FnMut()) -> f64 {
     let reps = ((0.05 / once.max(1e-7)) as usize).clamp(3, 2000);
     median(reps, f)
 }
+
+/// Median wall times of `f` and `g` over `reps` runs each, the runs interleaved (`f, g, f, g,
+/// …` after one warm-up of each), so that both see the same state of a noisy machine and their
+/// ratio does not drift with it.
+pub fn medians_interleaved(reps: usize, mut f: impl FnMut(), mut g: impl FnMut()) -> (f64, f64) {
+    f();
+    g();
+    let (mut tf, mut tg) = (Vec::with_capacity(reps), Vec::with_capacity(reps));
+    for _ in 0..reps {
+        let s = Instant::now();
+        f();
+        tf.push(s.elapsed().as_secs_f64());
+        let s = Instant::now();
+        g();
+        tg.push(s.elapsed().as_secs_f64());
+    }
+    tf.sort_by(f64::total_cmp);
+    tg.sort_by(f64::total_cmp);
+    (tf[reps / 2], tg[reps / 2])
+}

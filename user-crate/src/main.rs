@@ -49,21 +49,25 @@ fn main() {
         .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
         .collect();
     let disc = Discretisation::new(&model, Scheme::Midpoint, h);
-    let generated = timing::median(51, || {
-        for k in 0..1000 {
-            black_box(&disc.step_jet(black_box(&nodes[k]), &nodes[k + 1]));
-        }
-    }) / 1000.0;
-    let hand = timing::median(51, || {
-        for k in 0..1000 {
-            black_box(polar_handwritten::step(
-                1.0,
-                h,
-                black_box(&flat[k]),
-                &flat[k + 1],
-            ));
-        }
-    }) / 1000.0;
+    let (generated, hand) = timing::medians_interleaved(
+        51,
+        || {
+            for k in 0..1000 {
+                black_box(&disc.step_jet(black_box(&nodes[k]), &nodes[k + 1]));
+            }
+        },
+        || {
+            for k in 0..1000 {
+                black_box(polar_handwritten::step(
+                    1.0,
+                    h,
+                    black_box(&flat[k]),
+                    &flat[k + 1],
+                ));
+            }
+        },
+    );
+    let (generated, hand) = (generated / 1000.0, hand / 1000.0);
     println!("per step (residual + Jacobian blocks), polar midpoint, default release profile:");
     println!("  hand-written analytic   {:>9.1} ns", hand * 1e9);
     println!(
@@ -76,14 +80,17 @@ fn main() {
     }
     println!("whole solves (ratio: to the hand-written solve in the same run):");
     for n in [100, 1000] {
-        let hand = timing::median(21, || {
-            let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
-            black_box(s.nodes[n][1]);
-        });
         let problem = transfer.polar_problem(&model, n);
         let t = timing::median(21, || drop(black_box(problem.solve())));
         let mut ws = problem.workspace();
-        let t_in = timing::median(21, || drop(black_box(problem.solve_in(&mut ws))));
+        let (hand, t_in) = timing::medians_interleaved(
+            21,
+            || {
+                let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
+                black_box(s.nodes[n][1]);
+            },
+            || drop(black_box(problem.solve_in(&mut ws))),
+        );
         println!(
             "  full, N = {n:<5} hand {:.3} ms, solve {:.3} ms ({:.2}×), solve_in {:.3} ms ({:.2}×)",
             hand * 1e3,
