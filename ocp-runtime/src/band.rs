@@ -318,14 +318,17 @@ impl BandMatrix {
     /// right of the diagonal), `K = 0` is the general case.
     #[inline(always)]
     fn substitute<const K: usize>(&self, b: &mut [f64]) {
-        let (n, kl, ku) = (self.n, self.kl, self.ku);
-        let b = &mut b[..n];
-        // Columns with all `K` multipliers inside the matrix, rows with all `2K` entries.
-        let (columns, rows) = if K > 0 {
-            (n.saturating_sub(K), n.saturating_sub(2 * K))
-        } else {
-            (0, 0)
-        };
+        let b = &mut b[..self.n];
+        self.forward_substitute::<K>(b);
+        self.back_substitute::<K>(b);
+    }
+
+    /// `b ← L⁻¹ P b`: the row swaps and multipliers of the elimination, column by column (the
+    /// columns with all `K` multipliers inside the matrix as fixed-length loops).
+    #[inline(always)]
+    fn forward_substitute<const K: usize>(&self, b: &mut [f64]) {
+        let (n, kl) = (self.n, self.kl);
+        let columns = if K > 0 { n.saturating_sub(K) } else { 0 };
         for j in 0..n {
             let p = self.pivots[j];
             if p != j {
@@ -352,6 +355,14 @@ impl BandMatrix {
                 }
             }
         }
+    }
+
+    /// `b ← U⁻¹ b`, row by row from the last (the rows with all `2K` entries right of the
+    /// diagonal as fixed-length loops).
+    #[inline(always)]
+    fn back_substitute<const K: usize>(&self, b: &mut [f64]) {
+        let (n, kl, ku) = (self.n, self.kl, self.ku);
+        let rows = if K > 0 { n.saturating_sub(2 * K) } else { 0 };
         // `b[i + 1]`, the unknown the row below has just found, kept in a register: read back
         // from memory it would wait for its own store.
         let mut newest = 0.0;
