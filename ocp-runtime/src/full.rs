@@ -667,12 +667,13 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         for (j, (t, v)) in ws.trial_nu.iter_mut().zip(&ws.nu).enumerate() {
             *t = v + alpha * ws.delta[off + j];
         }
-        let scheme = self.equations.disc.scheme();
-        for (k, (t, update)) in ws.trial_stages.iter_mut().zip(&ws.updates).enumerate() {
-            *t = ws.stages[k];
-            t.apply(scheme, (update, alpha), (&dy(k), &dy(k + 1)));
-        }
+        // Two-point steps have no stages to move.
         let stages = if K::INTERIOR > 0 {
+            let scheme = self.equations.disc.scheme();
+            for (k, (t, update)) in ws.trial_stages.iter_mut().zip(&ws.updates).enumerate() {
+                *t = ws.stages[k];
+                t.apply(scheme, (update, alpha), (&dy(k), &dy(k + 1)));
+            }
             &ws.trial_stages
         } else {
             &ws.stages
