@@ -746,6 +746,78 @@ fn generated_jets_equal_num_dual_on_the_same_model_functions() {
     }
 }
 
+/// A free function generic over the scalar, which the macro cannot see into.
+fn square<S: ocp::Scalar>(x: S) -> S {
+    x * x
+}
+
+/// Operands whose kind the macro cannot tell (a free function's result, `S::…` calls with
+/// arguments, closures, folds) beside a scalar: they compile, as `S` itself or as plain
+/// numbers, and give the same derivatives as the plainly written twin below.
+struct OpaqueOperands {
+    k: f64,
+}
+
+#[ocp::ocp_system]
+impl OpaqueOperands {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        let scale = |x: S| x * self.k;
+        let total = q.iter().fold(S::zero(), |acc, x| acc + *x);
+        [
+            q[0] * square(q[1]) - S::sqrt(&(2.0 + q[0] * q[0])) * v[1],
+            scale(v[0]) * q[1] + total * v[0] - 1.0 / (2.0 + square(q[0])),
+        ]
+    }
+    fn anchor<S: ocp::Scalar>(&self, q: [S; 2]) -> [[S; 1]; 2] {
+        [[S::zero()], [q[0].cos()]]
+    }
+}
+
+struct PlainOperands {
+    k: f64,
+}
+
+#[ocp::ocp_system]
+impl PlainOperands {
+    fn drift<S: ocp::Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        let (a, b) = (q[0], q[1]);
+        [
+            a * (b * b) - (2.0 + a * a).sqrt() * v[1],
+            v[0] * self.k * b + (a + b) * v[0] - 1.0 / (2.0 + a * a),
+        ]
+    }
+    fn anchor<S: ocp::Scalar>(&self, q: [S; 2]) -> [[S; 1]; 2] {
+        [[S::zero()], [q[0].cos()]]
+    }
+}
+
+#[test]
+fn operands_the_macro_cannot_classify_compile_and_differentiate() {
+    let mut rng = Rng::new(19);
+    let (opaque, plain) = (OpaqueOperands { k: 0.7 }, PlainOperands { k: 0.7 });
+    for _ in 0..20 {
+        let (y, yd) = (rng.state::<2>(-1.0, 1.0), rng.state::<2>(-1.0, 1.0));
+        let (a, b) = (
+            opaque.drift_jet(&y.q, &yd.q, &y.lam),
+            plain.drift_jet(&y.q, &yd.q, &y.lam),
+        );
+        for (x, z) in [(a.f, b.f), (a.jq.column(0).into(), b.jq.column(0).into())] {
+            assert!((x - z).amax() <= 1e-14, "{x} vs {z}");
+        }
+        let gap = [
+            (a.jq, b.jq),
+            (a.jv, b.jv),
+            (a.hqq, b.hqq),
+            (a.hqv, b.hqv),
+            (a.hvv, b.hvv),
+        ]
+        .iter()
+        .fold(0.0_f64, |m, (x, z)| m.max((x - z).amax()));
+        assert!(gap <= 1e-14, "jets differ by {gap:e}");
+    }
+    check_continuous(&opaque, &mut rng, |r| r.state(-1.0, 1.0));
+}
+
 /// The model of the trybuild case with integer arithmetic in its bodies.
 #[allow(dead_code)]
 #[path = "ui/pass/integer_arithmetic.rs"]

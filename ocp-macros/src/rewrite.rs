@@ -703,8 +703,22 @@ impl Lift<'_> {
             _ => "divides",
         };
         let method = Ident::new(method, proc_macro2::Span::call_site());
+        // Evaluating a literal, a path or a field first changes nothing.
+        let inert = is_constant(operand) || matches!(operand, Expr::Path(_) | Expr::Field(_));
+        if !scalar_left || inert {
+            return Expr::Verbatim(quote!(
+                #krate::__private::Operand::<#s>::#method(#operand, #scalar)
+            ));
+        }
+        // The operands are evaluated left to right, as written.
+        let (first, second) = (
+            Ident::new("scalar", proc_macro2::Span::mixed_site()),
+            Ident::new("operand", proc_macro2::Span::mixed_site()),
+        );
         Expr::Verbatim(quote!(
-            #krate::__private::Operand::<#s>::#method(#operand, #scalar)
+            match (#scalar, #operand) {
+                (#first, #second) => #krate::__private::Operand::<#s>::#method(#second, #first),
+            }
         ))
     }
 
@@ -1020,6 +1034,15 @@ mod tests {
         assert_eq!(
             rewritten("{ 2 * self.spring(q) }"),
             "{ O::times (2 , self . spring (q)) }"
+        );
+    }
+
+    #[test]
+    fn operands_are_evaluated_in_the_order_written() {
+        assert_eq!(
+            rewritten_with("{ v[0] * self.helper() }", &["v: [S; 2]"]),
+            "{ match (v [0] , self . helper ()) { (scalar , operand) => \
+             O::times (operand , scalar) , } }"
         );
     }
 

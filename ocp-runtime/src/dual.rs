@@ -257,9 +257,13 @@ macro_rules! dual_impls {
         }
         impl<const N: usize> Div<f64> for $t<N> {
             type Output = Self;
+            /// The value a true division (as the quotient of two duals has it), the derivative
+            /// parts scaled by `1/o`.
             #[inline]
             fn div(self, o: f64) -> Self {
-                self.scaled(1.0 / o)
+                let mut out = self.scaled(1.0 / o);
+                out.re = self.re / o;
+                out
             }
         }
         impl<const N: usize> AddAssign for $t<N> {

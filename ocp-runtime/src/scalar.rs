@@ -126,7 +126,10 @@ pub trait Elementary: Sized {
 
 /// The scalar of a model function: `f64` or one of the dual numbers the generated code uses.
 #[cfg(feature = "std")]
-pub trait Scalar: num_dual::DualNum<Primitive = f64> + Copy + IntoScalar<Self> {}
+pub trait Scalar:
+    num_dual::DualNum<Primitive = f64> + Copy + IntoScalar<Self> + Operand<Self>
+{
+}
 
 /// The scalar of a model function: `f64` or one of the dual numbers the generated code uses.
 #[cfg(not(feature = "std"))]
@@ -159,6 +162,7 @@ pub trait Scalar:
     + Sum
     + Product
     + IntoScalar<Self>
+    + Operand<Self>
     + 'static
 {
 }
@@ -167,9 +171,9 @@ pub trait Scalar:
 ///
 /// Implemented for `S` itself (identity) and for the plain numbers `f64`, `f32`, `i32`,
 /// `u32`, `i64`, `u64`, `usize`, `isize`, which become constants. The `#[ocp_system]` macro
-/// wraps both operands of every arithmetic operator in a model body in [`lift`], so that
-/// mixed expressions such as `2.0 * r * phid` or `-self.mu / (r * r)` compile without
-/// `S::from`.
+/// wraps in [`lift`] both operands of an arithmetic operator in a model body when it cannot
+/// tell that one of them is a scalar (otherwise it uses [`Operand`]), so that mixed
+/// expressions such as `2.0 * r * phid` or `-self.mu / (r * r)` compile without `S::from`.
 pub trait IntoScalar<S> {
     /// The operand as a scalar `S`.
     fn into_scalar(self) -> S;
@@ -185,7 +189,7 @@ pub fn lift<S, A: IntoScalar<S>>(a: A) -> S {
 /// from the syntax that it is a scalar too: a plain number, which stays a constant (`s * c`
 /// scales the derivative parts instead of multiplying by a dual number whose derivatives are
 /// zero), or `S` itself. Each method gives the same value as the operation on
-/// [`lift`]ed operands (products and sums commute exactly, `c − s = −(s − c)` exactly).
+/// [`lift`]ed operands (products and sums commute exactly, `c − s = (−s) + c` exactly).
 pub trait Operand<S> {
     /// `self · s`.
     fn times(self, s: S) -> S;
@@ -220,7 +224,8 @@ macro_rules! plain_number {
             }
             #[inline(always)]
             fn minus(self, s: S) -> S {
-                -(s - (self as f64))
+                // `c + (−s)`, which is `c − s` to the bit (the sign of a zero result too).
+                -s + (self as f64)
             }
             #[inline(always)]
             fn over(self, s: S) -> S {
@@ -480,7 +485,7 @@ mod tests {
         x.inv()
     }
 
-    /// The no-std dual numbers agree with num-dual on every elementary function.
+    /// The crate's dual numbers agree with num-dual on every elementary function.
     #[test]
     fn own_duals_agree_with_num_dual() {
         use crate::dual::Dual2;
