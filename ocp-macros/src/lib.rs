@@ -47,7 +47,8 @@ use proc_macro::TokenStream;
 /// autonomous and the generated code does not mention time.
 ///
 /// Inside these bodies an `f64` (literal, parameter or local) may stand on either side of
-/// `+ - * /` next to a scalar: the macro lifts the operands of arithmetic operators into `S`.
+/// `+ - * /` next to a scalar: the macro rewrites arithmetic operators so that a plain number
+/// next to a scalar stays a constant and other operands are lifted into `S`.
 /// Integer arithmetic (loop counters, `(i + 1) % 3`, `j += 1`, indices, casts) is left as
 /// written.
 ///

@@ -10,8 +10,8 @@
 //! (integer literals, `for` loop counters over ranges, `as usize` casts, `%`, `.len()`,
 //! locals and parameters of integer type), a plain float, a scalar (the model arguments
 //! and what is indexed or computed from them, `S::…` calls, the model's own functions called
-//! through `self`), or unknown (fields, other calls). An operator is lifted unless neither
-//! operand is a scalar and one of them is an integer: `2 * v[1]` and `i * q[i]` are lifted
+//! through `self`), or unknown (fields, other calls). An operator is rewritten unless neither
+//! operand is a scalar and one of them is an integer: `2 * v[1]` and `i * q[i]` are rewritten
 //! (an integer next to a scalar), `2.0 * self.mu` is lifted (a float next to anything), and
 //! `i + 1` or `n - 1` are left alone. Index expressions, casts, ranges, `%`, the exponents of
 //! `powi`/`powf` and the base of `log` are never rewritten.

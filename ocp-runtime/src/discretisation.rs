@@ -273,8 +273,8 @@ fn add_node_hessian<const D: usize, const N: usize>(
 
 /// The Hessian blocks `jac[a][b]` of a two-point step whose one quadrature node gives both
 /// points the value weight `α` and the slopes `∓β` (the midpoint rule), written out: with
-/// `P = hw α² H_yy`, `Q = hw α β H_yẏ`, `R = hw β² H_ẏẏ` (see
-/// [`LagrangianBlocks::hessian_parts`]) block `[a][b]` is `P + s_b Q + s_a Qᵀ + s_a s_b R`
+/// `P = hw α² H_yy`, `Q = hw α β H_yẏ`, `R = hw β² H_ẏẏ` (the parts of the new Lagrangian's
+/// Hessian in `y = (q, λ)` and `ẏ`) block `[a][b]` is `P + s_b Q + s_a Qᵀ + s_a s_b R`
 /// (`s_0 = −1`, `s_1 = 1`). In `(q, λ)` parts, with `A = hw α² L_qq`, `V = hw β² L_q̇q̇`,
 /// `S± = hw α β (L_qq̇ ± L_qq̇ᵀ)`, `C = hw α² L_qλ`, `G = hw α β L_λq̇`, `Λ = hw α² L_λλ`,
 /// `y = hw β²`:

@@ -102,7 +102,7 @@ pub mod __private {
     pub mod band {
         pub use crate::band::{BandMatrix, NotFactored, SingularPivot};
     }
-    /// The dual numbers of builds without `std`.
+    /// The dual numbers the generated code evaluates model functions on.
     pub mod dual {
         pub use crate::dual::{Dual, Dual2};
     }
