@@ -7,15 +7,20 @@ use std::time::Instant;
 /// Median wall time of `f` in seconds over `reps` runs (after one warm-up).
 pub fn median(reps: usize, mut f: impl FnMut()) -> f64 {
     f();
-    let mut t: Vec<f64> = (0..reps)
+    let t: Vec<f64> = (0..reps)
         .map(|_| {
             let s = Instant::now();
             f();
             s.elapsed().as_secs_f64()
         })
         .collect();
+    middle(t)
+}
+
+/// The median of the samples `t` (the upper one of the two middle ones for an even count).
+fn middle(mut t: Vec<f64>) -> f64 {
     t.sort_by(f64::total_cmp);
-    t[reps / 2]
+    t[t.len() / 2]
 }
 
 /// [`median`] over enough runs to fill about 50 ms (at least 3).
@@ -42,7 +47,5 @@ pub fn medians_interleaved(reps: usize, mut f: impl FnMut(), mut g: impl FnMut()
         g();
         tg.push(s.elapsed().as_secs_f64());
     }
-    tf.sort_by(f64::total_cmp);
-    tg.sort_by(f64::total_cmp);
-    (tf[reps / 2], tg[reps / 2])
+    (middle(tf), middle(tg))
 }

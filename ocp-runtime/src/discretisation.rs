@@ -313,6 +313,17 @@ fn mirrored_step_hessian<const D: usize>(
     ]
 }
 
+/// What one quadrature node (weight `w`, `hw = h w`) adds to `∂A/∂Y_a`, for the point's value
+/// weight `α_a = ℓ_a(c)` and slope `ℓ'_a(c)`: `h w (α_a L_y + (ℓ'_a / h) L_ẏ)`.
+#[inline]
+fn node_gradient<const D: usize>(
+    (ly, lw): (&State<D>, &State<D>),
+    (hw, w): (f64, f64),
+    (alpha, slope): (f64, f64),
+) -> State<D> {
+    (hw * alpha) * *ly + (w * slope) * *lw
+}
+
 /// The step action `A` of `N` control points with its gradient and Hessian.
 struct ActionJet<const D: usize, const N: usize> {
     value: f64,
@@ -432,10 +443,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             let beta = slope.map(|s| s / h);
             let hw = h * w;
             out.value += hw * jet.value;
-            let ly = State::new(g[0], g[1]);
-            let lw = State::new(g[2], g[3]);
+            let (ly, lw) = (State::new(g[0], g[1]), State::new(g[2], g[3]));
             for a in 0..N {
-                out.grad[a] += (hw * alpha[a]) * ly + (w * slope[a]) * lw;
+                out.grad[a] += node_gradient((&ly, &lw), (hw, w), (alpha[a], slope[a]));
             }
             add_node_hessian(&mut out.hess, &jet, hw, (&alpha, &beta));
         }
@@ -478,9 +488,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     ) -> Result<StepJet<D>, ModelError> {
         let jet = LagrangianBlocks::of(&self.model_at(c), &y, &velocity)?;
         let hw = self.h * w;
-        let ly = State::new(jet.grad[0], jet.grad[1]);
-        let lw = State::new(jet.grad[2], jet.grad[3]);
-        let grad = |a: usize| (hw * alpha[a]) * ly + (w * slope[a]) * lw;
+        let g = &jet.grad;
+        let (ly, lw) = (State::new(g[0], g[1]), State::new(g[2], g[3]));
+        let grad = |a: usize| node_gradient((&ly, &lw), (hw, w), (alpha[a], slope[a]));
         Ok(StepJet {
             value: hw * jet.value,
             d1: grad(0),
@@ -692,7 +702,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             let (_, ly, lw) = self.model_at(c).lagrangian_gradient(&y, &velocity)?;
             let hw = self.h * w;
             for a in 0..N {
-                grad[a] += (hw * alpha[a]) * ly + (w * slope[a]) * lw;
+                grad[a] += node_gradient((&ly, &lw), (hw, w), (alpha[a], slope[a]));
             }
         }
         let mut rows = StepRows::ends(grad[0], grad[N - 1]);

@@ -284,12 +284,30 @@ fn spread<const D: usize, const N: usize>(
 #[inline]
 fn spread_block<const D: usize, const N: usize>(
     h: &SMatrix<f64, N, N>,
-    (vars_a, vars_b): (&[Option<usize>; D], &[Option<usize>; D]),
+    vars: (&[Option<usize>; D], &[Option<usize>; D]),
 ) -> Matrix<D> {
-    Matrix::from_fn(|i, j| match (vars_a[i], vars_b[j]) {
-        (Some(k), Some(l)) => h[(k, l)],
-        _ => 0.0,
-    })
+    spread_block_with(vars, |k, l| h[(k, l)])
+}
+
+/// `entry(vars_a[i], vars_b[j])` at `(i, j)` where both are variables, 0 elsewhere (a
+/// component that is not a variable has no derivatives). The one home of that rule: the
+/// Hessian blocks of the drift and the control terms, and the Jacobians of the drift
+/// (`vars_a` the identity on the components of f). Always inlined: left out of line, with
+/// its closure, it costs the step jet a third more instructions.
+#[inline(always)]
+fn spread_block_with<const D: usize>(
+    (vars_a, vars_b): (&[Option<usize>; D], &[Option<usize>; D]),
+    entry: impl Fn(usize, usize) -> f64,
+) -> Matrix<D> {
+    let mut out = Matrix::zeros();
+    for j in 0..D {
+        for i in 0..D {
+            if let (Some(k), Some(l)) = (vars_a[i], vars_b[j]) {
+                out[(i, j)] = entry(k, l);
+            }
+        }
+    }
+    out
 }
 
 /// A constant `M × M` matrix as second-order duals (no derivative parts).
@@ -344,35 +362,17 @@ pub fn drift_jet<const D: usize, const N: usize>(
             }
         }
     }
-    let mut jet = DriftJet {
+    let components: [Option<usize>; D] = core::array::from_fn(Some);
+    let jacobian = |vars| spread_block_with((&components, vars), |i, k| f[i].v1[k]);
+    let hessian = |a, b| spread_block_with((a, b), |k, l| h[k][l]);
+    DriftJet {
         f: Vector::from_fn(|i, _| f[i].re),
-        jq: Matrix::zeros(),
-        jv: Matrix::zeros(),
-        hqq: Matrix::zeros(),
-        hqv: Matrix::zeros(),
-        hvv: Matrix::zeros(),
-    };
-    for j in 0..D {
-        for i in 0..D {
-            if let Some(k) = seeds.q[j] {
-                jet.jq[(i, j)] = f[i].v1[k];
-            }
-            if let Some(k) = seeds.v[j] {
-                jet.jv[(i, j)] = f[i].v1[k];
-            }
-            let (qi, vi, qj, vj) = (seeds.q[i], seeds.v[i], seeds.q[j], seeds.v[j]);
-            if let (Some(k), Some(l)) = (qi, qj) {
-                jet.hqq[(i, j)] = h[k][l];
-            }
-            if let (Some(k), Some(l)) = (qi, vj) {
-                jet.hqv[(i, j)] = h[k][l];
-            }
-            if let (Some(k), Some(l)) = (vi, vj) {
-                jet.hvv[(i, j)] = h[k][l];
-            }
-        }
+        jq: jacobian(&seeds.q),
+        jv: jacobian(&seeds.v),
+        hqq: hessian(&seeds.q, &seeds.q),
+        hqv: hessian(&seeds.q, &seeds.v),
+        hvv: hessian(&seeds.v, &seeds.v),
     }
-    jet
 }
 
 /// `(∂f/∂q)ᵀλ` and `(∂f/∂q̇)ᵀλ` from `f` evaluated on first-order duals (seeded as `seeds`
