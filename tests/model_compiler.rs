@@ -698,6 +698,9 @@ fn generated_jets_equal_num_dual_on_the_same_model_functions() {
     for _ in 0..20 {
         let (y, yd) = (rng.state::<3>(-1.0, 1.0), rng.state::<3>(-1.0, 1.0));
         let jet = SparseReads.drift_jet(&y.q, &yd.q, &y.lam);
+        // The value parts are the f64 evaluation to the bit.
+        let plain = SparseReads.drift::<f64>(y.q.into(), yd.q.into());
+        assert_eq!(jet.f, Vector::from(plain));
         let f = SparseReads.drift(num_dual_seeded::<3, 6>(&y.q, 0), num_dual_seeded(&yd.q, 3));
         let mut s_hess = ocp::nalgebra::SMatrix::<f64, 6, 6>::zeros();
         for i in 0..3 {

@@ -7,6 +7,61 @@
 #[cfg(feature = "std")]
 mod interop;
 
+/// The `f64` functions the value parts are computed with: std's with `std`, so that the value
+/// part of a dual is the `f64` evaluation of the same model function to the bit (both go
+/// through the platform's maths library); `libm`'s without.
+mod float {
+    macro_rules! unary {
+        ($($name:ident => $method:ident),* $(,)?) => {$(
+            #[cfg(feature = "std")]
+            #[inline]
+            pub fn $name(x: f64) -> f64 {
+                x.$method()
+            }
+            #[cfg(not(feature = "std"))]
+            pub use libm::$name;
+        )*};
+    }
+    unary!(
+        sqrt => sqrt, cbrt => cbrt, exp => exp, exp2 => exp2, expm1 => exp_m1, log => ln,
+        log2 => log2, log10 => log10, log1p => ln_1p, sin => sin, cos => cos, tan => tan,
+        asin => asin, acos => acos, atan => atan, sinh => sinh, cosh => cosh, tanh => tanh,
+        asinh => asinh, acosh => acosh, atanh => atanh, fabs => abs,
+    );
+    /// `x^y`.
+    #[inline]
+    pub fn pow(x: f64, y: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return x.powf(y);
+        #[cfg(not(feature = "std"))]
+        return libm::pow(x, y);
+    }
+    /// `x^n`, as `f64::powi` computes it with `std`.
+    #[inline]
+    pub fn powi(x: f64, n: i32) -> f64 {
+        #[cfg(feature = "std")]
+        return x.powi(n);
+        #[cfg(not(feature = "std"))]
+        return libm::pow(x, n as f64);
+    }
+    /// `atan2(y, x)`.
+    #[inline]
+    pub fn atan2(y: f64, x: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return y.atan2(x);
+        #[cfg(not(feature = "std"))]
+        return libm::atan2(y, x);
+    }
+    /// `(sin x, cos x)`.
+    #[inline]
+    pub fn sincos(x: f64) -> (f64, f64) {
+        #[cfg(feature = "std")]
+        return x.sin_cos();
+        #[cfg(not(feature = "std"))]
+        return libm::sincos(x);
+    }
+}
+
 use core::cmp::Ordering;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
@@ -354,81 +409,81 @@ macro_rules! dual_impls {
                     0 => Self::from_re(1.0),
                     1 => *self,
                     _ => {
-                        let p2 = libm::pow(x, (n - 2) as f64);
+                        let p2 = float::pow(x, (n - 2) as f64);
                         let nf = n as f64;
-                        self.chain(p2 * x * x, nf * p2 * x, nf * (nf - 1.0) * p2)
+                        self.chain(float::powi(x, n), nf * p2 * x, nf * (nf - 1.0) * p2)
                     }
                 }
             }
             fn powf(&self, n: f64) -> Self {
                 let x = self.re;
-                let p = libm::pow(x, n - 2.0);
-                self.chain(p * x * x, n * p * x, n * (n - 1.0) * p)
+                let p = float::pow(x, n - 2.0);
+                self.chain(float::pow(x, n), n * p * x, n * (n - 1.0) * p)
             }
             fn powd(&self, n: Self) -> Self {
                 (self.ln() * n).exp()
             }
             fn sqrt(&self) -> Self {
-                let s = libm::sqrt(self.re);
+                let s = float::sqrt(self.re);
                 self.chain(s, 0.5 / s, -0.25 / (s * self.re))
             }
             fn cbrt(&self) -> Self {
-                let c = libm::cbrt(self.re);
+                let c = float::cbrt(self.re);
                 let d = c / (3.0 * self.re);
                 self.chain(c, d, -2.0 * d / (3.0 * self.re))
             }
             fn exp(&self) -> Self {
-                let e = libm::exp(self.re);
+                let e = float::exp(self.re);
                 self.chain(e, e, e)
             }
             fn ln(&self) -> Self {
                 let r = 1.0 / self.re;
-                self.chain(libm::log(self.re), r, -r * r)
+                self.chain(float::log(self.re), r, -r * r)
             }
             fn sin(&self) -> Self {
-                let (s, c) = (libm::sin(self.re), libm::cos(self.re));
+                let (s, c) = (float::sin(self.re), float::cos(self.re));
                 self.chain(s, c, -s)
             }
             fn cos(&self) -> Self {
-                let (s, c) = (libm::sin(self.re), libm::cos(self.re));
+                let (s, c) = (float::sin(self.re), float::cos(self.re));
                 self.chain(c, -s, -c)
             }
             fn tan(&self) -> Self {
-                let t = libm::tan(self.re);
+                let t = float::tan(self.re);
                 let sec2 = 1.0 + t * t;
                 self.chain(t, sec2, 2.0 * t * sec2)
             }
             fn asin(&self) -> Self {
                 let x = self.re;
-                let d = 1.0 / libm::sqrt(1.0 - x * x);
-                self.chain(libm::asin(x), d, x * d * d * d)
+                let d = 1.0 / float::sqrt(1.0 - x * x);
+                self.chain(float::asin(x), d, x * d * d * d)
             }
             fn acos(&self) -> Self {
                 let x = self.re;
-                let d = 1.0 / libm::sqrt(1.0 - x * x);
-                self.chain(libm::acos(x), -d, -x * d * d * d)
+                let d = 1.0 / float::sqrt(1.0 - x * x);
+                self.chain(float::acos(x), -d, -x * d * d * d)
             }
             fn atan(&self) -> Self {
                 let x = self.re;
                 let d = 1.0 / (1.0 + x * x);
-                self.chain(libm::atan(x), d, -2.0 * x * d * d)
+                self.chain(float::atan(x), d, -2.0 * x * d * d)
             }
             fn atan2(&self, x: Self) -> Self {
                 // atan(y/x) carries the derivatives; the value is the quadrant-correct one.
                 let mut z = (*self / x).atan();
-                z.re = libm::atan2(self.re, x.re);
+                z.re = float::atan2(self.re, x.re);
                 z
             }
             fn sinh(&self) -> Self {
-                let (s, c) = (libm::sinh(self.re), libm::cosh(self.re));
+                let (s, c) = (float::sinh(self.re), float::cosh(self.re));
                 self.chain(s, c, s)
             }
             fn cosh(&self) -> Self {
-                let (s, c) = (libm::sinh(self.re), libm::cosh(self.re));
+                let (s, c) = (float::sinh(self.re), float::cosh(self.re));
                 self.chain(c, s, c)
             }
             fn tanh(&self) -> Self {
-                let t = libm::tanh(self.re);
+                let t = float::tanh(self.re);
                 let d = 1.0 - t * t;
                 self.chain(t, d, -2.0 * t * d)
             }
@@ -436,58 +491,58 @@ macro_rules! dual_impls {
                 if self.re < 0.0 { -*self } else { *self }
             }
             fn exp2(&self) -> Self {
-                let e = libm::exp2(self.re);
+                let e = float::exp2(self.re);
                 let l = core::f64::consts::LN_2;
                 self.chain(e, e * l, e * l * l)
             }
             fn exp_m1(&self) -> Self {
-                let e = libm::exp(self.re);
-                self.chain(libm::expm1(self.re), e, e)
+                let e = float::exp(self.re);
+                self.chain(float::expm1(self.re), e, e)
             }
             fn log(&self, base: f64) -> Self {
                 let r = 1.0 / self.re;
-                let l = libm::log(base);
-                self.chain(libm::log(self.re) / l, r / l, -r * r / l)
+                let l = float::log(base);
+                self.chain(float::log(self.re) / l, r / l, -r * r / l)
             }
             fn log2(&self) -> Self {
                 let r = 1.0 / self.re;
                 let l = core::f64::consts::LN_2;
-                self.chain(libm::log2(self.re), r / l, -r * r / l)
+                self.chain(float::log2(self.re), r / l, -r * r / l)
             }
             fn log10(&self) -> Self {
                 let r = 1.0 / self.re;
                 let l = core::f64::consts::LN_10;
-                self.chain(libm::log10(self.re), r / l, -r * r / l)
+                self.chain(float::log10(self.re), r / l, -r * r / l)
             }
             fn ln_1p(&self) -> Self {
                 let r = 1.0 / (1.0 + self.re);
-                self.chain(libm::log1p(self.re), r, -r * r)
+                self.chain(float::log1p(self.re), r, -r * r)
             }
             fn sin_cos(&self) -> (Self, Self) {
-                let (s, c) = libm::sincos(self.re);
+                let (s, c) = float::sincos(self.re);
                 (self.chain(s, c, -s), self.chain(c, -s, -c))
             }
             fn asinh(&self) -> Self {
                 let x = self.re;
                 let r = 1.0 / (1.0 + x * x);
-                let d = libm::sqrt(r);
-                self.chain(libm::asinh(x), d, -x * d * r)
+                let d = float::sqrt(r);
+                self.chain(float::asinh(x), d, -x * d * r)
             }
             fn acosh(&self) -> Self {
                 let x = self.re;
                 let r = 1.0 / (x * x - 1.0);
-                let d = libm::sqrt(r);
-                self.chain(libm::acosh(x), d, -x * d * r)
+                let d = float::sqrt(r);
+                self.chain(float::acosh(x), d, -x * d * r)
             }
             fn atanh(&self) -> Self {
                 let x = self.re;
                 let r = 1.0 / (1.0 - x * x);
-                self.chain(libm::atanh(x), r, 2.0 * x * r * r)
+                self.chain(float::atanh(x), r, 2.0 * x * r * r)
             }
             // The spherical Bessel functions as num-dual composes them on dual numbers.
             fn sph_j0(&self) -> Self {
                 let x = *self;
-                if libm::fabs(x.re) < f64::EPSILON {
+                if float::fabs(x.re) < f64::EPSILON {
                     Self::one() - x * x / 6.0
                 } else {
                     x.sin() / x
@@ -495,7 +550,7 @@ macro_rules! dual_impls {
             }
             fn sph_j1(&self) -> Self {
                 let x = *self;
-                if libm::fabs(x.re) < f64::EPSILON {
+                if float::fabs(x.re) < f64::EPSILON {
                     x / 3.0
                 } else {
                     let (s, c) = x.sin_cos();
@@ -504,7 +559,7 @@ macro_rules! dual_impls {
             }
             fn sph_j2(&self) -> Self {
                 let x = *self;
-                if libm::fabs(x.re) < f64::EPSILON {
+                if float::fabs(x.re) < f64::EPSILON {
                     x * x / 15.0
                 } else {
                     let (s, c) = x.sin_cos();

@@ -69,14 +69,15 @@ macro_rules! interop {
                 Some(Self::from_re(n))
             }
         }
-        /// `x mod y = x − t y` with the integer `t = trunc(x / y)` held constant (the
+        /// `x mod y = x − t y` with the integer `t` that `%` used held constant (the
         /// derivative of the remainder wherever it is continuous).
         impl<const N: usize> Rem for $t<N> {
             type Output = Self;
             fn rem(self, o: Self) -> Self {
-                let t = libm::trunc(self.re / o.re);
+                let r = self.re % o.re;
+                let t = ((self.re - r) / o.re).round();
                 let mut out = self - o * t;
-                out.re = self.re % o.re;
+                out.re = r;
                 out
             }
         }
