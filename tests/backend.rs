@@ -218,3 +218,31 @@ fn every_elementary_function_has_the_same_value_and_derivatives_on_either_backen
         close(f[1], f1, "f64 f1");
     }
 }
+
+/// `%` on scalars, in either configuration.
+struct Remainders;
+
+#[ocp::ocp_system]
+impl Remainders {
+    fn drift<S: Scalar>(&self, q: [S; 1], v: [S; 1]) -> [S; 1] {
+        [(q[0] * 3.0) % 2.0 + v[0] % q[0]]
+    }
+    fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+}
+
+/// `x mod y` is differentiated as `x − t y` with the integer `t` that `%` used held constant:
+/// at q = 0.4, q̇ = 0.9, `(3q) mod 2 = 3q` and `q̇ mod q = q̇ − 2q`.
+#[test]
+fn remainders_are_differentiated_as_x_minus_t_y() {
+    let (q, v, lam) = (
+        Vector::from([0.4]),
+        Vector::from([0.9]),
+        Vector::from([1.0]),
+    );
+    let jet = Remainders.drift_jet(&q, &v, &lam);
+    assert!((jet.f[0] - (1.2 + 0.1)).abs() < 1e-15, "{}", jet.f[0]);
+    assert!((jet.jq[(0, 0)] - 1.0).abs() < 1e-15 && (jet.jv[(0, 0)] - 1.0).abs() < 1e-15);
+    assert_eq!(jet.hqq[(0, 0)] + jet.hqv[(0, 0)] + jet.hvv[(0, 0)], 0.0);
+}

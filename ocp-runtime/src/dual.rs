@@ -52,6 +52,14 @@ mod float {
         #[cfg(not(feature = "std"))]
         return libm::atan2(y, x);
     }
+    /// `x` rounded to the nearest integer, halves away from zero.
+    #[inline]
+    pub fn round(x: f64) -> f64 {
+        #[cfg(feature = "std")]
+        return x.round();
+        #[cfg(not(feature = "std"))]
+        return libm::round(x);
+    }
     /// `(sin x, cos x)`.
     #[inline]
     pub fn sincos(x: f64) -> (f64, f64) {
@@ -63,7 +71,9 @@ mod float {
 }
 
 use core::cmp::Ordering;
-use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+use core::ops::{
+    Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Rem, RemAssign, Sub, SubAssign,
+};
 
 /// `re + Σ eps_i ε_i`: value and gradient.
 #[derive(Clone, Copy, Debug)]
@@ -359,6 +369,34 @@ macro_rules! dual_impls {
         impl<const N: usize> DivAssign<f64> for $t<N> {
             fn div_assign(&mut self, o: f64) {
                 *self = *self / o;
+            }
+        }
+        /// `x mod y = x − t y` with the integer `t` that `%` used held constant (the
+        /// derivative of the remainder wherever it is continuous).
+        impl<const N: usize> Rem for $t<N> {
+            type Output = Self;
+            fn rem(self, o: Self) -> Self {
+                let r = self.re % o.re;
+                let t = float::round((self.re - r) / o.re);
+                let mut out = self - o * t;
+                out.re = r;
+                out
+            }
+        }
+        impl<const N: usize> Rem<f64> for $t<N> {
+            type Output = Self;
+            fn rem(self, o: f64) -> Self {
+                self % Self::from_re(o)
+            }
+        }
+        impl<const N: usize> RemAssign for $t<N> {
+            fn rem_assign(&mut self, o: Self) {
+                *self = *self % o;
+            }
+        }
+        impl<const N: usize> RemAssign<f64> for $t<N> {
+            fn rem_assign(&mut self, o: f64) {
+                *self = *self % o;
             }
         }
         /// Compares the values only (as num-dual does), so that a model function takes the

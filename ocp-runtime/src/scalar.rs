@@ -5,12 +5,12 @@
 //! derivative parts are plain arrays. With the `std` feature (default) `Scalar` is num-dual's
 //! [`DualNum`](num_dual::DualNum) over `f64` (which the crate's duals implement, and which
 //! num-dual's own types satisfy too); without it, the same operations are provided by
-//! [`Elementary`], so that a model that compiles in one configuration compiles in the other. Either way a model can use
-//! `+ - * /`, unary `-`, `S * f64`, `==`, `<`, `S::from(f64)`, `S::zero()`, `S::one()`, `.sum()`
-//! and `.product()` of scalars, and the methods of [`Elementary`]: `recip powi powf powd sqrt
-//! cbrt exp exp2 exp_m1 ln log log2 log10 ln_1p sin cos tan sin_cos asin acos atan atan2 sinh
-//! cosh tanh asinh acosh atanh sph_j0 sph_j1 sph_j2 mul_add abs signum abs_sub is_positive
-//! is_negative is_zero is_one inv re`.
+//! [`Elementary`], so that a model that compiles in one configuration compiles in the other.
+//! Either way a model can use `+ - * /`, `%`, unary `-`, `S * f64`, `==`, `<`, `S::from(f64)`,
+//! `S::zero()`, `S::one()`, `.sum()` and `.product()` of scalars, and the methods of
+//! [`Elementary`]: `recip powi powf powd sqrt cbrt exp exp2 exp_m1 ln log log2 log10 ln_1p sin
+//! cos tan sin_cos asin acos atan atan2 sinh cosh tanh asinh acosh atanh sph_j0 sph_j1 sph_j2
+//! mul_add abs signum abs_sub is_positive is_negative is_zero is_one inv re`.
 //! [`IntoScalar`] is the conversion that the `#[ocp_system]` macro uses to let users write
 //! `2.0 * x` or `self.mu / r` (an `f64` on the left of an operator).
 
@@ -19,7 +19,9 @@ use core::fmt::{Debug, Display};
 #[cfg(not(feature = "std"))]
 use core::iter::{Product, Sum};
 #[cfg(not(feature = "std"))]
-use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+use core::ops::{
+    Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Rem, RemAssign, Sub, SubAssign,
+};
 
 /// The elementary functions of a scalar: the no-`std` counterpart of the methods that
 /// num-dual's `DualNum` has (with its supertraits `Signed`, `Zero`, `One` and `Inv`), with the
@@ -159,6 +161,10 @@ pub trait Scalar:
     + SubAssign<f64>
     + MulAssign<f64>
     + DivAssign<f64>
+    + Rem<Output = Self>
+    + Rem<f64, Output = Self>
+    + RemAssign
+    + RemAssign<f64>
     + Sum
     + Product
     + IntoScalar<Self>

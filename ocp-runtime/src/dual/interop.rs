@@ -6,7 +6,7 @@
 
 use super::{Dual, Dual2};
 use crate::scalar::Elementary;
-use core::ops::{Add, Div, Mul, Rem, RemAssign, Sub};
+use core::ops::{Add, Div, Mul, Rem, Sub};
 use num_dual::{DualNum, DualStruct, Mappable};
 use num_traits::{FromPrimitive, Inv, Num, One, Signed, Zero};
 
@@ -67,34 +67,6 @@ macro_rules! interop {
             }
             fn from_f64(n: f64) -> Option<Self> {
                 Some(Self::from_re(n))
-            }
-        }
-        /// `x mod y = x − t y` with the integer `t` that `%` used held constant (the
-        /// derivative of the remainder wherever it is continuous).
-        impl<const N: usize> Rem for $t<N> {
-            type Output = Self;
-            fn rem(self, o: Self) -> Self {
-                let r = self.re % o.re;
-                let t = ((self.re - r) / o.re).round();
-                let mut out = self - o * t;
-                out.re = r;
-                out
-            }
-        }
-        impl<const N: usize> Rem<f64> for $t<N> {
-            type Output = Self;
-            fn rem(self, o: f64) -> Self {
-                self % Self::from_re(o)
-            }
-        }
-        impl<const N: usize> RemAssign for $t<N> {
-            fn rem_assign(&mut self, o: Self) {
-                *self = *self % o;
-            }
-        }
-        impl<const N: usize> RemAssign<f64> for $t<N> {
-            fn rem_assign(&mut self, o: f64) {
-                *self = *self % o;
             }
         }
         by_reference!($t, Add, add);
