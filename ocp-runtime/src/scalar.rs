@@ -491,17 +491,12 @@ mod tests {
         x.inv()
     }
 
-    /// The crate's dual numbers agree with num-dual on every elementary function.
-    #[test]
-    fn own_duals_agree_with_num_dual() {
-        use crate::dual::Dual2;
-        type Ours = Dual2<2>;
-        let (a, b) = (0.7, 0.3);
-        let xo = Ours::from_re(a).derivative(0);
-        let yo = Ours::from_re(b).derivative(1);
-        let xn = NumDual2::<2>::from_re(a).derivative(0);
-        let yn = NumDual2::<2>::from_re(b).derivative(1);
-        let ours: [Ours; 38] = [
+    /// The elementary functions of `own_duals_agree_with_num_dual` on the crate's duals.
+    fn elementary_on_ours(
+        xo: crate::dual::Dual2<2>,
+        yo: crate::dual::Dual2<2>,
+    ) -> [crate::dual::Dual2<2>; 38] {
+        [
             xo * yo,
             xo / yo,
             xo + yo * 2.0,
@@ -540,8 +535,12 @@ mod tests {
             Elementary::abs_sub(&xo, &yo),
             Elementary::inv(xo * yo),
             Elementary::powd(&xo, yo),
-        ];
-        let theirs: [NumDual2<2>; 38] = [
+        ]
+    }
+
+    /// The same on num-dual's.
+    fn elementary_on_num_dual(xn: NumDual2<2>, yn: NumDual2<2>) -> [NumDual2<2>; 38] {
+        [
             xn * yn,
             xn / yn,
             xn + yn * 2.0,
@@ -580,7 +579,21 @@ mod tests {
             abs_sub(xn, yn),
             inv(xn * yn),
             xn.powd(yn),
-        ];
+        ]
+    }
+
+    /// The crate's dual numbers agree with num-dual on every elementary function.
+    #[test]
+    fn own_duals_agree_with_num_dual() {
+        use crate::dual::Dual2;
+        type Ours = Dual2<2>;
+        let (a, b) = (0.7, 0.3);
+        let xo = Ours::from_re(a).derivative(0);
+        let yo = Ours::from_re(b).derivative(1);
+        let xn = NumDual2::<2>::from_re(a).derivative(0);
+        let yn = NumDual2::<2>::from_re(b).derivative(1);
+        let ours = elementary_on_ours(xo, yo);
+        let theirs = elementary_on_num_dual(xn, yn);
         for (k, (o, t)) in ours.iter().zip(&theirs).enumerate() {
             let g = t.v1.0.unwrap_or_else(nalgebra::SMatrix::zeros);
             let h = t.v2.0.unwrap_or_else(nalgebra::SMatrix::zeros);
