@@ -20,6 +20,9 @@ pub struct BandMatrix {
     data: Vec<f64>,
     /// Multipliers of the elimination: `kl` per column.
     multipliers: Vec<f64>,
+    /// `1 / U_jj`: the back substitution multiplies by them, which keeps a division (and its
+    /// latency) off the chain from one row to the next.
+    reciprocals: Vec<f64>,
     pivots: Vec<usize>,
     factored: bool,
     /// Largest `|A_ij|` of the matrix last factorised.
@@ -49,6 +52,7 @@ impl BandMatrix {
             width,
             data: vec![0.0; n * width],
             multipliers: vec![0.0; n * kl],
+            reciprocals: vec![0.0; n],
             pivots: vec![0; n],
             factored: false,
             max_abs: 0.0,
@@ -90,7 +94,20 @@ impl BandMatrix {
     /// changes nothing) for values that do not lie inside the band.
     #[inline]
     pub fn set_row(&mut self, i: usize, col: usize, values: &[f64]) -> bool {
-        let Some(last) = (col + values.len()).checked_sub(1) else {
+        self.set_row_with(i, col, values.len(), |row| row.copy_from_slice(values))
+    }
+
+    /// [`Self::set_row`] with the `len` values written by `write` into their slots (a slice
+    /// of length `len`).
+    #[inline]
+    pub fn set_row_with(
+        &mut self,
+        i: usize,
+        col: usize,
+        len: usize,
+        write: impl FnOnce(&mut [f64]),
+    ) -> bool {
+        let Some(last) = (col + len).checked_sub(1) else {
             return true;
         };
         if !(self.in_band(i, col) && self.in_band(i, last)) {
@@ -100,8 +117,8 @@ impl BandMatrix {
         let start = self.index(i, col) - i * w;
         let row = &mut self.data[i * w..(i + 1) * w];
         row[..start].fill(0.0);
-        row[start..start + values.len()].copy_from_slice(values);
-        row[start + values.len()..].fill(0.0);
+        write(&mut row[start..start + len]);
+        row[start + len..].fill(0.0);
         self.factored = false;
         true
     }
@@ -203,11 +220,9 @@ impl BandMatrix {
     /// inside the matrix (all but the last `L`) go through [`eliminate_column`], whose loops
     /// have lengths known at compile time; the rest through [`Self::eliminate_columns`].
     ///
-    /// The chain of dependent operations from one column to the next (pivot search, reciprocal,
-    /// multipliers, update of the next column) is what limits the speed, so it is kept short:
-    /// the next column's entries pass from one column to the next in registers, and the test
-    /// of the pivots waits until the end (the scale `max |A|` is gathered row by row as rows
-    /// enter the elimination, still as assembled).
+    /// The test of the pivots waits until the end (the scale `max |A|` is gathered row by row
+    /// as rows enter the elimination, still as assembled), off the chain of dependent
+    /// operations from one column to the next.
     #[inline(always)]
     fn factor_fixed<const K: usize, const R: usize, const L: usize>(
         &mut self,
@@ -219,19 +234,13 @@ impl BandMatrix {
         for i in 0..K.min(n) {
             scale = max(scale, band_max::<L>(&self.data, i * w));
         }
-        if interior > 0 {
-            // Column 0 of rows 0 ..= K, then the carried entries.
-            let mut column: [f64; R] = core::array::from_fn(|r| self.data[r * w + K - r]);
-            for j in 0..interior {
-                scale = max(scale, band_max::<L>(&self.data, (j + K) * w));
-                let window = &mut self.data[j * w + K..][..R * 3 * K];
-                let multipliers = &mut self.multipliers[j * K..][..K];
-                let (p, next) = eliminate_column::<K, R, L>(window, column, multipliers);
-                self.pivots[j] = j + p;
-                // Row j + 1 + K, untouched so far, holds column j + 1 in its first slot.
-                let entering = self.data[(j + 1 + K) * w];
-                column = core::array::from_fn(|r| if r < K { next[r] } else { entering });
-            }
+        for j in 0..interior {
+            scale = max(scale, band_max::<L>(&self.data, (j + K) * w));
+            let window = &mut self.data[j * w + K..][..R * 3 * K];
+            let multipliers = &mut self.multipliers[j * K..][..K];
+            let (p, inv) = eliminate_column::<K, R, L>(window, multipliers);
+            self.pivots[j] = j + p;
+            self.reciprocals[j] = inv;
         }
         for i in interior + K..n {
             scale = max(scale, band_max::<L>(&self.data, i * w));
@@ -279,6 +288,7 @@ impl BandMatrix {
             let (head, tail) = self.data.split_at_mut((j + 1) * w);
             let row_j = &head[j * w..];
             let inv = 1.0 / row_j[kl];
+            self.reciprocals[j] = inv;
             let src = &row_j[kl + 1..kl + len];
             let multipliers = &mut self.multipliers[j * kl..(j + 1) * kl];
             for (r, m) in multipliers[..last_row - j].iter_mut().enumerate() {
@@ -358,7 +368,8 @@ impl BandMatrix {
     }
 
     /// `b ← U⁻¹ b`, row by row from the last (the rows with all `2K` entries right of the
-    /// diagonal as fixed-length loops).
+    /// diagonal as fixed-length loops): `x_i = ((b_i − Σ_{j ≥ i+2} U_ij x_j) − U_i,i+1 x_{i+1})
+    /// · (1 / U_ii)`. Only the last product and the multiplication wait for the row below.
     #[inline(always)]
     fn back_substitute<const K: usize>(&self, b: &mut [f64]) {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
@@ -369,7 +380,7 @@ impl BandMatrix {
         for i in (0..n).rev() {
             let start = i * self.width + kl;
             let (right, x) = (&self.data[start + 1..], &b[i + 1..]);
-            let s = match (halves::<K>(right), halves::<K>(x)) {
+            let (rest, next) = match (halves::<K>(right), halves::<K>(x)) {
                 (Some((a0, a1)), Some((x0, x1))) if i < rows => {
                     // Right to left, as the general case: the same rounding for every width.
                     let mut sum = 0.0;
@@ -379,14 +390,20 @@ impl BandMatrix {
                     for k in (1..K).rev() {
                         sum += a0[k] * x0[k];
                     }
-                    sum + a0[0] * newest
+                    (sum, a0[0] * newest)
                 }
                 _ => {
                     let len = (i + kl + ku).min(n - 1) - i;
-                    dot_from_the_right(&right[..len], &x[..len])
+                    match len {
+                        0 => (0.0, 0.0),
+                        _ => (
+                            dot_from_the_right(&right[1..len], &x[1..len]),
+                            right[0] * newest,
+                        ),
+                    }
                 }
             };
-            b[i] = (b[i] - s) / self.data[start];
+            b[i] = ((b[i] - rest) - next) * self.reciprocals[i];
             newest = b[i];
         }
     }
@@ -401,23 +418,25 @@ fn halves<const K: usize>(x: &[f64]) -> Option<(&[f64; K], &[f64; K])> {
 
 /// One interior column of a band with `kl = ku = K`: `window` holds its `R = K + 1` rows
 /// from their entry in this column on (row `r` at `3K · r`: row stride `3K + 1`, one column
-/// further right per row), `column` the entries of the column. Chooses the pivot row (the
-/// first of the largest magnitude; NaN never chosen), swaps it to the top, eliminates the
-/// `K` rows below over the `L = 2K` columns right of the pivot and stores their multipliers.
-/// Returns the pivot's offset and the `K` updated entries of the next column (rows `1 ..= K`).
-/// A zero or non-finite pivot leaves infinities or NaN, harmless: the caller reports it.
+/// further right per row). Chooses the pivot row (the first of the largest magnitude; NaN
+/// never chosen), swaps it to the top, eliminates the `K` rows below over the `L = 2K`
+/// columns right of the pivot and stores their multipliers. Returns the pivot's offset and
+/// its reciprocal. A zero or non-finite pivot leaves infinities or NaN, harmless: the caller
+/// reports it.
 ///
 /// The arithmetic is that of the general path (`l = a · (1 / pivot)`, `a −= l · u`). The
 /// reciprocal is taken of the largest magnitude as soon as it is known (`1 / |p|` is
 /// `|1 / p|` exactly) and signed when the pivot row is; no loop has a length unknown at
-/// compile time or index arithmetic per row.
+/// compile time or index arithmetic per row. The column is read from the rows, one entry
+/// each: carried over from the previous column in an array, its entries went through the
+/// stack and came back as pairs, which wait for the single stores to reach the cache.
 #[inline(always)]
 fn eliminate_column<const K: usize, const R: usize, const L: usize>(
     window: &mut [f64],
-    column: [f64; R],
     multipliers: &mut [f64],
-) -> (usize, [f64; K]) {
+) -> (usize, f64) {
     let stride = 3 * K;
+    let column: [f64; R] = core::array::from_fn(|r| window[r * stride]);
     // NaN compares false: as −∞ it loses to every number, as in a scan that skips it.
     let magnitude = column.map(|x| {
         let a = x.abs();
@@ -431,15 +450,14 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
     let reciprocal = 1.0 / largest;
     let p = first_equal(&magnitude, largest);
     let at = p * stride;
-    let mut next = [0.0; K];
     let Ok(pivot_row) = <[f64; L]>::try_from(&window[at + 1..at + 1 + L]) else {
-        return (p, next);
+        return (p, reciprocal);
     };
     let sign = window[at].to_bits() & (1 << 63);
     let inv = f64::from_bits(reciprocal.to_bits() | sign);
     let mut rows = window.chunks_exact_mut(stride);
     let Some(top) = rows.next() else {
-        return (p, next);
+        return (p, inv);
     };
     if p != 0 {
         if let Some(other) = rows.nth(p - 1) {
@@ -447,7 +465,7 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
         }
         rows = window[stride..].chunks_exact_mut(stride);
     }
-    for ((row, m), next) in rows.zip(multipliers).zip(&mut next) {
+    for (row, m) in rows.zip(multipliers) {
         let l = row[0] * inv;
         row[0] = 0.0;
         *m = l;
@@ -456,10 +474,9 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
             for c in 0..L {
                 row[c] -= l * pivot_row[c];
             }
-            *next = row[0];
         }
     }
-    (p, next)
+    (p, inv)
 }
 
 /// `max |A_ij|` over the band of the row stored at `data[start..]` (its slots `0 ..= L`; the

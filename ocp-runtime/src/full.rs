@@ -21,7 +21,7 @@ use crate::engine::{
 };
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
-use crate::kkt::{BandLu, Kkt, KktSolver, Part, Regularisation};
+use crate::kkt::{BandLu, Kkt, KktSolver, Part, Regularisation, RowValues};
 use crate::problem::{Problem, Solve};
 use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
@@ -392,8 +392,8 @@ fn row_floors<const D: usize>(
         }
         Part::Entry { row, col, value } => floor[row] += (value * xabs[col]).abs(),
         Part::Row { row, col, values } => {
-            let sum = (values.iter().zip(&xabs[col..])).map(|(v, x)| (v * x).abs());
-            floor[row] += sum.sum::<f64>();
+            let sum = (xabs[col..].iter().enumerate()).map(|(j, x)| (values.get(j) * x).abs());
+            floor[row] += sum.take(RowValues::<D>::LEN).sum::<f64>();
         }
     });
 }

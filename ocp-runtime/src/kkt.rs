@@ -17,7 +17,7 @@ use crate::band::{BandMatrix, NotFactored};
 use crate::boundary::FinalRows;
 use crate::dense::Square;
 use crate::discretisation::StepJet;
-use crate::state::Matrix;
+use crate::state::{Block, Matrix};
 
 /// A part of the Newton matrix, as [`Kkt::visit`] reports it.
 pub(crate) enum Part<'m, const D: usize> {
@@ -35,8 +35,44 @@ pub(crate) enum Part<'m, const D: usize> {
     Row {
         row: usize,
         col: usize,
-        values: &'m [f64],
+        values: RowValues<'m, D>,
     },
+}
+
+/// The [`RowValues::LEN`] entries of a DEL row over the columns of `(y_{k−1}, y_k, y_{k+1})`:
+/// row `index` of part `part` of the three `2d × 2d` blocks of those nodes. Read from the
+/// blocks where they are, rather than gathered into a row first: a row copied out of a buffer
+/// just written waits for those stores to reach the cache.
+#[derive(Clone, Copy)]
+pub(crate) struct RowValues<'m, const D: usize> {
+    blocks: &'m [Block<D>; 3],
+    part: usize,
+    index: usize,
+}
+
+impl<const D: usize> RowValues<'_, D> {
+    /// Entries in the row.
+    pub const LEN: usize = 6 * D;
+
+    /// Entry `j` (column `col + j` of the row).
+    #[inline]
+    pub fn get(&self, j: usize) -> f64 {
+        let (b, c) = (j / (2 * D), j % (2 * D));
+        self.blocks[b].0[self.part][c / D][(self.index, c % D)]
+    }
+
+    /// The entries into `out[.. LEN]`.
+    #[inline]
+    pub fn write_to(&self, out: &mut [f64]) {
+        let out = &mut out[..Self::LEN];
+        for (block, out) in self.blocks.iter().zip(out.chunks_exact_mut(2 * D)) {
+            for (m, out) in block.0[self.part].iter().zip(out.chunks_exact_mut(D)) {
+                for (j, v) in out.iter_mut().enumerate() {
+                    *v = m[(self.index, j)];
+                }
+            }
+        }
+    }
 }
 
 /// The Jacobian of the full discretisation at one iterate, by blocks.
@@ -94,19 +130,14 @@ impl<const D: usize> Kkt<'_, D> {
                 before.jac[1][1] + after.jac[0][0],
                 after.jac[0][1],
             ];
-            for r in 0..2 {
-                for i in 0..D {
-                    // Columns: node b, part c, index j.
-                    let mut values = [[[0.0; D]; 2]; 3];
-                    for (b, block) in row_blocks.iter().enumerate() {
-                        for c in 0..2 {
-                            for j in 0..D {
-                                values[b][c][j] = block.0[r][c][(i, j)];
-                            }
-                        }
-                    }
-                    let values = values.as_flattened().as_flattened();
-                    let (row, col) = (d2 * k + r * D + i, d2 * (k - 1));
+            for part in 0..2 {
+                for index in 0..D {
+                    let values = RowValues {
+                        blocks: &row_blocks,
+                        part,
+                        index,
+                    };
+                    let (row, col) = (d2 * k + part * D + index, d2 * (k - 1));
                     f(Part::Row { row, col, values });
                 }
             }
@@ -227,7 +258,9 @@ impl KktSolver for BandLu {
             inside &= match part {
                 Part::Block { row, col, m, sign } => band.add_matrix(row, col, m, sign),
                 Part::Entry { row, col, value } => band.add(row, col, value),
-                Part::Row { row, col, values } => band.set_row(row, col, values),
+                Part::Row { row, col, values } => {
+                    band.set_row_with(row, col, RowValues::<D>::LEN, |out| values.write_to(out))
+                }
             }
         });
         debug_assert!(inside, "the layout fits the band");

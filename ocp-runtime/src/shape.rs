@@ -68,7 +68,7 @@ impl StepShape for TwoPoint {
         (jet, _): (&mut StepJet<D>, &mut StageUpdate<D>),
         _: bool,
     ) -> Result<StepRows<D>, ModelError> {
-        *jet = disc.two_point_jet(y0, y1)?;
+        disc.two_point_jet(y0, y1, jet)?;
         Ok(StepRows::ends(jet.d1, jet.d2))
     }
 
@@ -77,7 +77,9 @@ impl StepShape for TwoPoint {
         (y0, y1): (&State<D>, &State<D>),
         _: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError> {
-        disc.two_point_jet(y0, y1)
+        let mut jet = StepJet::zeros();
+        disc.two_point_jet(y0, y1, &mut jet)?;
+        Ok(jet)
     }
 
     #[cfg(feature = "alloc")]
