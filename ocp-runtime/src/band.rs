@@ -339,29 +339,33 @@ impl BandMatrix {
     fn forward_substitute<const K: usize>(&self, b: &mut [f64]) {
         let (n, kl) = (self.n, self.kl);
         let columns = if K > 0 { n.saturating_sub(K) } else { 0 };
+        // `b[j]` as the column before left it, kept in a register: read back from memory it
+        // would wait for its own store, and it is on the chain from one column to the next.
+        let mut current = b.first().copied().unwrap_or(0.0);
         for j in 0..n {
             let p = self.pivots[j];
-            if p != j {
-                b.swap(j, p);
-            }
-            let bj = b[j];
-            if bj == 0.0 {
-                continue;
-            }
+            let bj = if p == j {
+                current
+            } else {
+                core::mem::replace(&mut b[p], current)
+            };
+            b[j] = bj;
             let (m, t) = (&self.multipliers[j * kl..], &mut b[j + 1..]);
             match (m.first_chunk::<K>(), t.first_chunk_mut::<K>()) {
                 (Some(m), Some(t)) if j < columns => {
                     for r in 0..K {
                         t[r] -= bj * m[r];
                     }
+                    current = t[0];
                 }
                 _ => {
                     let rows = (j + kl).min(n - 1) - j;
                     axpy(
                         -bj,
                         &self.multipliers[j * kl..j * kl + rows],
-                        &mut b[j + 1..j + 1 + rows],
+                        &mut t[..rows],
                     );
+                    current = t.first().copied().unwrap_or(0.0);
                 }
             }
         }
@@ -369,7 +373,8 @@ impl BandMatrix {
 
     /// `b ← U⁻¹ b`, row by row from the last (the rows with all `2K` entries right of the
     /// diagonal as fixed-length loops): `x_i = ((b_i − Σ_{j ≥ i+2} U_ij x_j) − U_i,i+1 x_{i+1})
-    /// · (1 / U_ii)`. Only the last product and the multiplication wait for the row below.
+    /// · (1 / U_ii)`. Only the last product, difference and multiplication wait for the row
+    /// below.
     #[inline(always)]
     fn back_substitute<const K: usize>(&self, b: &mut [f64]) {
         let (n, kl, ku) = (self.n, self.kl, self.ku);

@@ -224,6 +224,14 @@ pub(crate) trait Driver {
     }
     /// Evaluates `F` at the current iterate.
     fn evaluate(&mut self) -> Result<(), SolveError>;
+    /// Evaluates `F` at the starting iterate ([`Self::evaluate`] by default). A driver whose
+    /// linearisation gives `F` as well may linearise here instead: the first iteration
+    /// linearises anyway, unless the start is already converged, and its
+    /// [`Self::direction`] then uses this linearisation rather than evaluate `F` twice.
+    fn start(&mut self, tolerance: f64) -> Result<(), SolveError> {
+        let _ = tolerance;
+        self.evaluate()
+    }
     /// `‖F‖∞` at the current iterate.
     fn residual(&self) -> f64;
     /// `‖F‖₂` at the current iterate.
@@ -276,7 +284,9 @@ pub(crate) fn run<'o>(
     mut observer: Option<&mut (dyn FnMut(&IterationReport) + Send + 'o)>,
 ) -> Result<SolveReport, SolveError> {
     driver.history().clear();
-    driver.evaluate().map_err(|e| e.at_iteration(0))?;
+    driver
+        .start(options.tolerance)
+        .map_err(|e| e.at_iteration(0))?;
     let mut notify = |report: IterationReport| {
         if let Some(obs) = observer.as_mut() {
             obs(&report);

@@ -202,6 +202,9 @@ pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     /// The shift of the matrix in the solver: a simplified step reuses it only when it is
     /// the Newton matrix itself (0).
     factored_shift: f64,
+    /// A linearisation at the current iterate that no direction has used yet (made by
+    /// [`Driver::start`]), with the stage floor ratio it found.
+    linearised: Option<f64>,
     shape: PhantomData<K>,
 }
 
@@ -219,6 +222,7 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             inertia_control: false,
             last_shift: 0.0,
             factored_shift: 0.0,
+            linearised: None,
             ws,
             shape: PhantomData,
         }
@@ -568,6 +572,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 
     fn evaluate(&mut self) -> Result<(), SolveError> {
+        self.linearised = None;
         let ws = &mut *self.ws;
         self.equations.evaluate::<K>(
             (&ws.x, &ws.nu, &ws.stages),
@@ -575,6 +580,18 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             None,
         )?;
         Ok(())
+    }
+
+    fn start(&mut self, tolerance: f64) -> Result<(), SolveError> {
+        // Two-point steps only: linearising a step with stages also solves its stage
+        // equations, which moves the stages away from the starting point.
+        if K::INTERIOR == 0 {
+            if let Ok(ratio) = self.linearise(tolerance) {
+                self.linearised = Some(ratio);
+                return Ok(());
+            }
+        }
+        self.evaluate()
     }
 
     fn residual(&self) -> f64 {
@@ -586,7 +603,10 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
-        let stage_floor_ratio = self.linearise(tolerance)?;
+        let stage_floor_ratio = match self.linearised.take() {
+            Some(ratio) => ratio,
+            None => self.linearise(tolerance)?,
+        };
         let ws = &mut *self.ws;
         let shift = if self.inertia_control {
             primal_shift(&self.problem, ws, &mut self.last_shift)
@@ -687,6 +707,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 
     fn accept(&mut self) {
+        self.linearised = None;
         let ws = &mut *self.ws;
         core::mem::swap(&mut ws.x, &mut ws.trial_x);
         core::mem::swap(&mut ws.nu, &mut ws.trial_nu);
