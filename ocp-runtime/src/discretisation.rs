@@ -287,11 +287,10 @@ fn add_node_hessian<const D: usize, const N: usize>(
 /// ```
 #[inline]
 fn mirrored_step_hessian<const D: usize>(
-    out: &mut [[Block<D>; 2]; 2],
     l: &LagrangianBlocks<D>,
     hw: f64,
     (alpha, beta): (f64, f64),
-) {
+) -> [[Block<D>; 2]; 2] {
     let (x, y, z) = (hw * alpha * alpha, hw * beta * beta, hw * alpha * beta);
     let (a, v, c, lam) = (l.qq * x, l.vv * y, l.ql * x, l.ll * x);
     let (zqv, g) = (l.qv * z, l.lv * z);
@@ -302,10 +301,16 @@ fn mirrored_step_hessian<const D: usize>(
     let gt = g.transpose();
     let (a_plus_v, a_minus_v) = (a + v, a - v);
     let j01 = Block([[a_minus_v + s_minus, c_plus - gt], [ct_plus + g, lam]]);
-    out[0][0] = Block([[a_plus_v - s_plus, c_minus - gt], [ct_minus - g, lam]]);
-    out[0][1] = j01;
-    out[1][0] = j01.transpose();
-    out[1][1] = Block([[a_plus_v + s_plus, c_minus + gt], [ct_minus + g, lam]]);
+    [
+        [
+            Block([[a_plus_v - s_plus, c_minus - gt], [ct_minus - g, lam]]),
+            j01,
+        ],
+        [
+            j01.transpose(),
+            Block([[a_plus_v + s_plus, c_minus + gt], [ct_minus + g, lam]]),
+        ],
+    ]
 }
 
 /// What one quadrature node (weight `w`, `hw = h w`) adds to `∂A/∂Y_a`, for the point's value
@@ -447,52 +452,51 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         Ok(())
     }
 
-    /// The step jet of a two-point scheme, `L_d = A`, into `out` (in place: the jet is large
-    /// enough that returning it by value costs a copy per step).
-    #[inline]
+    /// The step jet of a two-point scheme: `L_d = A`.
+    #[inline(always)]
     pub(crate) fn two_point_jet(
         &self,
         y0: &State<D>,
         y1: &State<D>,
-        out: &mut StepJet<D>,
-    ) -> Result<(), ModelError> {
+    ) -> Result<StepJet<D>, ModelError> {
         let points = [*y0, *y1];
         let mut nodes = self.quadrature(&points);
         if let (Some(node), None) = (nodes.next(), nodes.next()) {
             let (alpha, slope) = (node.2, node.3);
             if alpha[0] == alpha[1] && slope[0] == -slope[1] {
-                return self.mirrored_node_jet(node, out);
+                return self.mirrored_node_jet(node);
             }
         }
         let mut jet = ActionJet::zeros();
         self.action_jet::<2>(&points, &mut jet)?;
-        out.value = jet.value;
-        out.d1 = jet.grad[0];
-        out.d2 = jet.grad[1];
-        out.jac = jet.hess;
-        Ok(())
+        Ok(StepJet {
+            value: jet.value,
+            d1: jet.grad[0],
+            d2: jet.grad[1],
+            jac: jet.hess,
+        })
     }
 
     /// [`Self::two_point_jet`] of a scheme with one quadrature node at which both points have
     /// the same value weight and opposite slopes (the midpoint rule): the accumulation of
     /// [`Self::action_jet`] for that one node, written straight into the step jet. `node` is
     /// what [`Self::quadrature`] gives for it.
-    #[inline]
+    #[inline(always)]
     fn mirrored_node_jet(
         &self,
         (c, w, alpha, slope, y, velocity): (f64, f64, [f64; 2], [f64; 2], State<D>, State<D>),
-        out: &mut StepJet<D>,
-    ) -> Result<(), ModelError> {
+    ) -> Result<StepJet<D>, ModelError> {
         let jet = LagrangianBlocks::of(&self.model_at(c), &y, &velocity)?;
         let hw = self.h * w;
         let g = &jet.grad;
         let (ly, lw) = (State::new(g[0], g[1]), State::new(g[2], g[3]));
         let grad = |a: usize| node_gradient((&ly, &lw), (hw, w), (alpha[a], slope[a]));
-        out.value = hw * jet.value;
-        out.d1 = grad(0);
-        out.d2 = grad(1);
-        mirrored_step_hessian(&mut out.jac, &jet, hw, (alpha[0], slope[1] / self.h));
-        Ok(())
+        Ok(StepJet {
+            value: hw * jet.value,
+            d1: grad(0),
+            d2: grad(1),
+            jac: mirrored_step_hessian(&jet, hw, (alpha[0], slope[1] / self.h)),
+        })
     }
 
     /// The step jet of a scheme with `N − 2` interior points (`P = 2(N − 2)` parts of `D`):

@@ -68,7 +68,7 @@ impl StepShape for TwoPoint {
         (jet, _): (&mut StepJet<D>, &mut StageUpdate<D>),
         _: bool,
     ) -> Result<StepRows<D>, ModelError> {
-        disc.two_point_jet(y0, y1, jet)?;
+        *jet = disc.two_point_jet(y0, y1)?;
         Ok(StepRows::ends(jet.d1, jet.d2))
     }
 
@@ -77,9 +77,7 @@ impl StepShape for TwoPoint {
         (y0, y1): (&State<D>, &State<D>),
         _: &mut StageValues<D>,
     ) -> Result<StepJet<D>, ModelError> {
-        let mut jet = StepJet::zeros();
-        disc.two_point_jet(y0, y1, &mut jet)?;
-        Ok(jet)
+        disc.two_point_jet(y0, y1)
     }
 
     #[cfg(feature = "alloc")]
