@@ -385,40 +385,23 @@ impl BandMatrix {
         for i in (0..n).rev() {
             let start = i * self.width + kl;
             let (right, x) = (&self.data[start + 1..], &b[i + 1..]);
-            let (rest, next) = match (halves::<K>(right), halves::<K>(x)) {
-                (Some((a0, a1)), Some((x0, x1))) if i < rows => {
-                    // Right to left, as the general case: the same rounding for every width.
-                    let mut sum = 0.0;
-                    for k in (0..K).rev() {
-                        sum += a1[k] * x1[k];
-                    }
-                    for k in (1..K).rev() {
-                        sum += a0[k] * x0[k];
-                    }
-                    (sum, a0[0] * newest)
-                }
-                _ => {
-                    let len = (i + kl + ku).min(n - 1) - i;
-                    match len {
-                        0 => (0.0, 0.0),
-                        _ => (
-                            dot_from_the_right(&right[1..len], &x[1..len]),
-                            right[0] * newest,
-                        ),
-                    }
+            let (rest, next) = if i < rows {
+                // The general case's sum, with a length known at compile time.
+                let rest = dot_from_the_right(&right[1..2 * K], &x[1..2 * K]);
+                (rest, right[0] * newest)
+            } else {
+                match (i + kl + ku).min(n - 1) - i {
+                    0 => (0.0, 0.0),
+                    len => (
+                        dot_from_the_right(&right[1..len], &x[1..len]),
+                        right[0] * newest,
+                    ),
                 }
             };
             b[i] = ((b[i] - rest) - next) * self.reciprocals[i];
             newest = b[i];
         }
     }
-}
-
-/// The first `2K` entries of `x` as two arrays, if it has that many.
-#[inline(always)]
-fn halves<const K: usize>(x: &[f64]) -> Option<(&[f64; K], &[f64; K])> {
-    let (a, rest) = x.split_first_chunk::<K>()?;
-    Some((a, rest.first_chunk::<K>()?))
 }
 
 /// One interior column of a band with `kl = ku = K`: `window` holds its `R = K + 1` rows
@@ -549,19 +532,25 @@ fn max_abs(x: &[f64]) -> f64 {
     acc.iter().fold(m, |m, &v| if v > m { v } else { m })
 }
 
-/// `x · y` over the common length, summed right to left (no iterator adapters, one bounds
-/// check). In the back substitution the rightmost unknowns are the oldest: summed first, the
-/// products of the newest one waits on, the last, is the only one on the critical path from
-/// one row to the next.
+/// `x · y` over the common length, summed right to left in two interleaved sums (the
+/// products of pairs `(k − 1, k)` from the right end, which vectorise; an odd first entry is
+/// added last). In the back substitution the rightmost unknowns are the oldest: the newest
+/// enter last, so only they are on the path from one row to the next.
 #[inline(always)]
 fn dot_from_the_right(x: &[f64], y: &[f64]) -> f64 {
     let n = x.len().min(y.len());
     let (x, y) = (&x[..n], &y[..n]);
-    let mut sum = 0.0;
-    for k in (0..n).rev() {
-        sum += x[k] * y[k];
+    let (xs, ys) = (x.rchunks_exact(2), y.rchunks_exact(2));
+    let first = match (xs.remainder(), ys.remainder()) {
+        ([a], [b]) => a * b,
+        _ => 0.0,
+    };
+    let mut sums = [0.0; 2];
+    for (a, b) in xs.zip(ys) {
+        sums[0] += a[0] * b[0];
+        sums[1] += a[1] * b[1];
     }
-    sum
+    (sums[1] + sums[0]) + first
 }
 
 /// `y += a x` for slices of equal length (written so that the loop vectorises: one bounds

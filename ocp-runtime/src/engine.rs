@@ -189,6 +189,18 @@ impl Direction {
         unknowns: impl Iterator<Item = f64>,
         tolerance: f64,
     ) -> Result<Self, SolveError> {
+        let mut direction = Self::untested(delta)?;
+        direction.floor_ratio = floor_ratio(residual, floor, tolerance);
+        // The step only matters once the residual is at its floor.
+        if direction.floor_ratio <= FLOOR_FACTOR {
+            direction.step_ratio = step_ratio(delta.iter().copied().zip(unknowns), tolerance);
+        }
+        Ok(direction)
+    }
+
+    /// From the solved correction `Δ`, with no round-off test (both ratios ∞): a simplified
+    /// direction, or one from an iterate whose residual is known to be far above every floor.
+    pub(crate) fn untested(delta: &[f64]) -> Result<Self, SolveError> {
         let step_norm = amax(delta);
         if !step_norm.is_finite() {
             return Err(SolveError::SingularJacobian {
@@ -196,17 +208,10 @@ impl Direction {
                 node: 0,
             });
         }
-        let floor_ratio = floor_ratio(residual, floor, tolerance);
-        // The step only matters once the residual is at its floor.
-        let step_ratio = if floor_ratio <= FLOOR_FACTOR {
-            step_ratio(delta.iter().copied().zip(unknowns), tolerance)
-        } else {
-            f64::INFINITY
-        };
         Ok(Self {
             step_norm,
-            floor_ratio,
-            step_ratio,
+            floor_ratio: f64::INFINITY,
+            step_ratio: f64::INFINITY,
             regularised: false,
         })
     }

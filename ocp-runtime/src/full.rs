@@ -499,17 +499,12 @@ fn measured_direction<const D: usize>(
     let bound = max_abs * (6 * D + nu.len()) as f64 * x_max;
     let far = engine::amax(residual) > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound);
     if far {
-        row_floor.fill(0.0);
-    } else {
-        row_floors(kkt, (x, nu), xabs, row_floor);
+        return Direction::untested(delta);
     }
+    row_floors(kkt, (x, nu), xabs, row_floor);
     let unknowns = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
     let unknowns = unknowns.chain(nu.iter()).copied();
-    let mut direction = Direction::new(delta, (residual, &*row_floor), unknowns, tolerance)?;
-    if far {
-        direction.floor_ratio = f64::INFINITY;
-    }
-    Ok(direction)
+    Direction::new(delta, (residual, &*row_floor), unknowns, tolerance)
 }
 
 impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'_, '_, S, K, D, M> {
@@ -662,19 +657,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         if let Err(e) = newton_correction(&mut ws.solver, &mut ws.delta) {
             return Some(Err(e));
         }
-        let step_norm = engine::amax(&ws.delta);
-        if !step_norm.is_finite() {
-            return Some(Err(SolveError::SingularJacobian {
-                iteration: 0,
-                node: 0,
-            }));
-        }
-        Some(Ok(Direction {
-            step_norm,
-            floor_ratio: f64::INFINITY,
-            step_ratio: f64::INFINITY,
-            regularised: false,
-        }))
+        Some(Direction::untested(&ws.delta))
     }
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
