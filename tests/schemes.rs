@@ -21,8 +21,9 @@ fn fitted_order(grids: &[usize], errors: &[f64]) -> f64 {
 
 /// Four grids in the asymptotic range of each order and above round-off. The polar transfer
 /// is pre-asymptotic longer (its order-4 angle error still fits 3.84 on N = 16 … 48); on the
-/// pendulums the order-8 members reach 3e-14 at N = 16 and fit 8.2 (q_N) on N = 8 … 14,
-/// approaching 8 from above, so their grids end at the round-off floor (see `check_order`).
+/// pendulums the order-8 members reach the round-off floor of J (≈ 3e-14) at N = 16, so their
+/// grids end at N = 14 (errors ≥ 1e-13), where q_N still approaches 8 from above (see
+/// `check_order`).
 fn grids(problem: &str, order: u32) -> [usize; 4] {
     match (problem, order) {
         (_, 2) => [16, 24, 32, 48],
@@ -30,6 +31,7 @@ fn grids(problem: &str, order: u32) -> [usize; 4] {
         ("polar", _) => [24, 32, 48, 64],
         (_, 4) => [8, 12, 16, 24],
         (_, 6) => [12, 16, 24, 32],
+        ("pendulums", 8) => [8, 10, 12, 14],
         _ => [10, 12, 14, 16],
     }
 }
@@ -45,9 +47,8 @@ fn check_order(name: &str, scheme: Scheme, what: &str, grids: &[usize], errors: 
         // meet the problem's round-off floor (J ≈ 1e-14, φ_N ≈ 1e-13) past N ≈ 28:
         // fits of 7.6 … 8.3 on N = 16 … 28.
         ("polar", 8) => 0.4,
-        // On the pendulums they reach the round-off floor of J (≈ 3e-14) at N = 16: the fit
-        // moves between 7.8 and 8.2 with the last bits of the arithmetic (the order of a
-        // division, of a sum).
+        // On the pendulums, on N = 8 … 14, q_N of lobatto5 still approaches 8 from above:
+        // fits of 7.87 … 8.18.
         ("pendulums", 8) => 0.25,
         _ => 0.15,
     };

@@ -201,7 +201,9 @@ impl BandMatrix {
         macro_rules! widths {
             ($($k:literal)*) => {
                 match (self.kl, self.ku) {
-                    $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(),)*
+                    $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(0, |_, w, m| {
+                        eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m)
+                    }),)*
                     _ => {
                         self.max_abs = max_abs(&self.data);
                         self.eliminate_columns(0, 1e-14 * self.max_abs)
@@ -215,10 +217,56 @@ impl BandMatrix {
         Ok(())
     }
 
+    /// [`Self::factor`] of a matrix whose rows come in blocks of `block` and whose block `m`
+    /// (rows `b m .. b(m + 1)`, `b = block`) has no entries outside the columns
+    /// `b(m − 1) .. b(m + 2)`, at least for the blocks that meet the first `columns` columns
+    /// (the Newton matrix of the full discretisation, `b = 2d`, in all but its last two
+    /// blocks of columns). Column `j = b m + c` then has zeros below row `b(m + 2) − 1`, and
+    /// its pivot row none right of column `b(m + 3) − 1`, which pivoting across the blocks
+    /// keeps (only rows with an entry in the column take part), fill included: those columns
+    /// eliminate `2b − 1 − c` rows over `3b − 1 − c` columns instead of `kl` over `kl + ku`,
+    /// with the same arithmetic on every entry that is not structurally zero. Widths or blocks
+    /// without a kernel fall back to [`Self::factor`].
+    pub fn factor_in_blocks(&mut self, block: usize, columns: usize) -> Result<(), SingularPivot> {
+        // kl = ku = 2b − 1 + k for k ≤ b terminal multipliers, b = 2d ≤ 8.
+        macro_rules! blocks {
+            ($(($k:literal, $b:literal, [$($c:literal)*]))*) => {
+                match (self.kl, self.ku, block) {
+                    $(($k, $k, $b) => {
+                        self.factored = false;
+                        let columns = columns.min(self.n.saturating_sub($k + 1));
+                        self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(columns, |j, w, m| {
+                            match j % $b {
+                                $($c => eliminate_column::<$k, { 2 * $b - $c }, { 3 * $b - 1 - $c }>(w, m),)*
+                                _ => eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
+                            }
+                        })?;
+                        self.factored = true;
+                        Ok(())
+                    })*
+                    _ => self.factor(),
+                }
+            };
+        }
+        blocks!(
+            (3, 2, [0 1]) (4, 2, [0 1]) (5, 2, [0 1])
+            (7, 4, [0 1 2 3]) (8, 4, [0 1 2 3]) (9, 4, [0 1 2 3]) (10, 4, [0 1 2 3])
+            (11, 4, [0 1 2 3])
+            (11, 6, [0 1 2 3 4 5]) (12, 6, [0 1 2 3 4 5]) (13, 6, [0 1 2 3 4 5])
+            (14, 6, [0 1 2 3 4 5]) (15, 6, [0 1 2 3 4 5]) (16, 6, [0 1 2 3 4 5])
+            (17, 6, [0 1 2 3 4 5])
+            (15, 8, [0 1 2 3 4 5 6 7]) (16, 8, [0 1 2 3 4 5 6 7]) (17, 8, [0 1 2 3 4 5 6 7])
+            (18, 8, [0 1 2 3 4 5 6 7]) (19, 8, [0 1 2 3 4 5 6 7]) (20, 8, [0 1 2 3 4 5 6 7])
+            (21, 8, [0 1 2 3 4 5 6 7]) (22, 8, [0 1 2 3 4 5 6 7]) (23, 8, [0 1 2 3 4 5 6 7])
+        )
+    }
+
     /// [`Self::factor`] for `kl = ku = K` (`R = K + 1` rows per column, `L = 2K` entries right
-    /// of each pivot). The columns with `K` rows below and `L` columns right of the pivot
-    /// inside the matrix (all but the last `L`) go through [`eliminate_column`], whose loops
-    /// have lengths known at compile time; the rest through [`Self::eliminate_columns`].
+    /// of each pivot). The first `structured` columns go through `kernel` (column, window,
+    /// multipliers as for [`eliminate_column`]), the other columns with `K` rows below and `L`
+    /// columns right of the pivot inside the matrix (all but the last `L`) through
+    /// [`eliminate_column`], whose loops have lengths known at compile time; the rest through
+    /// [`Self::eliminate_columns`].
     ///
     /// The test of the pivots waits until the end (the scale `max |A|` is gathered row by row
     /// as rows enter the elimination, still as assembled), off the chain of dependent
@@ -226,34 +274,41 @@ impl BandMatrix {
     #[inline(always)]
     fn factor_fixed<const K: usize, const R: usize, const L: usize>(
         &mut self,
+        structured: usize,
+        mut kernel: impl FnMut(usize, &mut [f64], &mut [f64]) -> (usize, f64),
     ) -> Result<(), SingularPivot> {
         debug_assert!(self.kl == K && self.ku == K && R == K + 1 && L == 2 * K);
         let (n, w) = (self.n, self.width);
         let interior = n.saturating_sub(L);
+        let end = interior.max(structured);
         let mut scale = 0.0;
         for i in 0..K.min(n) {
             scale = max(scale, band_max::<L>(&self.data, i * w));
         }
-        for j in 0..interior {
+        for j in 0..end {
             scale = max(scale, band_max::<L>(&self.data, (j + K) * w));
             let window = &mut self.data[j * w + K..][..R * 3 * K];
             let multipliers = &mut self.multipliers[j * K..][..K];
-            let (p, inv) = eliminate_column::<K, R, L>(window, multipliers);
+            let (p, inv) = if j < structured {
+                kernel(j, window, multipliers)
+            } else {
+                eliminate_column::<K, R, L>(window, multipliers)
+            };
             self.pivots[j] = j + p;
             self.reciprocals[j] = inv;
         }
-        for i in interior + K..n {
+        for i in end + K..n {
             scale = max(scale, band_max::<L>(&self.data, i * w));
         }
         self.max_abs = scale;
         let tiny = 1e-14 * scale;
-        for j in 0..interior {
+        for j in 0..end {
             let best = self.data[j * w + K].abs();
             if !best.is_finite() || best <= tiny {
                 return Err(SingularPivot { row: j });
             }
         }
-        self.eliminate_columns(interior, tiny)
+        self.eliminate_columns(end, tiny)
     }
 
     /// Columns `start .. n` of the factorisation, for any widths.
@@ -424,6 +479,11 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
     multipliers: &mut [f64],
 ) -> (usize, f64) {
     let stride = 3 * K;
+    let window = &mut window[..R * stride];
+    // Rows past the `R − 1` below the pivot have a zero in this column: no multiplier.
+    for m in multipliers.iter_mut().skip(R - 1) {
+        *m = 0.0;
+    }
     let column: [f64; R] = core::array::from_fn(|r| window[r * stride]);
     // NaN compares false: as −∞ it loses to every number, as in a scan that skips it.
     let magnitude = column.map(|x| {
@@ -702,6 +762,55 @@ mod tests {
             fixed.solve_in_place(&mut x).unwrap();
             general.solve_in_place(&mut y).unwrap();
             assert_eq!(bits(&x), bits(&y), "kl = {k}");
+        }
+    }
+
+    /// A matrix with the block rows of the full discretisation (blocks of `b`, block `m` over
+    /// the columns `b(m − 1) .. b(m + 2)`, the last block `b + k` rows over the last `2b + k`
+    /// columns), zero 2 × 2 diagonal blocks so that pivoting crosses blocks: the blocked
+    /// factorisation pivots as the plain one and solves to the same numbers.
+    #[test]
+    fn blocked_factorisation_is_the_plain_one() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for (b, k, blocks) in [(2, 0, 9), (2, 2, 7), (4, 0, 12), (4, 2, 10), (6, 1, 6)] {
+            let (n, kl) = (b * (blocks + 1) + k, 2 * b - 1 + k);
+            let mut plain = BandMatrix::zeros(n, kl, kl);
+            for i in 0..n {
+                let m = (i / b).min(blocks);
+                let (lo, hi) = if m == blocks {
+                    (b * (blocks - 1), n)
+                } else {
+                    ((b * m).saturating_sub(b), (b * (m + 2)).min(n))
+                };
+                for j in lo..hi {
+                    let v = if i / 2 == j / 2 { 0.0 } else { rnd() };
+                    assert!(plain.add(i, j, v));
+                }
+            }
+            let mut blocked = plain.clone();
+            plain.factor().expect("nonsingular");
+            blocked
+                .factor_in_blocks(b, b * (blocks - 1))
+                .expect("nonsingular");
+            assert_eq!(plain.pivots, blocked.pivots, "b = {b}, k = {k}");
+            assert!(
+                plain
+                    .pivots
+                    .iter()
+                    .enumerate()
+                    .any(|(j, &p)| p >= (j / b + 1) * b)
+            );
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            let (mut x, mut y) = (rhs.clone(), rhs);
+            plain.solve_in_place(&mut x).unwrap();
+            blocked.solve_in_place(&mut y).unwrap();
+            assert_eq!(x, y, "b = {b}, k = {k}");
         }
     }
 

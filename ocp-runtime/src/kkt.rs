@@ -264,7 +264,10 @@ impl KktSolver for BandLu {
             }
         });
         debug_assert!(inside, "the layout fits the band");
-        self.band.factor().map_err(|p| SingularRow { row: p.row })
+        // Rows in blocks of 2d, block m over the nodes m − 1 ..= m + 1, up to the DEL rows
+        // of node N − 1 (the final rows reach back to node N − 1 and into ν).
+        let columns = 2 * D * kkt.jets.len().saturating_sub(1);
+        (self.band.factor_in_blocks(2 * D, columns)).map_err(|p| SingularRow { row: p.row })
     }
 
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored> {
