@@ -171,7 +171,10 @@ fn band_lu(flat: &[[f64; 4]], h: f64) {
         },
         || {
             assemble(&mut ocp_band, &blocks);
-            ocp_band.factor().expect("nonsingular");
+            // As the full driver factorises: by blocks of 2d = 4 rows.
+            ocp_band
+                .factor_in_blocks(4, 4 * (steps - 1))
+                .expect("nonsingular");
             x_ocp.copy_from_slice(&rhs);
             ocp_band.solve_in_place(&mut x_ocp).expect("factored");
             black_box(&x_ocp);
@@ -313,17 +316,19 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
     );
 }
 
-/// The warm-started re-solves of the receding-horizon example (N = 40, 240 periods).
+/// The warm-started re-solves of the receding-horizon example (N = 40, 240 periods), the
+/// least disturbed of five runs (and the median of the five medians).
 fn receding_horizon() {
     let settings = receding::Settings::default();
-    let out = receding::run(settings).expect("the first solve converges");
+    let (out, typical) = receding::least_disturbed(settings, 5).expect("the first solve converges");
     if let Some((period, e)) = &out.failed {
         println!("receding horizon: a solve failed at period {period}: {e}");
         return;
     }
     let solves = out.times.len().max(1) as f64;
     println!(
-        "receding horizon (N = {}, {} warm-started re-solves): median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        "receding horizon (N = {}, {} warm-started re-solves, the least disturbed of 5 runs): \
+         median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
         settings.steps,
         out.times.len(),
         out.quantile(0.5) * 1e6,
@@ -331,7 +336,9 @@ fn receding_horizon() {
         out.quantile(1.0) * 1e6
     );
     println!(
-        "  {:.2} iterations ({:.2} linearisations) per solve, {} heap allocations in the loop",
+        "  median of the 5 runs' medians {:.1} µs; {:.2} iterations ({:.2} linearisations) per \
+         solve, {} heap allocations in the loop",
+        typical * 1e6,
         out.iterations as f64 / solves,
         out.linearisations as f64 / solves,
         out.allocations

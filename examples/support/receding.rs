@@ -165,3 +165,25 @@ pub fn run(settings: Settings) -> Result<Outcome, SolveError> {
     (out.q, out.v) = (q, v);
     Ok(out)
 }
+
+/// [`run`] `runs` times (at least once): the run with the lowest median solve time, the one
+/// the rest of a shared machine disturbed least, and the median of the runs' medians. A run
+/// with a failed solve is returned at once.
+// For the timings of the bench and the user crate; the example itself runs once.
+#[allow(dead_code)]
+pub fn least_disturbed(settings: Settings, runs: usize) -> Result<(Outcome, f64), SolveError> {
+    let mut best = run(settings)?;
+    let mut medians = vec![best.quantile(0.5)];
+    for _ in 1..runs {
+        if best.failed.is_some() {
+            break;
+        }
+        let out = run(settings)?;
+        medians.push(out.quantile(0.5));
+        if out.failed.is_some() || out.quantile(0.5) < best.quantile(0.5) {
+            best = out;
+        }
+    }
+    medians.sort_by(f64::total_cmp);
+    Ok((best, medians[medians.len() / 2]))
+}
