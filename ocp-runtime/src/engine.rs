@@ -200,6 +200,7 @@ impl Direction {
 
     /// From the solved correction `Δ`, with no round-off test (both ratios ∞): a simplified
     /// direction, or one from an iterate whose residual is known to be far above every floor.
+    #[inline]
     pub(crate) fn untested(delta: &[f64]) -> Result<Self, SolveError> {
         let step_norm = amax(delta);
         if !step_norm.is_finite() {
@@ -695,22 +696,27 @@ fn merit_search(driver: &mut impl Driver, min_step: f64, penalty: &mut f64) -> O
     }
 }
 
-/// `max |x|` over a slice.
+/// `max |x|` over a slice. (These small helpers are called from code generic over the
+/// model, which a dependent crate instantiates: inlined there only with `#[inline]`.)
+#[inline]
 pub(crate) fn amax(x: &[f64]) -> f64 {
     x.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
 }
 
 /// `(‖x‖₂, ‖x‖∞)`, what a trial point reports to the line search.
+#[inline]
 pub(crate) fn norms(x: &[f64]) -> (f64, f64) {
     (norm2(x), amax(x))
 }
 
 /// `‖x‖₂`.
+#[inline]
 pub(crate) fn norm2(x: &[f64]) -> f64 {
     libm::sqrt(x.iter().map(|v| v * v).sum::<f64>())
 }
 
 /// `max_i |F_i| / (tol + ε floor_i)` with `floor_i = Σ_j |J_ij||x_j|` given.
+#[inline]
 pub(crate) fn floor_ratio(residual: &[f64], floor: &[f64], tolerance: f64) -> f64 {
     residual.iter().zip(floor).fold(0.0_f64, |m, (r, f)| {
         m.max(r.abs() / (tolerance + f64::EPSILON * f))
@@ -718,6 +724,7 @@ pub(crate) fn floor_ratio(residual: &[f64], floor: &[f64], tolerance: f64) -> f6
 }
 
 /// `max_j |Δ_j| / (tol + 10³ ε |x_j|)` over the pairs `(Δ_j, x_j)`.
+#[inline]
 pub(crate) fn step_ratio(pairs: impl Iterator<Item = (f64, f64)>, tolerance: f64) -> f64 {
     pairs.fold(0.0_f64, |m, (d, x)| {
         m.max(d.abs() / (tolerance + 1e3 * f64::EPSILON * x.abs()))

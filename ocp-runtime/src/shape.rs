@@ -61,8 +61,8 @@ pub(crate) struct Interior<const N: usize, const P: usize>;
 impl StepShape for TwoPoint {
     const INTERIOR: usize = 0;
 
-    // Inlined into the loop over the steps, the jet is built where it is stored: called, it
-    // comes back by value and is copied there.
+    // Inlined into the loop over the steps (here and in `rows`), the jet is built where it is
+    // stored: called, it comes back by value and is copied there.
     #[inline(always)]
     fn linearise<S: System<D, M>, const D: usize, const M: usize>(
         disc: &Discretisation<'_, S, D, M>,
@@ -92,6 +92,7 @@ impl StepShape for TwoPoint {
         Ok(Some(Inertia::default()))
     }
 
+    #[inline(always)]
     fn rows<S: System<D, M>, const D: usize, const M: usize>(
         disc: &Discretisation<'_, S, D, M>,
         (y0, y1): (&State<D>, &State<D>),

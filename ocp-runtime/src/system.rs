@@ -180,6 +180,7 @@ pub trait System<const D: usize, const M: usize> {
 
     /// `L` with its first derivatives `(L, L_y, L_ẏ)` (see [`LagrangianJet::new`] for the
     /// formulas), without second-order duals.
+    #[inline]
     fn lagrangian_gradient(
         &self,
         y: &State<D>,
