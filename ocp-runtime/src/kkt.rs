@@ -9,9 +9,10 @@
 //! ```
 //!
 //! [`Kkt`] is the matrix as the blocks the discretisation and the boundary conditions
-//! produced; a [`KktSolver`] factorises it. The band LU with partial pivoting is the one
-//! solver today; a structure-exploiting or inertia-revealing factorisation reads the same
-//! blocks.
+//! produced; a [`KktSolver`] factorises it. The band LU with partial pivoting across the
+//! band, which eliminates each column only over the structural extent of its blocks of `2d`
+//! rows ([`BandMatrix::factor_in_blocks`]), is the one solver today; an inertia-revealing
+//! factorisation reads the same blocks.
 
 use crate::band::{BandMatrix, NotFactored};
 use crate::boundary::FinalRows;
