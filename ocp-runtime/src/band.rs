@@ -628,6 +628,16 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
 mod tests {
     use super::*;
 
+    /// Seeded uniform numbers in `[−½, ½)` (a linear congruential generator).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        }
+    }
+
     fn dense_solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
         // Gaussian elimination with full-column partial pivoting, for reference.
         let n = b.len();
@@ -662,13 +672,7 @@ mod tests {
         let (blocks, bs) = (6, 2);
         let n = blocks * bs;
         let mut dense = vec![vec![0.0; n]; n];
-        let mut seed = 1u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(1);
         for k in 0..blocks {
             for i in 0..bs {
                 for j in 0..bs {
@@ -714,13 +718,7 @@ mod tests {
     /// saddle-point matrix whose pivoting crosses blocks, for several widths.
     #[test]
     fn fixed_width_factorisation_is_the_general_one_bit_for_bit() {
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(7);
         for (k, n) in [(3, 40), (7, 103), (11, 60), (7, 12)] {
             let mut fixed = BandMatrix::zeros(n, k, k);
             for i in 0..n {
@@ -771,13 +769,7 @@ mod tests {
     /// factorisation pivots as the plain one and solves to the same numbers.
     #[test]
     fn blocked_factorisation_is_the_plain_one() {
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rnd = uniform(11);
         for (b, k, blocks) in [(2, 0, 9), (2, 2, 7), (4, 0, 12), (4, 2, 10), (6, 1, 6)] {
             let (n, kl) = (b * (blocks + 1) + k, 2 * b - 1 + k);
             let mut plain = BandMatrix::zeros(n, kl, kl);
