@@ -187,6 +187,20 @@ impl BandMatrix {
         }
     }
 
+    /// Whether every block `m ≤ columns / block` of `block` rows has entries only in the
+    /// columns `block (m − 1) .. block (m + 2)` (the precondition of
+    /// [`Self::factor_in_blocks`]; unfactored matrix).
+    fn has_blocks(&self, block: usize, columns: usize) -> bool {
+        let rows = (block * (columns / block.max(1) + 1)).min(self.n);
+        (0..rows).all(|i| {
+            let m = i / block.max(1);
+            let (lo, hi) = ((m * block).saturating_sub(block), (m + 2) * block);
+            let band = i.saturating_sub(self.kl)..(i + self.ku + 1).min(self.n);
+            band.filter(|&j| j < lo || j >= hi)
+                .all(|j| self.get(i, j) == 0.0)
+        })
+    }
+
     /// Rows `a < b` of the storage, both mutable.
     fn two_rows(&mut self, a: usize, b: usize) -> (&mut [f64], &mut [f64]) {
         let w = self.width;
@@ -219,15 +233,22 @@ impl BandMatrix {
 
     /// [`Self::factor`] of a matrix whose rows come in blocks of `block` and whose block `m`
     /// (rows `b m .. b(m + 1)`, `b = block`) has no entries outside the columns
-    /// `b(m − 1) .. b(m + 2)`, at least for the blocks that meet the first `columns` columns
-    /// (the Newton matrix of the full discretisation, `b = 2d`, in all but its last two
-    /// blocks of columns). Column `j = b m + c` then has zeros below row `b(m + 2) − 1`, and
-    /// its pivot row none right of column `b(m + 3) − 1`, which pivoting across the blocks
-    /// keeps (only rows with an entry in the column take part), fill included: those columns
-    /// eliminate `2b − 1 − c` rows over `3b − 1 − c` columns instead of `kl` over `kl + ku`,
-    /// with the same arithmetic on every entry that is not structurally zero. Widths or blocks
-    /// without a kernel fall back to [`Self::factor`].
+    /// `b(m − 1) .. b(m + 2)`, for every block `m ≤ columns / b`: all the rows the first
+    /// `columns` columns reach (the Newton matrix of the full discretisation, `b = 2d`, with
+    /// `columns = 2d(N − 1)`: its final rows reach back to node `N − 1`). Column `j = b m + c`
+    /// then has zeros below row `b(m + 2) − 1`, and its pivot row none right of column
+    /// `b(m + 3) − 1`, which pivoting across the blocks keeps (only rows with an entry in the
+    /// column take part), fill included: those columns eliminate `2b − 1 − c` rows over
+    /// `3b − 1 − c` columns instead of `kl` over `kl + ku`, with the same arithmetic on every
+    /// entry that is not structurally zero (for finite entries, and up to the signs of
+    /// zeros; a non-finite entry makes both report a singular pivot, maybe at different
+    /// rows). Widths or blocks without a kernel fall back to [`Self::factor`]; debug builds
+    /// check the structure.
     pub fn factor_in_blocks(&mut self, block: usize, columns: usize) -> Result<(), SingularPivot> {
+        debug_assert!(
+            self.has_blocks(block, columns),
+            "rows outside their blocks' columns"
+        );
         // kl = ku = 2b − 1 + k for k ≤ b terminal multipliers, b = 2d ≤ 8.
         macro_rules! blocks {
             ($(($k:literal, $b:literal, [$($c:literal)*]))*) => {
@@ -459,13 +480,15 @@ impl BandMatrix {
     }
 }
 
-/// One interior column of a band with `kl = ku = K`: `window` holds its `R = K + 1` rows
-/// from their entry in this column on (row `r` at `3K · r`: row stride `3K + 1`, one column
-/// further right per row). Chooses the pivot row (the first of the largest magnitude; NaN
-/// never chosen), swaps it to the top, eliminates the `K` rows below over the `L = 2K`
-/// columns right of the pivot and stores their multipliers. Returns the pivot's offset and
-/// its reciprocal. A zero or non-finite pivot leaves infinities or NaN, harmless: the caller
-/// reports it.
+/// One interior column of a band with `kl = ku = K`: `window` holds at least its `R ≤ K + 1`
+/// rows that can have an entry in this column (`K + 1` in general, fewer by blocks: see
+/// [`BandMatrix::factor_in_blocks`]), from their entry in this column on (row `r` at `3K · r`:
+/// row stride `3K + 1`, one column further right per row). Chooses the pivot row among them
+/// (the first of the largest magnitude; NaN never chosen), swaps it to the top, eliminates the
+/// `R − 1` rows below over the `L ≤ 2K` columns right of the pivot that can have entries, and
+/// stores their multipliers (zero for the other rows of the `K`). Returns the pivot's offset
+/// and its reciprocal. A zero or non-finite pivot leaves infinities or NaN, harmless: the
+/// caller reports it.
 ///
 /// The arithmetic is that of the general path (`l = a · (1 / pivot)`, `a −= l · u`). The
 /// reciprocal is taken of the largest magnitude as soon as it is known (`1 / |p|` is
@@ -804,6 +827,24 @@ mod tests {
             blocked.solve_in_place(&mut y).unwrap();
             assert_eq!(x, y, "b = {b}, k = {k}");
         }
+    }
+
+    /// The structure `factor_in_blocks` relies on is checked on every block its columns reach:
+    /// a block that meets none of them but supplies rows to them (block 1's rows reach the
+    /// eliminations of block 0's columns) must keep to its columns too.
+    #[test]
+    fn rows_outside_their_blocks_are_detected() {
+        let (b, n) = (2, 14);
+        let mut band = BandMatrix::zeros(n, 5, 5);
+        for i in 0..n {
+            let m = i / b;
+            for j in (b * m).saturating_sub(b)..(b * (m + 2)).min(n) {
+                band.add(i, j, 1.0 + (i + j) as f64);
+            }
+        }
+        assert!(band.has_blocks(b, 4));
+        assert!(band.add(3, 8, 0.5));
+        assert!(!band.has_blocks(b, 4));
     }
 
     #[test]
