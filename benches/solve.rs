@@ -12,6 +12,9 @@ mod polar_handwritten_solve;
 #[path = "support/timing.rs"]
 mod timing;
 
+#[path = "support/step_timing.rs"]
+mod step_timing;
+
 #[path = "../examples/support/counting_alloc.rs"]
 mod counting_alloc;
 
@@ -27,7 +30,7 @@ use ocp::__private::SMatrix;
 use ocp::__private::band::BandMatrix;
 use ocp::models::OrbitTransfer;
 use ocp::{Discretisation, Scheme};
-use ocp::{State, Vector};
+use step_timing::StepNodes;
 
 fn main() {
     let transfer = OrbitTransfer {
@@ -35,45 +38,13 @@ fn main() {
         revolutions: 0.5,
     };
     let model = transfer.polar_model();
-    let h = transfer.horizon() / 1000.0;
 
     // Per-node cost: one step's L_d derivatives and Jacobian blocks (each DEL row combines
     // two neighbouring steps, each step is computed once per Newton iteration).
-    let nodes: Vec<State<2>> = (0..=1000)
-        .map(|k| {
-            let t = k as f64 * h;
-            State::new(
-                Vector::from([1.0 + 0.1 * t, t]),
-                Vector::from([0.01 * t, 0.05 - 0.01 * t]),
-            )
-        })
-        .collect();
-    let flat: Vec<[f64; 4]> = nodes
-        .iter()
-        .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
-        .collect();
+    let steps = StepNodes::new(&transfer);
+    let (nodes, flat, h) = (&steps.nodes, &steps.flat, steps.h);
     let reps = 51;
-    let (generated, hand) = timing::medians_interleaved(
-        reps,
-        || {
-            for k in 0..1000 {
-                let jet = Discretisation::new(&model, Scheme::Midpoint, h)
-                    .step_jet(black_box(&nodes[k]), &nodes[k + 1]);
-                black_box(&jet);
-            }
-        },
-        || {
-            for k in 0..1000 {
-                black_box(polar_handwritten::step(
-                    1.0,
-                    h,
-                    black_box(&flat[k]),
-                    &flat[k + 1],
-                ));
-            }
-        },
-    );
-    let (generated, hand) = (generated / 1000.0, hand / 1000.0);
+    let (generated, hand) = steps.step_times(&model, reps);
     let residual_only = timing::median(reps, || {
         for k in 0..1000 {
             let rows = Discretisation::new(&model, Scheme::Midpoint, h)
@@ -94,7 +65,7 @@ fn main() {
         residual_only / hand
     );
 
-    band_lu(&flat, h);
+    band_lu(flat, h);
 
     full_solves(&transfer, &model);
 

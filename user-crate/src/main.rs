@@ -13,6 +13,9 @@ mod polar_handwritten_solve;
 #[path = "../../benches/support/timing.rs"]
 mod timing;
 
+#[path = "../../benches/support/step_timing.rs"]
+mod step_timing;
+
 #[path = "../../examples/support/counting_alloc.rs"]
 mod counting_alloc;
 
@@ -24,9 +27,9 @@ static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
 
 use std::hint::black_box;
 
-use ocp::Discretisation;
 use ocp::models::OrbitTransfer;
 use ocp::prelude::*;
+use step_timing::StepNodes;
 
 fn main() {
     let transfer = OrbitTransfer {
@@ -34,40 +37,7 @@ fn main() {
         revolutions: 0.5,
     };
     let model = transfer.polar_model();
-    let h = transfer.horizon() / 1000.0;
-    let nodes: Vec<State<2>> = (0..=1000)
-        .map(|k| {
-            let t = k as f64 * h;
-            State::new(
-                Vector::from([1.0 + 0.1 * t, t]),
-                Vector::from([0.01 * t, 0.05 - 0.01 * t]),
-            )
-        })
-        .collect();
-    let flat: Vec<[f64; 4]> = nodes
-        .iter()
-        .map(|s| [s.q[0], s.q[1], s.lam[0], s.lam[1]])
-        .collect();
-    let disc = Discretisation::new(&model, Scheme::Midpoint, h);
-    let (generated, hand) = timing::medians_interleaved(
-        51,
-        || {
-            for k in 0..1000 {
-                black_box(&disc.step_jet(black_box(&nodes[k]), &nodes[k + 1]));
-            }
-        },
-        || {
-            for k in 0..1000 {
-                black_box(polar_handwritten::step(
-                    1.0,
-                    h,
-                    black_box(&flat[k]),
-                    &flat[k + 1],
-                ));
-            }
-        },
-    );
-    let (generated, hand) = (generated / 1000.0, hand / 1000.0);
+    let (generated, hand) = StepNodes::new(&transfer).step_times(&model, 51);
     println!("per step (residual + Jacobian blocks), polar midpoint, default release profile:");
     println!("  hand-written analytic   {:>9.1} ns", hand * 1e9);
     println!(
