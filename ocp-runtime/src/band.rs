@@ -9,6 +9,7 @@
 //! hold the fill that row interchanges bring in).
 
 use alloc::{vec, vec::Vec};
+use core::convert::Infallible;
 
 /// A square banded matrix with `kl` sub- and `ku` super-diagonals, factorised in place.
 #[derive(Clone, Debug)]
@@ -39,6 +40,67 @@ pub struct NotFactored;
 pub struct SingularPivot {
     /// Row (and column) of the failing pivot.
     pub row: usize,
+}
+
+/// Why [`BandMatrix::factor_as_produced`] stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FactorError<E> {
+    /// A zero or non-finite pivot.
+    Pivot(SingularPivot),
+    /// The producer of the rows failed.
+    Rows(E),
+}
+
+impl FactorError<Infallible> {
+    /// The same error for a producer of any error type.
+    pub fn map_rows<E>(self) -> FactorError<E> {
+        FactorError::Pivot(self.pivot())
+    }
+
+    /// The singular pivot (the only error when the rows cannot fail).
+    fn pivot(self) -> SingularPivot {
+        match self {
+            Self::Pivot(p) => p,
+            Self::Rows(never) => match never {},
+        }
+    }
+}
+
+/// The rows written so far in a factorisation as produced, and the largest entry among them.
+struct Produced {
+    rows: usize,
+    scale: f64,
+    /// The block structure to check in debug builds (`block`, `columns`; block 0: none).
+    check: (usize, usize),
+}
+
+impl Produced {
+    /// Has `produce` write rows until `reach` of them are written (or all), gathering their
+    /// largest entry (slots `0 ..= L`) as written.
+    #[inline(always)]
+    fn reach<const L: usize, E>(
+        &mut self,
+        band: &mut BandMatrix,
+        reach: usize,
+        produce: &mut impl FnMut(&mut BandMatrix) -> Result<usize, E>,
+    ) -> Result<(), FactorError<E>> {
+        let n = band.n;
+        while self.rows < reach.min(n) {
+            let next = produce(band).map_err(FactorError::Rows)?.min(n);
+            debug_assert!(next > self.rows, "the producer writes rows");
+            let next = if next > self.rows { next } else { n };
+            for i in self.rows..next {
+                self.scale = max(self.scale, band_max::<L>(&band.data, i * band.width));
+            }
+            let (block, columns) = self.check;
+            debug_assert!(
+                block == 0 || band.has_blocks_in(block, columns, self.rows..next),
+                "rows outside their blocks' columns"
+            );
+            self.rows = next;
+        }
+        Ok(())
+    }
 }
 
 impl BandMatrix {
@@ -191,8 +253,13 @@ impl BandMatrix {
     /// columns `block (m − 1) .. block (m + 2)` (the precondition of
     /// [`Self::factor_in_blocks`]; unfactored matrix).
     fn has_blocks(&self, block: usize, columns: usize) -> bool {
-        let rows = (block * (columns / block.max(1) + 1)).min(self.n);
-        (0..rows).all(|i| {
+        self.has_blocks_in(block, columns, 0..self.n)
+    }
+
+    /// [`Self::has_blocks`] for the rows `rows` only.
+    fn has_blocks_in(&self, block: usize, columns: usize, rows: core::ops::Range<usize>) -> bool {
+        let last = (block * (columns / block.max(1) + 1)).min(self.n);
+        (rows.start..rows.end.min(last)).all(|i| {
             let m = i / block.max(1);
             let (lo, hi) = ((m * block).saturating_sub(block), (m + 2) * block);
             let band = i.saturating_sub(self.kl)..(i + self.ku + 1).min(self.n);
@@ -212,23 +279,38 @@ impl BandMatrix {
     /// not finite) is reported as singular.
     pub fn factor(&mut self) -> Result<(), SingularPivot> {
         self.factored = false;
+        let mut assembled = self.assembled();
         macro_rules! widths {
             ($($k:literal)*) => {
                 match (self.kl, self.ku) {
-                    $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(0, |_, w, m| {
-                        eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m)
-                    }),)*
+                    $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }, _>(
+                        (0, 0),
+                        |_, w, m| eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
+                        &mut assembled,
+                    ),)*
                     _ => {
                         self.max_abs = max_abs(&self.data);
-                        self.eliminate_columns(0, 1e-14 * self.max_abs)
+                        let tiny = 1e-14 * self.max_abs;
+                        self.eliminate_columns(0, tiny).map_err(FactorError::Pivot)
                     }
                 }
             };
         }
         // kl = ku = 4d − 1 + k (full discretisation) or 6d − 1 + k (multiple shooting).
-        widths!(3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23)?;
+        widths!(3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23)
+            .map_err(FactorError::pivot)?;
         self.factored = true;
         Ok(())
+    }
+
+    /// The producer of [`Self::factor_as_produced`] for a matrix assembled already: one more
+    /// row each call.
+    fn assembled(&self) -> impl FnMut(&mut Self) -> Result<usize, Infallible> + use<> {
+        let (n, mut rows) = (self.n, 0);
+        move |_| {
+            rows = (rows + 1).min(n);
+            Ok(rows)
+        }
     }
 
     /// [`Self::factor`] of a matrix whose rows come in blocks of `block` and whose block `m`
@@ -245,10 +327,27 @@ impl BandMatrix {
     /// rows). Widths or blocks without a kernel fall back to [`Self::factor`]; debug builds
     /// check the structure.
     pub fn factor_in_blocks(&mut self, block: usize, columns: usize) -> Result<(), SingularPivot> {
-        debug_assert!(
-            self.has_blocks(block, columns),
-            "rows outside their blocks' columns"
-        );
+        let assembled = self.assembled();
+        self.factor_as_produced(block, columns, assembled)
+            .map_err(FactorError::pivot)
+    }
+
+    /// [`Self::factor_in_blocks`] of a matrix whose rows `produce` writes, in order, as the
+    /// elimination first needs them: each call writes the next rows in full (every slot of
+    /// them, fill columns too, as [`Self::set_row`] does) and returns how many rows are
+    /// written so far. Column `j = b m + c` needs the rows up to the end of block `m + 1`,
+    /// the columns after the first `columns` the `kl` rows below them. Rows written just
+    /// before they are eliminated are still in the cache: the matrix is not read back from
+    /// memory between its assembly and its factorisation.
+    ///
+    /// # Errors
+    /// The first error of `produce` (the factorisation stops there), or a singular pivot.
+    pub fn factor_as_produced<E>(
+        &mut self,
+        block: usize,
+        columns: usize,
+        mut produce: impl FnMut(&mut Self) -> Result<usize, E>,
+    ) -> Result<(), FactorError<E>> {
         // kl = ku = 2b − 1 + k for k ≤ b terminal multipliers, b = 2d ≤ 8.
         macro_rules! blocks {
             ($(($k:literal, $b:literal, [$($c:literal)*]))*) => {
@@ -256,16 +355,27 @@ impl BandMatrix {
                     $(($k, $k, $b) => {
                         self.factored = false;
                         let columns = columns.min(self.n.saturating_sub($k + 1));
-                        self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(columns, |j, w, m| {
-                            match j % $b {
+                        self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }, _>(
+                            (block, columns),
+                            |j, w, m| match j % $b {
                                 $($c => eliminate_column::<$k, { 2 * $b - $c }, { 3 * $b - 1 - $c }>(w, m),)*
                                 _ => eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
-                            }
-                        })?;
+                            },
+                            &mut produce,
+                        )?;
                         self.factored = true;
                         Ok(())
                     })*
-                    _ => self.factor(),
+                    _ => {
+                        let mut rows = 0;
+                        while rows < self.n {
+                            let next = produce(self).map_err(FactorError::Rows)?;
+                            debug_assert!(next > rows, "the producer writes rows");
+                            rows = if next > rows { next } else { self.n };
+                        }
+                        debug_assert!(self.has_blocks(block, columns), "rows outside their blocks");
+                        self.factor().map_err(FactorError::Pivot)
+                    }
                 }
             };
         }
@@ -283,31 +393,40 @@ impl BandMatrix {
     }
 
     /// [`Self::factor`] for `kl = ku = K` (`R = K + 1` rows per column, `L = 2K` entries right
-    /// of each pivot). The first `structured` columns go through `kernel` (column, window,
-    /// multipliers as for [`eliminate_column`]), the other columns with `K` rows below and `L`
-    /// columns right of the pivot inside the matrix (all but the last `L`) through
-    /// [`eliminate_column`], whose loops have lengths known at compile time; the rest through
-    /// [`Self::eliminate_columns`].
+    /// of each pivot), the rows from `produce` (see [`Self::factor_as_produced`]; blocks of
+    /// `block` rows, `0` for none). The first `structured` columns go through `kernel`
+    /// (column, window, multipliers as for [`eliminate_column`]), the other columns with `K`
+    /// rows below and `L` columns right of the pivot inside the matrix (all but the last `L`)
+    /// through [`eliminate_column`], whose loops have lengths known at compile time; the rest
+    /// through [`Self::eliminate_columns`].
     ///
     /// The test of the pivots waits until the end (the scale `max |A|` is gathered row by row
-    /// as rows enter the elimination, still as assembled), off the chain of dependent
-    /// operations from one column to the next.
+    /// as rows are written), off the chain of dependent operations from one column to the
+    /// next.
     #[inline(always)]
-    fn factor_fixed<const K: usize, const R: usize, const L: usize>(
+    fn factor_fixed<const K: usize, const R: usize, const L: usize, E>(
         &mut self,
-        structured: usize,
+        (block, structured): (usize, usize),
         mut kernel: impl FnMut(usize, &mut [f64], &mut [f64]) -> (usize, f64),
-    ) -> Result<(), SingularPivot> {
+        produce: &mut impl FnMut(&mut Self) -> Result<usize, E>,
+    ) -> Result<(), FactorError<E>> {
         debug_assert!(self.kl == K && self.ku == K && R == K + 1 && L == 2 * K);
         let (n, w) = (self.n, self.width);
         let interior = n.saturating_sub(L);
         let end = interior.max(structured);
-        let mut scale = 0.0;
-        for i in 0..K.min(n) {
-            scale = max(scale, band_max::<L>(&self.data, i * w));
-        }
+        let mut rows = Produced {
+            rows: 0,
+            scale: 0.0,
+            check: (block, structured),
+        };
         for j in 0..end {
-            scale = max(scale, band_max::<L>(&self.data, (j + K) * w));
+            // The rows column j reaches: to the end of the next block, or K below it.
+            let reach = if j < structured {
+                block * (j / block + 2)
+            } else {
+                j + K + 1
+            };
+            rows.reach::<L, E>(self, reach, produce)?;
             let window = &mut self.data[j * w + K..][..R * 3 * K];
             let multipliers = &mut self.multipliers[j * K..][..K];
             let (p, inv) = if j < structured {
@@ -318,18 +437,17 @@ impl BandMatrix {
             self.pivots[j] = j + p;
             self.reciprocals[j] = inv;
         }
-        for i in end + K..n {
-            scale = max(scale, band_max::<L>(&self.data, i * w));
-        }
-        self.max_abs = scale;
-        let tiny = 1e-14 * scale;
+        rows.reach::<L, E>(self, n, produce)?;
+        self.max_abs = rows.scale;
+        let tiny = 1e-14 * rows.scale;
         for j in 0..end {
             let best = self.data[j * w + K].abs();
             if !best.is_finite() || best <= tiny {
-                return Err(SingularPivot { row: j });
+                return Err(FactorError::Pivot(SingularPivot { row: j }));
             }
         }
         self.eliminate_columns(end, tiny)
+            .map_err(FactorError::Pivot)
     }
 
     /// Columns `start .. n` of the factorisation, for any widths.
@@ -809,11 +927,16 @@ mod tests {
                 }
             }
             let mut blocked = plain.clone();
+            let produced = factor_block_by_block(&plain, b, b * (blocks - 1));
             plain.factor().expect("nonsingular");
             blocked
                 .factor_in_blocks(b, b * (blocks - 1))
                 .expect("nonsingular");
             assert_eq!(plain.pivots, blocked.pivots, "b = {b}, k = {k}");
+            assert_eq!(blocked.data, produced.data, "b = {b}, k = {k}");
+            assert_eq!(blocked.multipliers, produced.multipliers);
+            assert_eq!(blocked.reciprocals, produced.reciprocals);
+            assert_eq!(blocked.max_abs, produced.max_abs);
             assert!(
                 plain
                     .pivots
@@ -827,6 +950,50 @@ mod tests {
             blocked.solve_in_place(&mut y).unwrap();
             assert_eq!(x, y, "b = {b}, k = {k}");
         }
+    }
+
+    /// `source` factorised by [`BandMatrix::factor_as_produced`] from a zero matrix, its rows
+    /// copied in one block at a time; checks that no row is requested after the elimination
+    /// has written into it.
+    fn factor_block_by_block(source: &BandMatrix, b: usize, columns: usize) -> BandMatrix {
+        let mut band = BandMatrix::zeros(source.n, source.kl, source.ku);
+        let (n, w) = (source.n, source.width);
+        let mut rows = 0;
+        let produce = |band: &mut BandMatrix| {
+            let end = (rows + b).min(n);
+            let slots = rows * w..end * w;
+            assert!(
+                band.data[slots.clone()].iter().all(|&v| v == 0.0),
+                "rows {rows}.."
+            );
+            band.data[slots.clone()].copy_from_slice(&source.data[slots]);
+            rows = end;
+            Ok::<_, ()>(end)
+        };
+        band.factor_as_produced(b, columns, produce)
+            .expect("nonsingular");
+        band
+    }
+
+    /// The producer's error ends the factorisation, and is what it reports.
+    #[test]
+    fn a_failing_producer_stops_the_factorisation() {
+        let mut band = BandMatrix::zeros(12, 3, 3);
+        let mut calls = 0;
+        let result = band.factor_as_produced(2, 8, |band| {
+            calls += 1;
+            for i in 2 * (calls - 1)..2 * calls {
+                band.set_row(i, i.saturating_sub(1), &[1.0, 2.0]);
+            }
+            if calls == 3 {
+                Err("no rows")
+            } else {
+                Ok(2 * calls)
+            }
+        });
+        assert_eq!(result, Err(FactorError::Rows("no rows")));
+        assert_eq!(calls, 3);
+        assert!(band.solve_in_place(&mut [0.0; 12]).is_err());
     }
 
     /// The structure `factor_in_blocks` relies on is checked on every block its columns reach:

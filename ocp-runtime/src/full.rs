@@ -1,6 +1,7 @@
 //! The full-discretisation driver: Newton on all nodes `y_0 … y_N` (and `ν`) at once, with
 //! the banded system of [`crate::kkt`]. Each step's discrete Lagrangian jet is computed once
-//! per linearisation and shared by the two nodes it touches.
+//! per linearisation and shared by the two nodes it touches; the linearisation runs inside
+//! the factorisation, one node ahead of the elimination.
 //!
 //! For the schemes with interior control points the interior stages `Y` of every step are
 //! unknowns of the same Newton iteration: the residual has the stage rows `g_i = ∂A/∂Y_i`
@@ -13,6 +14,7 @@
 use alloc::{vec, vec::Vec};
 use core::marker::PhantomData;
 
+use crate::band::FactorError;
 use crate::boundary::{Final, FinalRows, Initial};
 use crate::certificate::{ActionHessian, Scratch};
 use crate::discretisation::{Discretisation, StageUpdate, StageValues, StepJet, StepRows};
@@ -21,7 +23,7 @@ use crate::engine::{
 };
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
-use crate::kkt::{BandLu, Kkt, KktSolver, Part, Regularisation, RowValues};
+use crate::kkt::{BandLu, Kkt, KktSolver, NodeJets, NodeSource, Regularisation, StoredJets};
 use crate::problem::{Problem, Solve};
 use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
@@ -51,7 +53,9 @@ pub struct Workspace<const D: usize> {
     /// `|x|`, flat, and the round-off floor `Σ_j |J_ij||x_j|` of every node row.
     floor: Vec<f64>,
     row_floor: Vec<f64>,
-    /// The (condensed) step jets and final rows of the last linearisation.
+    /// The (condensed) step jets of the last linearisation with inertia control (without
+    /// it the factorisation takes each jet as it is made, and none is stored), and the final
+    /// rows of the last linearisation.
     jets: Vec<StepJet<D>>,
     fin_rows: FinalRows<D>,
     /// Interior stage values of every step (higher-order schemes): unknowns of the solve,
@@ -205,6 +209,8 @@ pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     /// A linearisation at the current iterate that no direction has used yet (made by
     /// [`Driver::start`]), with the stage floor ratio it found.
     linearised: Option<f64>,
+    /// Whether the last linearisation made the round-off floors of its rows.
+    floors_made: bool,
     shape: PhantomData<K>,
 }
 
@@ -223,6 +229,7 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             last_shift: 0.0,
             factored_shift: 0.0,
             linearised: None,
+            floors_made: false,
             ws,
             shape: PhantomData,
         }
@@ -233,74 +240,157 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
 /// updates, the condensed rows (the right-hand side of the band system) and, with a
 /// tolerance, the largest ratio of a stage row to its round-off floor.
 struct Linearisation<'l, const D: usize> {
-    jets: &'l mut [StepJet<D>],
+    jets: Jets<'l, D>,
     updates: &'l mut [StageUpdate<D>],
     rhs: &'l mut [f64],
     stage_floor_ratio: f64,
     tolerance: f64,
 }
 
+/// Where a linearisation keeps its step jets: all of them (the inertia of the Hessian reads
+/// them before the factorisation), or the last two, which are all the factorisation reads
+/// when it takes each node's rows as soon as they are made (the jets of a large grid do not
+/// fit in the cache: stored, they are written to memory and read back).
+enum Jets<'l, const D: usize> {
+    All(&'l mut [StepJet<D>]),
+    LastTwo([StepJet<D>; 2]),
+}
+
+impl<const D: usize> Jets<'_, D> {
+    /// The slot of the jet of step `k`.
+    #[inline(always)]
+    fn slot(&mut self, k: usize) -> &mut StepJet<D> {
+        match self {
+            Self::All(jets) => &mut jets[k],
+            Self::LastTwo(jets) => &mut jets[k % 2],
+        }
+    }
+
+    /// The jet of step `k` (one of the last two made, for `LastTwo`).
+    #[inline(always)]
+    fn get(&self, k: usize) -> &StepJet<D> {
+        match self {
+            Self::All(jets) => &jets[k],
+            Self::LastTwo(jets) => &jets[k % 2],
+        }
+    }
+}
+
+/// An evaluation of `F` at `(x, ν, stages)`, node by node: `F` into `out` and the discrete
+/// momenta into `momenta` (and with a [`Linearisation`] that too).
+struct Sweep<'e, const D: usize> {
+    at: (&'e [State<D>], &'e [f64], &'e [StageValues<D>]),
+    out: &'e mut [f64],
+    momenta: &'e mut [State<D>],
+    /// D1 of step k is needed at node k, D2 at node k + 1: the previous D2s (of the rows and
+    /// of the condensed rows).
+    prev: (State<D>, State<D>),
+    /// Stands in for the stage update of a two-point step.
+    spare: StageUpdate<D>,
+}
+
+impl<'e, const D: usize> Sweep<'e, D> {
+    fn new(
+        at: (&'e [State<D>], &'e [f64], &'e [StageValues<D>]),
+        (out, momenta): (&'e mut [f64], &'e mut [State<D>]),
+    ) -> Self {
+        Self {
+            at,
+            out,
+            momenta,
+            prev: (State::zeros(), State::zeros()),
+            spare: StageUpdate::none(),
+        }
+    }
+}
+
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Transcription<'a, S, D, M> {
-    /// `F` at `(x, ν, stages)` into `out` and the discrete momenta into `momenta`; with
-    /// `lin`, the linearisation too (see [`Linearisation`]), and the final rows with their
-    /// Jacobian are returned.
+    /// `F` at the sweep's point, all of it (and with `lin` the linearisation), and the final
+    /// rows (with their Jacobian with `lin`).
     fn evaluate<K: StepShape>(
         &self,
-        (x, nu, stages): (&[State<D>], &[f64], &[StageValues<D>]),
-        (out, momenta): (&mut [f64], &mut [State<D>]),
+        sweep: &mut Sweep<'_, D>,
         mut lin: Option<&mut Linearisation<'_, D>>,
-    ) -> Result<Option<FinalRows<D>>, SolveError> {
-        let n = x.len() - 1;
-        let d2 = 2 * D;
-        let nodes = d2 * (n + 1) + nu.len();
-        let (node_rows, stage_rows) = out.split_at_mut(nodes);
-        // D1 of step k is needed at node k, D2 at node k + 1: keep the previous D2s (of the
-        // rows and of the condensed rows).
-        let (mut prev, mut prev_condensed) = (State::zeros(), State::zeros());
-        let mut spare = StageUpdate::none();
-        for k in 0..n {
-            let rows = self
-                .step_rows::<K>(k, (x, stages), lin.as_deref_mut(), &mut spare)
-                .map_err(|e| e.at_node(k))?;
-            momenta[k] = -rows.d1;
-            self.node_row(k, (x, &momenta[k]), prev + rows.d1, node_rows);
-            prev = rows.d2;
-            let stage_row = &mut stage_rows[d2 * K::INTERIOR * k..d2 * K::INTERIOR * (k + 1)];
-            for (j, g) in rows.interior[..K::INTERIOR].iter().enumerate() {
-                g.write_to(&mut stage_row[d2 * j..d2 * (j + 1)]);
-            }
-            if let Some(lin) = lin.as_deref_mut() {
-                let jet = &lin.jets[k];
-                self.node_row(k, (x, &(-jet.d1)), prev_condensed + jet.d1, lin.rhs);
-                prev_condensed = jet.d2;
-                lin.stage_floor_ratio =
-                    lin.stage_floor_ratio
-                        .max(stage_floor_ratio(&rows, K::INTERIOR, lin.tolerance));
-            }
+    ) -> Result<FinalRows<D>, SolveError> {
+        for k in 0..sweep.at.0.len() - 1 {
+            self.sweep_step::<K>(sweep, lin.as_deref_mut(), k)?;
         }
-        momenta[n] = prev;
+        self.sweep_end::<K>(sweep, lin)
+    }
+
+    /// The rows of node `k < N` of the sweep (and with its linearisation the jet of step `k`
+    /// and its condensed rows).
+    #[inline(always)]
+    fn sweep_step<K: StepShape>(
+        &self,
+        sweep: &mut Sweep<'_, D>,
+        mut lin: Option<&mut Linearisation<'_, D>>,
+        k: usize,
+    ) -> Result<(), SolveError> {
+        let (x, nu, stages) = sweep.at;
+        let (n, d2) = (x.len() - 1, 2 * D);
+        let nodes = d2 * (n + 1) + nu.len();
+        let (node_rows, stage_rows) = sweep.out.split_at_mut(nodes);
+        let rows = self
+            .step_rows::<K>(k, (x, stages), lin.as_deref_mut(), &mut sweep.spare)
+            .map_err(|e| e.at_node(k))?;
+        sweep.momenta[k] = -rows.d1;
+        self.node_row(k, (x, &sweep.momenta[k]), sweep.prev.0 + rows.d1, node_rows);
+        sweep.prev.0 = rows.d2;
+        let stage_row = &mut stage_rows[d2 * K::INTERIOR * k..d2 * K::INTERIOR * (k + 1)];
+        for (j, g) in rows.interior[..K::INTERIOR].iter().enumerate() {
+            g.write_to(&mut stage_row[d2 * j..d2 * (j + 1)]);
+        }
+        if let Some(lin) = lin {
+            let jet = lin.jets.get(k);
+            let condensed = sweep.prev.1 + jet.d1;
+            let (d1, d2) = (jet.d1, jet.d2);
+            self.node_row(k, (x, &(-d1)), condensed, lin.rhs);
+            sweep.prev.1 = d2;
+            lin.stage_floor_ratio =
+                lin.stage_floor_ratio
+                    .max(stage_floor_ratio(&rows, K::INTERIOR, lin.tolerance));
+        }
+        Ok(())
+    }
+
+    /// The final rows of the sweep, after all its steps: returns them (with their Jacobian
+    /// when it linearises).
+    fn sweep_end<K: StepShape>(
+        &self,
+        sweep: &mut Sweep<'_, D>,
+        lin: Option<&mut Linearisation<'_, D>>,
+    ) -> Result<FinalRows<D>, SolveError> {
+        let (x, nu, _) = sweep.at;
+        let (n, d2) = (x.len() - 1, 2 * D);
+        let prev = sweep.prev;
+        sweep.momenta[n] = prev.0;
         let model = self.disc.model();
-        let rows = self.fin.rows(model, (&x[n], &prev, nu), lin.is_some());
-        node_rows[d2 * n..].copy_from_slice(rows.residual());
+        let rows = self.fin.rows(model, (&x[n], &prev.0, nu), lin.is_some());
+        let nodes = d2 * (n + 1) + nu.len();
+        sweep.out[d2 * n..nodes].copy_from_slice(rows.residual());
         if !rows.residual().iter().all(|r| r.is_finite()) {
             return Err(SolveError::NonFiniteResidual {
                 iteration: 0,
                 node: n,
             });
         }
-        let Some(lin) = lin else { return Ok(None) };
+        let Some(lin) = lin else {
+            return Ok(rows);
+        };
         if K::INTERIOR == 0 {
             lin.rhs[d2 * n..].copy_from_slice(rows.residual());
         } else {
             // The final rows at the condensed momentum: the linearised rows to O(|Δ|²).
-            let condensed = self.fin.rows(model, (&x[n], &prev_condensed, nu), false);
+            let condensed = self.fin.rows(model, (&x[n], &prev.1, nu), false);
             lin.rhs[d2 * n..].copy_from_slice(condensed.residual());
         }
-        Ok(Some(rows))
+        Ok(rows)
     }
 
     /// The rows of step `k` (a linearisation with `lin`; `spare` stands in for the stage
     /// update of a two-point step). Errors carry node 0.
+    #[inline(always)]
     fn step_rows<K: StepShape>(
         &self,
         k: usize,
@@ -314,7 +404,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Transcription<'a, S, D
         let rows = match lin {
             Some(lin) => {
                 let update = lin.updates.get_mut(k).unwrap_or(spare);
-                K::linearise(&disc, ends, stage, (&mut lin.jets[k], update), true)
+                K::linearise(&disc, ends, stage, (lin.jets.slot(k), update), true)
             }
             None => K::rows(&disc, ends, stage),
         };
@@ -365,41 +455,17 @@ fn stage_floor_ratio<const D: usize>(rows: &StepRows<D>, interior: usize, tol: f
     ratio
 }
 
-/// The round-off floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs_buf` receives
-/// `|x|`, flat).
-fn row_floors<const D: usize>(
-    kkt: &Kkt<'_, D>,
-    (x, nu): (&[State<D>], &[f64]),
-    xabs_buf: &mut [f64],
-    floor: &mut [f64],
-) {
-    for (a, y) in xabs_buf.chunks_exact_mut(2 * D).zip(x.iter()) {
+/// `|x|`, flat (the unknowns in the order of the Newton system).
+fn absolute_values<const D: usize>((x, nu): (&[State<D>], &[f64]), out: &mut [f64]) {
+    for (a, y) in out.chunks_exact_mut(2 * D).zip(x.iter()) {
         for (a, v) in a.iter_mut().zip(y.q.iter().chain(y.lam.iter())) {
             *a = v.abs();
         }
     }
     let nu_col = 2 * D * x.len();
-    for (a, v) in xabs_buf[nu_col..].iter_mut().zip(nu) {
+    for (a, v) in out[nu_col..].iter_mut().zip(nu) {
         *a = v.abs();
     }
-    let xabs = &*xabs_buf;
-    floor.fill(0.0);
-    kkt.visit(|part| match part {
-        Part::Block { row, col, m, .. } => {
-            for i in 0..D {
-                let mut sum = 0.0;
-                for j in 0..D {
-                    sum += (m[(i, j)] * xabs[col + j]).abs();
-                }
-                floor[row + i] += sum;
-            }
-        }
-        Part::Entry { row, col, value } => floor[row] += (value * xabs[col]).abs(),
-        Part::Row { row, col, values } => {
-            let sum = (xabs[col..].iter().enumerate()).map(|(j, x)| (values.get(j) * x).abs());
-            floor[row] += sum.take(RowValues::<D>::LEN).sum::<f64>();
-        }
-    });
 }
 
 /// `‖C‖₁` over the rows of `residual` that are constraints of the direct transcription: the
@@ -469,6 +535,17 @@ fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
     0.0
 }
 
+/// The error of a factorisation of the Newton matrix on `steps` steps.
+fn singular<const D: usize>(e: FactorError<SolveError>, steps: usize) -> SolveError {
+    match e {
+        FactorError::Pivot(p) => SolveError::SingularJacobian {
+            iteration: 0,
+            node: (p.row / (2 * D)).min(steps),
+        },
+        FactorError::Rows(e) => e,
+    }
+}
+
 /// `Δ = −F'⁻¹ r` in place of the rows `r` in `delta`, with the factors in `solver`.
 fn newton_correction(solver: &mut BandLu, delta: &mut [f64]) -> Result<(), SolveError> {
     for d in delta.iter_mut() {
@@ -482,54 +559,162 @@ fn newton_correction(solver: &mut BandLu, delta: &mut [f64]) -> Result<(), Solve
         })
 }
 
-/// The [`Direction`] of the correction `delta` at `(x, ν)` with residual `residual`, with the
-/// round-off floors of the rows of `kkt` (largest entry `max_abs`) into `row_floor` once
-/// they matter (`xabs` is scratch).
-fn measured_direction<const D: usize>(
-    kkt: &Kkt<'_, D>,
+/// Whether a residual of largest entry `residual` at `(x, ν)` is so far above the round-off
+/// floors of a matrix with largest entry `max_abs` that they cannot matter: above
+/// STAGNATION_FACTOR · (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
+fn far_from_round_off<const D: usize>(
     (x, nu): (&[State<D>], &[f64]),
-    (residual, delta, max_abs): (&[f64], &[f64], f64),
-    (xabs, row_floor): (&mut [f64], &mut [f64]),
+    (residual, max_abs): (f64, f64),
     tolerance: f64,
-) -> Result<Direction, SolveError> {
-    // The round-off floors matter only near convergence: skip them while the residual is
-    // above STAGNATION_FACTOR · (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
+) -> bool {
     let x_max = x.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
     let x_max = nu.iter().fold(x_max, |m, v| m.max(v.abs()));
     let bound = max_abs * (6 * D + nu.len()) as f64 * x_max;
-    let far = engine::amax(residual) > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound);
-    if far {
-        return Direction::untested(delta);
+    residual > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound)
+}
+
+/// The [`Direction`] of the correction `delta` at `(x, ν)` with residual `residual`, with the
+/// round-off floors `row_floor` of the rows of a matrix with largest entry `max_abs` when
+/// they were made.
+fn measured_direction<const D: usize>(
+    (x, nu): (&[State<D>], &[f64]),
+    (residual, delta, max_abs): (&[f64], &[f64], f64),
+    row_floor: Option<&[f64]>,
+    tolerance: f64,
+) -> Result<Direction, SolveError> {
+    let far = far_from_round_off((x, nu), (engine::amax(residual), max_abs), tolerance);
+    match row_floor {
+        Some(row_floor) if !far => {
+            let unknowns = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
+            let unknowns = unknowns.chain(nu.iter()).copied();
+            Direction::new(delta, (residual, row_floor), unknowns, tolerance)
+        }
+        // Floors not made (the last matrix let them be skipped, this one would not): the test
+        // waits for the next linearisation.
+        _ => Direction::untested(delta),
     }
-    row_floors(kkt, (x, nu), xabs, row_floor);
-    let unknowns = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
-    let unknowns = unknowns.chain(nu.iter()).copied();
-    Direction::new(delta, (residual, &*row_floor), unknowns, tolerance)
+}
+
+/// The nodes of a linearisation made as the factorisation reaches them (see
+/// [`NodeSource`]): the sweep linearises step `k` for node `k`, the final rows for node `N`.
+struct Linearising<'t, 'e, 'a, S, K, const D: usize, const M: usize> {
+    equations: &'t Transcription<'a, S, D, M>,
+    sweep: Sweep<'e, D>,
+    lin: Linearisation<'e, D>,
+    fin: &'e mut FinalRows<D>,
+    shape: PhantomData<K>,
+}
+
+impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> NodeSource<D>
+    for Linearising<'_, '_, '_, S, K, D, M>
+{
+    type Error = SolveError;
+
+    #[inline(always)]
+    fn node<R>(
+        &mut self,
+        k: usize,
+        rows: impl FnOnce(NodeJets<'_, D>) -> R,
+    ) -> Result<R, SolveError> {
+        let n = self.sweep.at.0.len() - 1;
+        let (sweep, lin) = (&mut self.sweep, Some(&mut self.lin));
+        if k >= n {
+            *self.fin = self.equations.sweep_end::<K>(sweep, lin)?;
+        } else {
+            self.equations.sweep_step::<K>(sweep, lin, k)?;
+        }
+        let lin = &self.lin;
+        Ok(rows(match k {
+            _ if k >= n => NodeJets::Last(lin.jets.get(n - 1), self.fin),
+            0 => NodeJets::First(lin.jets.get(0)),
+            _ => NodeJets::Between(lin.jets.get(k - 1), lin.jets.get(k)),
+        }))
+    }
 }
 
 impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'_, '_, S, K, D, M> {
-    /// Linearises at the current iterate: the condensed jets, the stage updates, the final
-    /// rows and the right-hand side of the band system (in `ws.delta`); returns the largest
-    /// ratio of a stage row to its round-off floor.
-    fn linearise(&mut self, tolerance: f64) -> Result<f64, SolveError> {
+    /// Linearises at the current iterate and factorises the Newton matrix there: the
+    /// residual, the stage updates, the final rows, the right-hand side of the band system (in
+    /// `ws.delta`) and, unless the residual already there (`known`) is far from round-off for
+    /// the last matrix factorised, the round-off floors of its rows (in `ws.row_floor`);
+    /// returns the largest ratio of a stage row to its round-off floor.
+    ///
+    /// Without inertia control each node's rows are made just before the factorisation
+    /// eliminates them, from the last two step jets: on a large grid nothing is written to
+    /// memory between the model's derivatives and the elimination but the factors. With it
+    /// all the jets are stored first, for the inertia of the Hessian that sets the shift.
+    fn linearise_and_factor(&mut self, tolerance: f64, known: bool) -> Result<f64, SolveError> {
         let ws = &mut *self.ws;
+        let at = (&ws.x[..], &ws.nu[..]);
+        let residual = engine::amax(&ws.residual);
+        let last = ws.solver.max_abs();
+        self.floors_made = !known || !far_from_round_off(at, (residual, last), tolerance);
+        if self.floors_made {
+            absolute_values(at, &mut ws.floor);
+        }
+        let jets = if self.inertia_control {
+            Jets::All(&mut ws.jets)
+        } else {
+            Jets::LastTwo([StepJet::zeros(); 2])
+        };
         let mut lin = Linearisation {
-            jets: &mut ws.jets,
+            jets,
             updates: &mut ws.updates,
             rhs: &mut ws.delta,
             stage_floor_ratio: 0.0,
             tolerance,
         };
-        let fin_rows = self.equations.evaluate::<K>(
+        let mut sweep = Sweep::new(
             (&ws.x, &ws.nu, &ws.stages),
             (&mut ws.residual, &mut ws.momenta),
-            Some(&mut lin),
-        )?;
-        let ratio = lin.stage_floor_ratio;
-        if let Some(rows) = fin_rows {
-            ws.fin_rows = rows;
+        );
+        let floors = self
+            .floors_made
+            .then_some((&ws.floor[..], &mut ws.row_floor[..]));
+        let mut kkt = Kkt {
+            steps: ws.steps,
+            regularisation: None,
+        };
+        self.factored_shift = 0.0;
+        if !self.inertia_control {
+            let mut source = Linearising::<S, K, D, M> {
+                equations: &self.equations,
+                sweep,
+                lin,
+                fin: &mut ws.fin_rows,
+                shape: PhantomData,
+            };
+            let factored = ws.solver.factor(&kkt, &mut source, floors);
+            factored.map_err(|e| singular::<D>(e, kkt.steps))?;
+            return Ok(source.lin.stage_floor_ratio);
         }
+        ws.fin_rows = self.equations.evaluate::<K>(&mut sweep, Some(&mut lin))?;
+        let ratio = lin.stage_floor_ratio;
+        kkt.regularisation = self.regularisation();
+        let ws = &mut *self.ws;
+        let mut stored = StoredJets {
+            jets: &ws.jets,
+            fin: &ws.fin_rows,
+        };
+        let floors = self
+            .floors_made
+            .then_some((&ws.floor[..], &mut ws.row_floor[..]));
+        let factored = ws.solver.factor(&kkt, &mut stored, floors);
+        factored.map_err(|e| singular::<D>(e.map_rows(), kkt.steps))?;
         Ok(ratio)
+    }
+
+    /// The primal shift that gives the Hessian at the stored linearisation the inertia of a
+    /// minimum (see [`primal_shift`]), as the regularisation of the Newton matrix.
+    fn regularisation(&mut self) -> Option<Regularisation<D>> {
+        let shift = primal_shift(&self.problem, self.ws, &mut self.last_shift);
+        self.factored_shift = shift;
+        let (q_free, v_free) = self.equations.fin.free_components();
+        (shift > 0.0).then_some(Regularisation {
+            delta: shift,
+            q_free,
+            v_free,
+        })
     }
 
     /// `max |ΔY_j| / (tol + 10³ ε |Y_j|)` over the stage corrections
@@ -569,11 +754,11 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     fn evaluate(&mut self) -> Result<(), SolveError> {
         self.linearised = None;
         let ws = &mut *self.ws;
-        self.equations.evaluate::<K>(
+        let mut sweep = Sweep::new(
             (&ws.x, &ws.nu, &ws.stages),
             (&mut ws.residual, &mut ws.momenta),
-            None,
-        )?;
+        );
+        self.equations.evaluate::<K>(&mut sweep, None)?;
         Ok(())
     }
 
@@ -581,7 +766,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         // Two-point steps only: linearising a step with stages also solves its stage
         // equations, which moves the stages away from the starting point.
         if K::INTERIOR == 0 {
-            if let Ok(ratio) = self.linearise(tolerance) {
+            if let Ok(ratio) = self.linearise_and_factor(tolerance, false) {
                 self.linearised = Some(ratio);
                 return Ok(());
             }
@@ -600,42 +785,18 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
         let stage_floor_ratio = match self.linearised.take() {
             Some(ratio) => ratio,
-            None => self.linearise(tolerance)?,
+            None => self.linearise_and_factor(tolerance, true)?,
         };
         let ws = &mut *self.ws;
-        let shift = if self.inertia_control {
-            primal_shift(&self.problem, ws, &mut self.last_shift)
-        } else {
-            0.0
-        };
-        let (q_free, v_free) = self.equations.fin.free_components();
-        let kkt = Kkt {
-            jets: &ws.jets,
-            fin: &ws.fin_rows,
-            regularisation: (shift > 0.0).then_some(Regularisation {
-                delta: shift,
-                q_free,
-                v_free,
-            }),
-        };
-        let steps = ws.jets.len();
-        self.factored_shift = shift;
-        ws.solver
-            .factor(&kkt)
-            .map_err(|p| SolveError::SingularJacobian {
-                iteration: 0,
-                node: (p.row / (2 * D)).min(steps),
-            })?;
         newton_correction(&mut ws.solver, &mut ws.delta)?;
         let nodes = ws.delta.len();
         let mut direction = measured_direction(
-            &kkt,
             (&ws.x, &ws.nu),
             (&ws.residual[..nodes], &ws.delta, ws.solver.max_abs()),
-            (&mut ws.floor, &mut ws.row_floor),
+            self.floors_made.then_some(&ws.row_floor[..]),
             tolerance,
         )?;
-        direction.regularised = shift > 0.0;
+        direction.regularised = self.factored_shift > 0.0;
         if K::INTERIOR > 0 && direction.floor_ratio.is_finite() {
             direction.floor_ratio = direction.floor_ratio.max(stage_floor_ratio);
             if direction.floor_ratio <= FLOOR_FACTOR {
@@ -681,11 +842,11 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         } else {
             &ws.stages
         };
-        self.equations.evaluate::<K>(
+        let mut sweep = Sweep::new(
             (&ws.trial_x, &ws.trial_nu, stages),
             (&mut ws.trial_residual, &mut ws.trial_momenta),
-            None,
-        )?;
+        );
+        self.equations.evaluate::<K>(&mut sweep, None)?;
         Ok(engine::norms(&ws.trial_residual))
     }
 

@@ -8,13 +8,17 @@
 //! rows 2dN .. 2d(N+1)+k   final rows (boundary module)                 (y_{N−1}, y_N, ν)
 //! ```
 //!
-//! [`Kkt`] is the matrix as the blocks the discretisation and the boundary conditions
-//! produced; a [`KktSolver`] factorises it. The band LU with partial pivoting across the
-//! band, which eliminates each column only over the structural extent of its blocks of `2d`
-//! rows ([`BandMatrix::factor_in_blocks`]), is the one solver today; an inertia-revealing
-//! factorisation reads the same blocks.
+//! [`Kkt`] is the layout: which blocks of which step jets make the rows of each node. A
+//! [`KktSolver`] factorises the matrix node by node, taking each node's jets from a
+//! [`NodeSource`] as the elimination reaches its rows: from jets stored for the whole grid,
+//! or from a linearisation made as the factorisation goes, so that on a large grid the rows
+//! are eliminated while they are still in the cache. The band LU with partial pivoting
+//! across the band, which eliminates each column only over the structural extent of its
+//! blocks of `2d` rows ([`BandMatrix::factor_as_produced`]), is the one solver today; it
+//! also adds up the round-off floor `Σ_j |J_ij||x_j|` of every row as it writes it. An
+//! inertia-revealing factorisation reads the same blocks.
 
-use crate::band::{BandMatrix, NotFactored};
+use crate::band::{BandMatrix, FactorError, NotFactored};
 use crate::boundary::FinalRows;
 use crate::dense::Square;
 use crate::discretisation::StepJet;
@@ -55,13 +59,6 @@ impl<const D: usize> RowValues<'_, D> {
     /// Entries in the row.
     pub const LEN: usize = 6 * D;
 
-    /// Entry `j` (column `col + j` of the row).
-    #[inline]
-    pub fn get(&self, j: usize) -> f64 {
-        let (b, c) = (j / (2 * D), j % (2 * D));
-        self.blocks[b].0[self.part][c / D][(self.index, c % D)]
-    }
-
     /// The entries into `out[.. LEN]`.
     #[inline]
     pub fn write_to(&self, out: &mut [f64]) {
@@ -76,12 +73,66 @@ impl<const D: usize> RowValues<'_, D> {
     }
 }
 
-/// The Jacobian of the full discretisation at one iterate, by blocks.
-pub(crate) struct Kkt<'s, const D: usize> {
-    /// The step jets `(y_k, y_{k+1})`, `k = 0 … N−1`.
+/// The step jets the rows of one node read.
+#[derive(Clone, Copy)]
+pub(crate) enum NodeJets<'s, const D: usize> {
+    /// Node 0 (with `N > 1`, or `N = 1`): the jet of step 0.
+    First(&'s StepJet<D>),
+    /// Node `0 < k < N`: the jets of steps `k − 1` and `k`.
+    Between(&'s StepJet<D>, &'s StepJet<D>),
+    /// Node `N`: the jet of step `N − 1` and the final rows at `(y_N, p⁺_N, ν)`.
+    Last(&'s StepJet<D>, &'s FinalRows<D>),
+}
+
+impl<'s, const D: usize> NodeJets<'s, D> {
+    /// The jets of node `k` among the stored jets of all `N = jets.len() ≥ 1` steps.
+    pub fn stored(jets: &'s [StepJet<D>], fin: &'s FinalRows<D>, k: usize) -> Self {
+        let n = jets.len();
+        match k {
+            _ if k >= n => Self::Last(&jets[n - 1], fin),
+            0 => Self::First(&jets[0]),
+            _ => Self::Between(&jets[k - 1], &jets[k]),
+        }
+    }
+}
+
+/// What the rows of each node read, made node by node as the factorisation reaches it: the
+/// stored jets of a linearisation, or a linearisation made as the factorisation goes.
+pub(crate) trait NodeSource<const D: usize> {
+    /// Why the jets of a node could not be made.
+    type Error;
+
+    /// Makes the jets of node `k` (called for `k = 0, 1, …, N` in order) and calls `rows`
+    /// with them.
+    fn node<R>(
+        &mut self,
+        k: usize,
+        rows: impl FnOnce(NodeJets<'_, D>) -> R,
+    ) -> Result<R, Self::Error>;
+}
+
+/// The stored jets of a linearisation and its final rows.
+pub(crate) struct StoredJets<'s, const D: usize> {
     pub jets: &'s [StepJet<D>],
-    /// The final rows at `(y_N, p⁺_N, ν)`.
     pub fin: &'s FinalRows<D>,
+}
+
+impl<const D: usize> NodeSource<D> for StoredJets<'_, D> {
+    type Error = core::convert::Infallible;
+
+    fn node<R>(
+        &mut self,
+        k: usize,
+        rows: impl FnOnce(NodeJets<'_, D>) -> R,
+    ) -> Result<R, Self::Error> {
+        Ok(rows(NodeJets::stored(self.jets, self.fin, k)))
+    }
+}
+
+/// The layout of the Jacobian of the full discretisation on a grid of `N` steps: which
+/// blocks of which step jets go where.
+pub(crate) struct Kkt<const D: usize> {
+    pub steps: usize,
     /// `δ` on the primal diagonal (see [`Regularisation`]), or none.
     pub regularisation: Option<Regularisation<D>>,
 }
@@ -97,70 +148,83 @@ pub(crate) struct Regularisation<const D: usize> {
     pub v_free: [bool; D],
 }
 
-impl<const D: usize> Kkt<'_, D> {
-    /// The rows [`Self::visit`] reports as whole rows ([`Part::Row`]): the DEL rows.
-    pub fn whole_rows(&self) -> core::ops::Range<usize> {
-        2 * D..2 * D * self.jets.len().max(1)
-    }
-
+impl<const D: usize> Kkt<D> {
     /// Half-bandwidth `4d − 1 + k` (both sides).
     pub fn bandwidth(multipliers: usize) -> usize {
         4 * D - 1 + multipliers
     }
 
-    /// Calls `f` with every `d × d` block of the initial and DEL rows and every nonzero entry
-    /// of the final rows: the one place the layout of the system is written.
-    pub fn visit(&self, mut f: impl FnMut(Part<'_, D>)) {
-        let mut blocks =
-            |row: usize, col: usize, m: &Matrix<D>, sign: f64| f(Part::Block { row, col, m, sign });
-        let n = self.jets.len();
+    /// The rows of node `k`: `2d k .. 2d(k + 1)`, and for `k = N` all the rows after them.
+    fn rows_of(&self, k: usize, size: usize) -> core::ops::Range<usize> {
         let d2 = 2 * D;
-        // q_0 − q0.
-        blocks(0, 0, &Matrix::identity(), 1.0);
-        // p⁻_{λ,0} = −D1_λ L_d(y_0, y_1): the λ rows of −jac[0][b].
-        for b in 0..2 {
-            for c in 0..2 {
-                blocks(D, d2 * b + c * D, &self.jets[0].jac[0][b].0[1][c], -1.0);
-            }
-        }
-        // DEL rows, whole rows over the columns of (y_{k−1}, y_k, y_{k+1}).
-        for k in 1..n {
-            let (before, after) = (&self.jets[k - 1], &self.jets[k]);
-            let row_blocks = [
-                before.jac[1][0],
-                before.jac[1][1] + after.jac[0][0],
-                after.jac[0][1],
-            ];
-            for part in 0..2 {
-                for index in 0..D {
-                    let values = RowValues {
-                        blocks: &row_blocks,
-                        part,
-                        index,
-                    };
-                    let (row, col) = (d2 * k + part * D + index, d2 * (k - 1));
-                    f(Part::Row { row, col, values });
-                }
-            }
-        }
-        self.final_entries(&mut |row, col, value| f(Part::Entry { row, col, value }));
-        if let Some(r) = &self.regularisation {
-            self.regularisation_entries(r, &mut |row, col, value| {
-                f(Part::Entry { row, col, value })
-            });
+        if k >= self.steps {
+            d2 * self.steps..size
+        } else {
+            d2 * k..d2 * (k + 1)
         }
     }
 
-    /// The entries of a [`Regularisation`].
-    fn regularisation_entries(&self, r: &Regularisation<D>, f: &mut impl FnMut(usize, usize, f64)) {
-        let n = self.jets.len();
+    /// Calls `f` with every part of the rows of node `k` (jets `jets`): the one place the
+    /// layout of the system is written. The DEL rows come as whole rows ([`Part::Row`]), the
+    /// initial and final rows as `d × d` blocks and entries of rows cleared first.
+    pub fn visit_node(&self, k: usize, jets: NodeJets<'_, D>, mut f: impl FnMut(Part<'_, D>)) {
         let d2 = 2 * D;
-        for k in 1..n {
-            for i in 0..D {
-                f(d2 * k + i, d2 * k + i, r.delta);
+        match jets {
+            NodeJets::First(first) => {
+                let mut block =
+                    |row, col, m: &Matrix<D>, sign| f(Part::Block { row, col, m, sign });
+                // q_0 − q0.
+                block(0, 0, &Matrix::identity(), 1.0);
+                // p⁻_{λ,0} = −D1_λ L_d(y_0, y_1): the λ rows of −jac[0][b].
+                for b in 0..2 {
+                    for c in 0..2 {
+                        block(D, d2 * b + c * D, &first.jac[0][b].0[1][c], -1.0);
+                    }
+                }
+            }
+            NodeJets::Between(before, after) => {
+                // Whole rows over the columns of (y_{k−1}, y_k, y_{k+1}).
+                let row_blocks = [
+                    before.jac[1][0],
+                    before.jac[1][1] + after.jac[0][0],
+                    after.jac[0][1],
+                ];
+                for part in 0..2 {
+                    for index in 0..D {
+                        let values = RowValues {
+                            blocks: &row_blocks,
+                            part,
+                            index,
+                        };
+                        let (row, col) = (d2 * k + part * D + index, d2 * (k - 1));
+                        f(Part::Row { row, col, values });
+                    }
+                }
+                if let Some(r) = &self.regularisation {
+                    for i in 0..D {
+                        let (row, col, value) = (d2 * k + i, d2 * k + i, r.delta);
+                        f(Part::Entry { row, col, value });
+                    }
+                }
+            }
+            NodeJets::Last(last, fin) => {
+                let mut entry = |row, col, value| f(Part::Entry { row, col, value });
+                self.final_entries((last, fin), &mut entry);
+                if let Some(r) = &self.regularisation {
+                    self.final_regularisation(r, last, &mut entry);
+                }
             }
         }
-        let last = &self.jets[n - 1];
+    }
+
+    /// The [`Regularisation`] of the final rows.
+    fn final_regularisation(
+        &self,
+        r: &Regularisation<D>,
+        last: &StepJet<D>,
+        f: &mut impl FnMut(usize, usize, f64),
+    ) {
+        let (n, d2) = (self.steps, 2 * D);
         for i in 0..D {
             if r.q_free[i] {
                 f(d2 * n + i, d2 * n + i, r.delta);
@@ -183,10 +247,12 @@ impl<const D: usize> Kkt<'_, D> {
 
     /// The final rows through `∂(y_N, p⁺_N)/∂(y_{N−1}, y_N) = [[0, I], [jac[1][0], jac[1][1]]]`,
     /// and their ν columns.
-    fn final_entries(&self, f: &mut impl FnMut(usize, usize, f64)) {
-        let n = self.jets.len();
-        let d2 = 2 * D;
-        let last = &self.jets[n - 1];
+    fn final_entries(
+        &self,
+        (last, fin): (&StepJet<D>, &FinalRows<D>),
+        f: &mut impl FnMut(usize, usize, f64),
+    ) {
+        let (n, d2) = (self.steps, 2 * D);
         let mut sens = Square::<D, 4>::zeros();
         for i in 0..d2 {
             sens.set(i, d2 + i, 1.0);
@@ -194,9 +260,9 @@ impl<const D: usize> Kkt<'_, D> {
         sens.set_block(1, 0, &last.jac[1][0]);
         sens.set_block(1, 1, &last.jac[1][1]);
         let (row0, col0) = (d2 * n, d2 * (n - 1));
-        for r in 0..self.fin.count() {
+        for r in 0..fin.count() {
             for c in 0..4 * D {
-                let v = self.fin.chained(&sens, r, c);
+                let v = fin.chained(&sens, r, c);
                 if v != 0.0 {
                     f(row0 + r, col0 + c, v);
                 }
@@ -204,8 +270,8 @@ impl<const D: usize> Kkt<'_, D> {
         }
         let nu_col = d2 * (n + 1);
         for r in 0..d2 {
-            for j in 0..self.fin.multipliers {
-                let v = self.fin.d_nu.get(r, j);
+            for j in 0..fin.multipliers {
+                let v = fin.d_nu.get(r, j);
                 if v != 0.0 {
                     f(row0 + r, nu_col + j, v);
                 }
@@ -214,16 +280,75 @@ impl<const D: usize> Kkt<'_, D> {
     }
 }
 
-/// A pivot that is zero or not finite, in row `row` of the system.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct SingularRow {
-    pub row: usize,
+/// Writes the parts of the Newton matrix into a band and, with `floors = (xabs, floor)`,
+/// adds up the round-off floor `Σ_j |J_ij||x_j|` of every row from them (`xabs`: `|x|`).
+struct Assembly<'a> {
+    band: &'a mut BandMatrix,
+    floors: Option<(&'a [f64], &'a mut [f64])>,
+    /// Whether every part so far lay inside the band.
+    inside: bool,
+}
+
+impl Assembly<'_> {
+    #[inline(always)]
+    fn put<const D: usize>(&mut self, part: Part<'_, D>) {
+        let band = &mut *self.band;
+        self.inside &= match (part, &mut self.floors) {
+            (Part::Block { row, col, m, sign }, floors) => {
+                if let Some((xabs, floor)) = floors {
+                    for i in 0..D {
+                        let sum = (0..D).map(|j| (m[(i, j)] * xabs[col + j]).abs());
+                        floor[row + i] += sum.sum::<f64>();
+                    }
+                }
+                band.add_matrix(row, col, m, sign)
+            }
+            (Part::Entry { row, col, value }, floors) => {
+                if let Some((xabs, floor)) = floors {
+                    floor[row] += (value * xabs[col]).abs();
+                }
+                band.add(row, col, value)
+            }
+            (Part::Row { row, col, values }, None) => {
+                band.set_row_with(row, col, RowValues::<D>::LEN, |out| values.write_to(out))
+            }
+            (Part::Row { row, col, values }, Some((xabs, floor))) => {
+                band.set_row_with(row, col, RowValues::<D>::LEN, |out| {
+                    values.write_to(out);
+                    floor[row] = abs_dot(out, &xabs[col..]);
+                })
+            }
+        };
+    }
+}
+
+/// `Σ_j |v_j x_j|` over the common length, in two interleaved sums (so that it vectorises;
+/// a round-off floor needs no particular order).
+#[inline(always)]
+fn abs_dot(v: &[f64], x: &[f64]) -> f64 {
+    let n = v.len().min(x.len());
+    let (v, x) = (&v[..n], &x[..n]);
+    let (vs, xs) = (v.chunks_exact(2), x.chunks_exact(2));
+    let rest = (vs.remainder().iter().zip(xs.remainder())).map(|(v, x)| (v * x).abs());
+    let mut sums = [0.0; 2];
+    for (v, x) in vs.zip(xs) {
+        sums[0] += (v[0] * x[0]).abs();
+        sums[1] += (v[1] * x[1]).abs();
+    }
+    (sums[0] + sums[1]) + rest.sum::<f64>()
 }
 
 /// A factorisation of the full-discretisation system.
 pub(crate) trait KktSolver {
-    /// Factorises the system.
-    fn factor<const D: usize>(&mut self, kkt: &Kkt<'_, D>) -> Result<(), SingularRow>;
+    /// Factorises the system of layout `kkt` whose nodes' jets `source` makes as the
+    /// factorisation reaches them, and with `floors = (xabs, floor)` writes the round-off
+    /// floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs`: `|x|`).
+    fn factor<const D: usize, J: NodeSource<D>>(
+        &mut self,
+        kkt: &Kkt<D>,
+        source: &mut J,
+        floors: Option<(&[f64], &mut [f64])>,
+    ) -> Result<(), FactorError<J::Error>>;
     /// Largest `|entry|` of the last matrix factorised.
     fn max_abs(&self) -> f64;
     /// Overwrites `rhs` with the solution of the factorised system.
@@ -248,27 +373,41 @@ impl BandLu {
 }
 
 impl KktSolver for BandLu {
-    fn factor<const D: usize>(&mut self, kkt: &Kkt<'_, D>) -> Result<(), SingularRow> {
-        // Whole rows are written as they come; the others are cleared and accumulated.
-        let whole = kkt.whole_rows();
-        let band = &mut self.band;
-        band.clear_rows(0..whole.start);
-        band.clear_rows(whole.end..band.size());
+    fn factor<const D: usize, J: NodeSource<D>>(
+        &mut self,
+        kkt: &Kkt<D>,
+        source: &mut J,
+        mut floors: Option<(&[f64], &mut [f64])>,
+    ) -> Result<(), FactorError<J::Error>> {
+        let mut next = 0;
         let mut inside = true;
-        kkt.visit(|part| {
-            inside &= match part {
-                Part::Block { row, col, m, sign } => band.add_matrix(row, col, m, sign),
-                Part::Entry { row, col, value } => band.add(row, col, value),
-                Part::Row { row, col, values } => {
-                    band.set_row_with(row, col, RowValues::<D>::LEN, |out| values.write_to(out))
-                }
-            }
-        });
-        debug_assert!(inside, "the layout fits the band");
+        let size = self.band.size();
         // Rows in blocks of 2d, block m over the nodes m − 1 ..= m + 1, up to the DEL rows
         // of node N − 1 (the final rows reach back to node N − 1 and into ν).
-        let columns = 2 * D * kkt.jets.len().saturating_sub(1);
-        (self.band.factor_in_blocks(2 * D, columns)).map_err(|p| SingularRow { row: p.row })
+        let columns = 2 * D * kkt.steps.saturating_sub(1);
+        let result = self.band.factor_as_produced(2 * D, columns, |band| {
+            let k = next;
+            next += 1;
+            let rows = kkt.rows_of(k, size);
+            // Whole rows are written as they come; the others are cleared and accumulated.
+            let mut floors = floors.as_mut().map(|(xabs, floor)| (*xabs, &mut **floor));
+            if k == 0 || k >= kkt.steps {
+                band.clear_rows(rows.clone());
+                if let Some((_, floor)) = &mut floors {
+                    floor[rows.clone()].fill(0.0);
+                }
+            }
+            let mut assembly = Assembly {
+                band,
+                floors,
+                inside: true,
+            };
+            source.node(k, |jets| kkt.visit_node(k, jets, |part| assembly.put(part)))?;
+            inside &= assembly.inside;
+            Ok(rows.end)
+        });
+        debug_assert!(inside, "the layout fits the band");
+        result
     }
 
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored> {
