@@ -9,7 +9,6 @@
 //! hold the fill that row interchanges bring in).
 
 use alloc::{vec, vec::Vec};
-use core::convert::Infallible;
 
 /// A square banded matrix with `kl` sub- and `ku` super-diagonals, factorised in place.
 #[derive(Clone, Debug)]
@@ -42,26 +41,26 @@ pub struct SingularPivot {
     pub row: usize,
 }
 
-/// Why [`BandMatrix::factor_as_produced`] stopped.
+/// Why [`BandMatrix::factor_as_produced`] did not factorise its matrix.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FactorError<E> {
+pub enum FactorError {
     /// A zero or non-finite pivot.
     Pivot(SingularPivot),
-    /// The producer of the rows failed.
-    Rows(E),
+    /// The producer stopped (it keeps its reason) with `rows` rows written.
+    Stopped { rows: usize },
 }
 
-impl FactorError<Infallible> {
-    /// The same error for a producer of any error type.
-    pub fn map_rows<E>(self) -> FactorError<E> {
-        FactorError::Pivot(self.pivot())
-    }
+/// What [`BandMatrix::factor_as_produced`] calls for the next rows: writes them and returns
+/// how many rows are written so far, or `None` to stop. Not generic, so that the
+/// factorisation, with its kernels for every width, is compiled once.
+pub type RowProducer<'p> = dyn FnMut(&mut BandMatrix) -> Option<usize> + 'p;
 
-    /// The singular pivot (the only error when the rows cannot fail).
+impl FactorError {
+    /// The singular pivot of a factorisation whose producer does not stop.
     fn pivot(self) -> SingularPivot {
         match self {
             Self::Pivot(p) => p,
-            Self::Rows(never) => match never {},
+            Self::Stopped { rows } => SingularPivot { row: rows },
         }
     }
 }
@@ -78,15 +77,16 @@ impl Produced {
     /// Has `produce` write rows until `reach` of them are written (or all), gathering their
     /// largest entry (slots `0 ..= L`) as written.
     #[inline(always)]
-    fn reach<const L: usize, E>(
+    fn reach<const L: usize>(
         &mut self,
         band: &mut BandMatrix,
         reach: usize,
-        produce: &mut impl FnMut(&mut BandMatrix) -> Result<usize, E>,
-    ) -> Result<(), FactorError<E>> {
+        produce: &mut RowProducer<'_>,
+    ) -> Result<(), FactorError> {
         let n = band.n;
         while self.rows < reach.min(n) {
-            let next = produce(band).map_err(FactorError::Rows)?.min(n);
+            let stopped = FactorError::Stopped { rows: self.rows };
+            let next = produce(band).ok_or(stopped)?.min(n);
             debug_assert!(next > self.rows, "the producer writes rows");
             let next = if next > self.rows { next } else { n };
             for i in self.rows..next {
@@ -283,7 +283,7 @@ impl BandMatrix {
         macro_rules! widths {
             ($($k:literal)*) => {
                 match (self.kl, self.ku) {
-                    $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }, _>(
+                    $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
                         (0, 0),
                         |_, w, m| eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
                         &mut assembled,
@@ -305,11 +305,11 @@ impl BandMatrix {
 
     /// The producer of [`Self::factor_as_produced`] for a matrix assembled already: one more
     /// row each call.
-    fn assembled(&self) -> impl FnMut(&mut Self) -> Result<usize, Infallible> + use<> {
+    fn assembled(&self) -> impl FnMut(&mut Self) -> Option<usize> + use<> {
         let (n, mut rows) = (self.n, 0);
         move |_| {
             rows = (rows + 1).min(n);
-            Ok(rows)
+            Some(rows)
         }
     }
 
@@ -327,8 +327,8 @@ impl BandMatrix {
     /// rows). Widths or blocks without a kernel fall back to [`Self::factor`]; debug builds
     /// check the structure.
     pub fn factor_in_blocks(&mut self, block: usize, columns: usize) -> Result<(), SingularPivot> {
-        let assembled = self.assembled();
-        self.factor_as_produced(block, columns, assembled)
+        let mut assembled = self.assembled();
+        self.factor_as_produced(block, columns, &mut assembled)
             .map_err(FactorError::pivot)
     }
 
@@ -341,13 +341,13 @@ impl BandMatrix {
     /// memory between its assembly and its factorisation.
     ///
     /// # Errors
-    /// The first error of `produce` (the factorisation stops there), or a singular pivot.
-    pub fn factor_as_produced<E>(
+    /// The producer stopped (the factorisation stops there), or a singular pivot.
+    pub fn factor_as_produced(
         &mut self,
         block: usize,
         columns: usize,
-        mut produce: impl FnMut(&mut Self) -> Result<usize, E>,
-    ) -> Result<(), FactorError<E>> {
+        produce: &mut RowProducer<'_>,
+    ) -> Result<(), FactorError> {
         // kl = ku = 2b − 1 + k for k ≤ b terminal multipliers, b = 2d ≤ 8.
         macro_rules! blocks {
             ($(($k:literal, $b:literal, [$($c:literal)*]))*) => {
@@ -355,13 +355,13 @@ impl BandMatrix {
                     $(($k, $k, $b) => {
                         self.factored = false;
                         let columns = columns.min(self.n.saturating_sub($k + 1));
-                        self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }, _>(
+                        self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
                             (block, columns),
                             |j, w, m| match j % $b {
                                 $($c => eliminate_column::<$k, { 2 * $b - $c }, { 3 * $b - 1 - $c }>(w, m),)*
                                 _ => eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
                             },
-                            &mut produce,
+                            produce,
                         )?;
                         self.factored = true;
                         Ok(())
@@ -369,7 +369,7 @@ impl BandMatrix {
                     _ => {
                         let mut rows = 0;
                         while rows < self.n {
-                            let next = produce(self).map_err(FactorError::Rows)?;
+                            let next = produce(self).ok_or(FactorError::Stopped { rows })?;
                             debug_assert!(next > rows, "the producer writes rows");
                             rows = if next > rows { next } else { self.n };
                         }
@@ -404,12 +404,12 @@ impl BandMatrix {
     /// as rows are written), off the chain of dependent operations from one column to the
     /// next.
     #[inline(always)]
-    fn factor_fixed<const K: usize, const R: usize, const L: usize, E>(
+    fn factor_fixed<const K: usize, const R: usize, const L: usize>(
         &mut self,
         (block, structured): (usize, usize),
         mut kernel: impl FnMut(usize, &mut [f64], &mut [f64]) -> (usize, f64),
-        produce: &mut impl FnMut(&mut Self) -> Result<usize, E>,
-    ) -> Result<(), FactorError<E>> {
+        produce: &mut RowProducer<'_>,
+    ) -> Result<(), FactorError> {
         debug_assert!(self.kl == K && self.ku == K && R == K + 1 && L == 2 * K);
         let (n, w) = (self.n, self.width);
         let interior = n.saturating_sub(L);
@@ -426,7 +426,7 @@ impl BandMatrix {
             } else {
                 j + K + 1
             };
-            rows.reach::<L, E>(self, reach, produce)?;
+            rows.reach::<L>(self, reach, produce)?;
             let window = &mut self.data[j * w + K..][..R * 3 * K];
             let multipliers = &mut self.multipliers[j * K..][..K];
             let (p, inv) = if j < structured {
@@ -437,7 +437,7 @@ impl BandMatrix {
             self.pivots[j] = j + p;
             self.reciprocals[j] = inv;
         }
-        rows.reach::<L, E>(self, n, produce)?;
+        rows.reach::<L>(self, n, produce)?;
         self.max_abs = rows.scale;
         let tiny = 1e-14 * rows.scale;
         for j in 0..end {
@@ -959,7 +959,7 @@ mod tests {
         let mut band = BandMatrix::zeros(source.n, source.kl, source.ku);
         let (n, w) = (source.n, source.width);
         let mut rows = 0;
-        let produce = |band: &mut BandMatrix| {
+        let mut produce = |band: &mut BandMatrix| {
             let end = (rows + b).min(n);
             let slots = rows * w..end * w;
             assert!(
@@ -968,30 +968,26 @@ mod tests {
             );
             band.data[slots.clone()].copy_from_slice(&source.data[slots]);
             rows = end;
-            Ok::<_, ()>(end)
+            Some(end)
         };
-        band.factor_as_produced(b, columns, produce)
+        band.factor_as_produced(b, columns, &mut produce)
             .expect("nonsingular");
         band
     }
 
-    /// The producer's error ends the factorisation, and is what it reports.
+    /// A producer that stops ends the factorisation, which reports how far it got.
     #[test]
     fn a_failing_producer_stops_the_factorisation() {
         let mut band = BandMatrix::zeros(12, 3, 3);
-        let mut calls = 0;
-        let result = band.factor_as_produced(2, 8, |band| {
+        let mut calls = 0_usize;
+        let result = band.factor_as_produced(2, 8, &mut |band| {
             calls += 1;
             for i in 2 * (calls - 1)..2 * calls {
                 band.set_row(i, i.saturating_sub(1), &[1.0, 2.0]);
             }
-            if calls == 3 {
-                Err("no rows")
-            } else {
-                Ok(2 * calls)
-            }
+            (calls < 3).then_some(2 * calls)
         });
-        assert_eq!(result, Err(FactorError::Rows("no rows")));
+        assert_eq!(result, Err(FactorError::Stopped { rows: 4 }));
         assert_eq!(calls, 3);
         assert!(band.solve_in_place(&mut [0.0; 12]).is_err());
     }

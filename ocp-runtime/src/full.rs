@@ -23,7 +23,9 @@ use crate::engine::{
 };
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
-use crate::kkt::{BandLu, Kkt, KktSolver, NodeJets, NodeSource, Regularisation, StoredJets};
+use crate::kkt::{
+    BandLu, Kkt, KktError, KktSolver, NodeJets, NodeSource, Regularisation, StoredJets,
+};
 use crate::problem::{Problem, Solve};
 use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
@@ -536,13 +538,15 @@ fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
 }
 
 /// The error of a factorisation of the Newton matrix on `steps` steps.
-fn singular<const D: usize>(e: FactorError<SolveError>, steps: usize) -> SolveError {
-    match e {
-        FactorError::Pivot(p) => SolveError::SingularJacobian {
-            iteration: 0,
-            node: (p.row / (2 * D)).min(steps),
-        },
-        FactorError::Rows(e) => e,
+fn singular<const D: usize>(e: KktError<SolveError>, steps: usize) -> SolveError {
+    let row = match e {
+        KktError::Source(e) => return e,
+        KktError::Band(FactorError::Pivot(p)) => p.row,
+        KktError::Band(FactorError::Stopped { rows }) => rows,
+    };
+    SolveError::SingularJacobian {
+        iteration: 0,
+        node: (row / (2 * D)).min(steps),
     }
 }
 
@@ -700,7 +704,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
             .floors_made
             .then_some((&ws.floor[..], &mut ws.row_floor[..]));
         let factored = ws.solver.factor(&kkt, &mut stored, floors);
-        factored.map_err(|e| singular::<D>(e.map_rows(), kkt.steps))?;
+        factored.map_err(|e| singular::<D>(e.map_source(), kkt.steps))?;
         Ok(ratio)
     }
 

@@ -338,6 +338,22 @@ fn abs_dot(v: &[f64], x: &[f64]) -> f64 {
     (sums[0] + sums[1]) + rest.sum::<f64>()
 }
 
+/// Why a factorisation of the Newton matrix failed: the band LU, or the jets of a node.
+pub(crate) enum KktError<E> {
+    Band(FactorError),
+    Source(E),
+}
+
+impl KktError<core::convert::Infallible> {
+    /// The same error for a source of any error type.
+    pub fn map_source<E>(self) -> KktError<E> {
+        match self {
+            Self::Band(e) => KktError::Band(e),
+            Self::Source(never) => match never {},
+        }
+    }
+}
+
 /// A factorisation of the full-discretisation system.
 pub(crate) trait KktSolver {
     /// Factorises the system of layout `kkt` whose nodes' jets `source` makes as the
@@ -348,7 +364,7 @@ pub(crate) trait KktSolver {
         kkt: &Kkt<D>,
         source: &mut J,
         floors: Option<(&[f64], &mut [f64])>,
-    ) -> Result<(), FactorError<J::Error>>;
+    ) -> Result<(), KktError<J::Error>>;
     /// Largest `|entry|` of the last matrix factorised.
     fn max_abs(&self) -> f64;
     /// Overwrites `rhs` with the solution of the factorised system.
@@ -378,19 +394,18 @@ impl KktSolver for BandLu {
         kkt: &Kkt<D>,
         source: &mut J,
         mut floors: Option<(&[f64], &mut [f64])>,
-    ) -> Result<(), FactorError<J::Error>> {
-        let mut next = 0;
-        let mut inside = true;
+    ) -> Result<(), KktError<J::Error>> {
+        let (mut next, mut inside, mut failure) = (0, true, Ok(()));
         let size = self.band.size();
         // Rows in blocks of 2d, block m over the nodes m − 1 ..= m + 1, up to the DEL rows
         // of node N − 1 (the final rows reach back to node N − 1 and into ν).
         let columns = 2 * D * kkt.steps.saturating_sub(1);
-        let result = self.band.factor_as_produced(2 * D, columns, |band| {
+        let result = self.band.factor_as_produced(2 * D, columns, &mut |band| {
             let k = next;
             next += 1;
             let rows = kkt.rows_of(k, size);
-            // Whole rows are written as they come; the others are cleared and accumulated.
             let mut floors = floors.as_mut().map(|(xabs, floor)| (*xabs, &mut **floor));
+            // Whole rows are written as they come; the others are cleared and accumulated.
             if k == 0 || k >= kkt.steps {
                 band.clear_rows(rows.clone());
                 if let Some((_, floor)) = &mut floors {
@@ -402,12 +417,14 @@ impl KktSolver for BandLu {
                 floors,
                 inside: true,
             };
-            source.node(k, |jets| kkt.visit_node(k, jets, |part| assembly.put(part)))?;
+            let made = source.node(k, |jets| kkt.visit_node(k, jets, |part| assembly.put(part)));
             inside &= assembly.inside;
-            Ok(rows.end)
+            failure = made;
+            failure.is_ok().then_some(rows.end)
         });
         debug_assert!(inside, "the layout fits the band");
-        result
+        failure.map_err(KktError::Source)?;
+        result.map_err(KktError::Band)
     }
 
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored> {
