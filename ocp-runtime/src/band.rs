@@ -161,7 +161,7 @@ impl BandMatrix {
 
     /// [`Self::set_row`] with the `len` values written by `write` into their slots (a slice
     /// of length `len`).
-    #[inline]
+    #[inline(always)]
     pub fn set_row_with(
         &mut self,
         i: usize,
@@ -625,16 +625,16 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
     for m in multipliers.iter_mut().skip(R - 1) {
         *m = 0.0;
     }
-    let column: [f64; R] = core::array::from_fn(|r| window[r * stride]);
-    // NaN compares false: as −∞ it loses to every number, as in a scan that skips it.
-    let magnitude = column.map(|x| {
-        let a = x.abs();
+    // NaN compares false: as −∞ it loses to every number, as in a scan that skips it. (Plain
+    // loops: `array::map` was left out of line in the large factorisation, and its result
+    // went through memory on the chain from one column to the next.)
+    let mut magnitude = [f64::NEG_INFINITY; R];
+    for (r, m) in magnitude.iter_mut().enumerate() {
+        let a = window[r * stride].abs();
         if a > f64::NEG_INFINITY {
-            a
-        } else {
-            f64::NEG_INFINITY
+            *m = a;
         }
-    });
+    }
     let largest = tree_max(magnitude);
     let reciprocal = 1.0 / largest;
     let p = first_equal(&magnitude, largest);

@@ -213,6 +213,10 @@ pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     linearised: Option<f64>,
     /// Whether the last linearisation made the round-off floors of its rows.
     floors_made: bool,
+    /// Whether it stored its jets (and the regularisation of its matrix): its floors can be
+    /// made from them.
+    stored: bool,
+    regularisation: Option<Regularisation<D>>,
     shape: PhantomData<K>,
 }
 
@@ -232,6 +236,8 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             factored_shift: 0.0,
             linearised: None,
             floors_made: false,
+            stored: false,
+            regularisation: None,
             ws,
             shape: PhantomData,
         }
@@ -577,26 +583,21 @@ fn far_from_round_off<const D: usize>(
     residual > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound)
 }
 
-/// The [`Direction`] of the correction `delta` at `(x, ν)` with residual `residual`, with the
-/// round-off floors `row_floor` of the rows of a matrix with largest entry `max_abs` when
-/// they were made.
+/// The [`Direction`] of the correction `delta` at `(x, ν)` with residual `residual`: tested
+/// against the round-off floors `row_floor` of its rows when they are given (near round-off),
+/// untested otherwise.
 fn measured_direction<const D: usize>(
     (x, nu): (&[State<D>], &[f64]),
-    (residual, delta, max_abs): (&[f64], &[f64], f64),
+    (residual, delta): (&[f64], &[f64]),
     row_floor: Option<&[f64]>,
     tolerance: f64,
 ) -> Result<Direction, SolveError> {
-    let far = far_from_round_off((x, nu), (engine::amax(residual), max_abs), tolerance);
-    match row_floor {
-        Some(row_floor) if !far => {
-            let unknowns = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
-            let unknowns = unknowns.chain(nu.iter()).copied();
-            Direction::new(delta, (residual, row_floor), unknowns, tolerance)
-        }
-        // Floors not made (the last matrix let them be skipped, this one would not): the test
-        // waits for the next linearisation.
-        _ => Direction::untested(delta),
-    }
+    let Some(row_floor) = row_floor else {
+        return Direction::untested(delta);
+    };
+    let unknowns = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
+    let unknowns = unknowns.chain(nu.iter()).copied();
+    Direction::new(delta, (residual, row_floor), unknowns, tolerance)
 }
 
 /// The nodes of a linearisation made as the factorisation reaches them (see
@@ -613,6 +614,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> NodeSource<D
     for Linearising<'_, '_, '_, S, K, D, M>
 {
     type Error = SolveError;
+    const ALL_AT_ONCE: bool = false;
 
     #[inline(always)]
     fn node<R>(
@@ -636,6 +638,14 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> NodeSource<D
     }
 }
 
+/// Bytes of step jets above which a linearisation runs inside the factorisation instead of
+/// storing all its jets first: about what a core's L2 cache holds beside the band. Below it
+/// the stored jets are still in the cache when the factorisation reads them, and a jet read
+/// right after it is written waits for its stores to reach the cache (a receding-horizon
+/// re-solve at N = 40 took 19.5 µs streamed, 17–18 µs stored); above it the stored jets go
+/// to memory and back (at N = 10⁵, 58 MB each way per linearisation).
+const STREAMED_JETS: usize = 1 << 20;
+
 impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'_, '_, S, K, D, M> {
     /// Linearises at the current iterate and factorises the Newton matrix there: the
     /// residual, the stage updates, the final rows, the right-hand side of the band system (in
@@ -643,23 +653,29 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
     /// the last matrix factorised, the round-off floors of its rows (in `ws.row_floor`);
     /// returns the largest ratio of a stage row to its round-off floor.
     ///
-    /// Without inertia control each node's rows are made just before the factorisation
-    /// eliminates them, from the last two step jets: on a large grid nothing is written to
-    /// memory between the model's derivatives and the elimination but the factors. With it
-    /// all the jets are stored first, for the inertia of the Hessian that sets the shift.
+    /// On a large grid (see [`STREAMED_JETS`]) without inertia control each node's rows are
+    /// made just before the factorisation eliminates them, from the last two step jets:
+    /// nothing is written to memory between the model's derivatives and the elimination but
+    /// the factors. Otherwise all the jets are stored first (the inertia of the Hessian that
+    /// sets the shift of inertia control reads them all), and the factorisation reads them
+    /// node by node.
     fn linearise_and_factor(&mut self, tolerance: f64, known: bool) -> Result<f64, SolveError> {
         let ws = &mut *self.ws;
+        let jet_bytes = ws.steps * core::mem::size_of::<StepJet<D>>();
+        let streamed = !self.inertia_control && jet_bytes > STREAMED_JETS;
+        // Stored jets give the floors later, when the direction needs them; streamed ones
+        // only now, as the rows are written.
         let at = (&ws.x[..], &ws.nu[..]);
-        let residual = engine::amax(&ws.residual);
-        let last = ws.solver.max_abs();
-        self.floors_made = !known || !far_from_round_off(at, (residual, last), tolerance);
+        let scale = (engine::amax(&ws.residual), ws.solver.max_abs());
+        self.floors_made = streamed && (!known || !far_from_round_off(at, scale, tolerance));
         if self.floors_made {
             absolute_values(at, &mut ws.floor);
         }
-        let jets = if self.inertia_control {
-            Jets::All(&mut ws.jets)
-        } else {
+        (self.stored, self.factored_shift, self.regularisation) = (!streamed, 0.0, None);
+        let jets = if streamed {
             Jets::LastTwo([StepJet::zeros(); 2])
+        } else {
+            Jets::All(&mut ws.jets)
         };
         let mut lin = Linearisation {
             jets,
@@ -672,45 +688,52 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
             (&ws.x, &ws.nu, &ws.stages),
             (&mut ws.residual, &mut ws.momenta),
         );
-        let floors = self
-            .floors_made
-            .then_some((&ws.floor[..], &mut ws.row_floor[..]));
-        let mut kkt = Kkt {
-            steps: ws.steps,
+        let steps = ws.steps;
+        if !streamed {
+            ws.fin_rows = self.equations.evaluate::<K>(&mut sweep, Some(&mut lin))?;
+            let ratio = lin.stage_floor_ratio;
+            self.factor_stored()?;
+            return Ok(ratio);
+        }
+        let floors = (self.floors_made).then_some((&ws.floor[..], &mut ws.row_floor[..]));
+        let mut source = Linearising::<S, K, D, M> {
+            equations: &self.equations,
+            sweep,
+            lin,
+            fin: &mut ws.fin_rows,
+            shape: PhantomData,
+        };
+        let kkt = Kkt {
+            steps,
             regularisation: None,
         };
-        self.factored_shift = 0.0;
-        if !self.inertia_control {
-            let mut source = Linearising::<S, K, D, M> {
-                equations: &self.equations,
-                sweep,
-                lin,
-                fin: &mut ws.fin_rows,
-                shape: PhantomData,
-            };
-            let factored = ws.solver.factor(&kkt, &mut source, floors);
-            factored.map_err(|e| singular::<D>(e, kkt.steps))?;
-            return Ok(source.lin.stage_floor_ratio);
+        let factored = ws.solver.factor(&kkt, &mut source, floors);
+        factored.map_err(|e| singular::<D>(e, steps))?;
+        Ok(source.lin.stage_floor_ratio)
+    }
+
+    /// Factorises the Newton matrix of the stored linearisation (shifted with inertia
+    /// control).
+    fn factor_stored(&mut self) -> Result<(), SolveError> {
+        if self.inertia_control {
+            self.regularisation = self.shifted();
         }
-        ws.fin_rows = self.equations.evaluate::<K>(&mut sweep, Some(&mut lin))?;
-        let ratio = lin.stage_floor_ratio;
-        kkt.regularisation = self.regularisation();
         let ws = &mut *self.ws;
+        let kkt = Kkt {
+            steps: ws.steps,
+            regularisation: self.regularisation,
+        };
         let mut stored = StoredJets {
             jets: &ws.jets,
             fin: &ws.fin_rows,
         };
-        let floors = self
-            .floors_made
-            .then_some((&ws.floor[..], &mut ws.row_floor[..]));
-        let factored = ws.solver.factor(&kkt, &mut stored, floors);
-        factored.map_err(|e| singular::<D>(e.map_source(), kkt.steps))?;
-        Ok(ratio)
+        let factored = ws.solver.factor(&kkt, &mut stored, None);
+        factored.map_err(|e| singular::<D>(e.map_source(), kkt.steps))
     }
 
     /// The primal shift that gives the Hessian at the stored linearisation the inertia of a
     /// minimum (see [`primal_shift`]), as the regularisation of the Newton matrix.
-    fn regularisation(&mut self) -> Option<Regularisation<D>> {
+    fn shifted(&mut self) -> Option<Regularisation<D>> {
         let shift = primal_shift(&self.problem, self.ws, &mut self.last_shift);
         self.factored_shift = shift;
         let (q_free, v_free) = self.equations.fin.free_components();
@@ -794,12 +817,27 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         let ws = &mut *self.ws;
         newton_correction(&mut ws.solver, &mut ws.delta)?;
         let nodes = ws.delta.len();
-        let mut direction = measured_direction(
-            (&ws.x, &ws.nu),
-            (&ws.residual[..nodes], &ws.delta, ws.solver.max_abs()),
-            self.floors_made.then_some(&ws.row_floor[..]),
-            tolerance,
-        )?;
+        let at = (&ws.x[..], &ws.nu[..]);
+        let residual = &ws.residual[..nodes];
+        let scale = (engine::amax(residual), ws.solver.max_abs());
+        let near = !far_from_round_off(at, scale, tolerance);
+        if near && !self.floors_made && self.stored {
+            absolute_values(at, &mut ws.floor);
+            let kkt = Kkt {
+                steps: ws.steps,
+                regularisation: self.regularisation,
+            };
+            let stored = StoredJets {
+                jets: &ws.jets,
+                fin: &ws.fin_rows,
+            };
+            kkt.row_floors(&stored, &ws.floor, &mut ws.row_floor);
+            self.floors_made = true;
+        }
+        // Floors not made near round-off (a streamed linearisation skipped them, the last
+        // matrix allowing it and this one not): the test waits for the next linearisation.
+        let floors = (near && self.floors_made).then_some(&ws.row_floor[..]);
+        let mut direction = measured_direction(at, (residual, &ws.delta), floors, tolerance)?;
         direction.regularised = self.factored_shift > 0.0;
         if K::INTERIOR > 0 && direction.floor_ratio.is_finite() {
             direction.floor_ratio = direction.floor_ratio.max(stage_floor_ratio);

@@ -59,6 +59,25 @@ impl<const D: usize> RowValues<'_, D> {
     /// Entries in the row.
     pub const LEN: usize = 6 * D;
 
+    /// `Σ_j |v_j x_j|` over the row's entries `v` (`x` from column `col` on), in two sums of
+    /// the even and the odd entries: a round-off floor needs no particular order, and the
+    /// entries are read from their blocks, not from the band row just written.
+    #[inline(always)]
+    pub fn abs_dot(&self, x: &[f64]) -> f64 {
+        let x = &x[..Self::LEN];
+        let mut sums = [0.0; 2];
+        let mut j = 0;
+        for block in self.blocks {
+            for m in &block.0[self.part] {
+                for c in 0..D {
+                    sums[j % 2] += (m[(self.index, c)] * x[j]).abs();
+                    j += 1;
+                }
+            }
+        }
+        sums[0] + sums[1]
+    }
+
     /// The entries into `out[.. LEN]`.
     #[inline]
     pub fn write_to(&self, out: &mut [f64]) {
@@ -102,6 +121,12 @@ pub(crate) trait NodeSource<const D: usize> {
     /// Why the jets of a node could not be made.
     type Error;
 
+    /// Whether the factorisation writes the rows of every node before it eliminates any
+    /// (jets made already, and in the cache: an elimination right after the rows are written
+    /// waits for their stores to reach the cache) rather than each node's rows as the
+    /// elimination reaches them.
+    const ALL_AT_ONCE: bool;
+
     /// Makes the jets of node `k` (called for `k = 0, 1, …, N` in order) and calls `rows`
     /// with them.
     fn node<R>(
@@ -119,6 +144,7 @@ pub(crate) struct StoredJets<'s, const D: usize> {
 
 impl<const D: usize> NodeSource<D> for StoredJets<'_, D> {
     type Error = core::convert::Infallible;
+    const ALL_AT_ONCE: bool = true;
 
     fn node<R>(
         &mut self,
@@ -292,50 +318,46 @@ struct Assembly<'a> {
 impl Assembly<'_> {
     #[inline(always)]
     fn put<const D: usize>(&mut self, part: Part<'_, D>) {
+        if let Some((xabs, floor)) = &mut self.floors {
+            add_floor(&part, xabs, floor);
+        }
         let band = &mut *self.band;
-        self.inside &= match (part, &mut self.floors) {
-            (Part::Block { row, col, m, sign }, floors) => {
-                if let Some((xabs, floor)) = floors {
-                    for i in 0..D {
-                        let sum = (0..D).map(|j| (m[(i, j)] * xabs[col + j]).abs());
-                        floor[row + i] += sum.sum::<f64>();
-                    }
-                }
-                band.add_matrix(row, col, m, sign)
-            }
-            (Part::Entry { row, col, value }, floors) => {
-                if let Some((xabs, floor)) = floors {
-                    floor[row] += (value * xabs[col]).abs();
-                }
-                band.add(row, col, value)
-            }
-            (Part::Row { row, col, values }, None) => {
+        self.inside &= match part {
+            Part::Block { row, col, m, sign } => band.add_matrix(row, col, m, sign),
+            Part::Entry { row, col, value } => band.add(row, col, value),
+            Part::Row { row, col, values } => {
                 band.set_row_with(row, col, RowValues::<D>::LEN, |out| values.write_to(out))
-            }
-            (Part::Row { row, col, values }, Some((xabs, floor))) => {
-                band.set_row_with(row, col, RowValues::<D>::LEN, |out| {
-                    values.write_to(out);
-                    floor[row] = abs_dot(out, &xabs[col..]);
-                })
             }
         };
     }
 }
 
-/// `Σ_j |v_j x_j|` over the common length, in two interleaved sums (so that it vectorises;
-/// a round-off floor needs no particular order).
+/// Adds the part's `Σ_j |J_ij||x_j|` to the round-off floor of its rows (`xabs`: `|x|`; a
+/// whole row sets it).
 #[inline(always)]
-fn abs_dot(v: &[f64], x: &[f64]) -> f64 {
-    let n = v.len().min(x.len());
-    let (v, x) = (&v[..n], &x[..n]);
-    let (vs, xs) = (v.chunks_exact(2), x.chunks_exact(2));
-    let rest = (vs.remainder().iter().zip(xs.remainder())).map(|(v, x)| (v * x).abs());
-    let mut sums = [0.0; 2];
-    for (v, x) in vs.zip(xs) {
-        sums[0] += (v[0] * x[0]).abs();
-        sums[1] += (v[1] * x[1]).abs();
+fn add_floor<const D: usize>(part: &Part<'_, D>, xabs: &[f64], floor: &mut [f64]) {
+    match *part {
+        Part::Block { row, col, m, .. } => {
+            for i in 0..D {
+                let sum = (0..D).map(|j| (m[(i, j)] * xabs[col + j]).abs());
+                floor[row + i] += sum.sum::<f64>();
+            }
+        }
+        Part::Entry { row, col, value } => floor[row] += (value * xabs[col]).abs(),
+        Part::Row { row, col, values } => floor[row] = values.abs_dot(&xabs[col..]),
     }
-    (sums[0] + sums[1]) + rest.sum::<f64>()
+}
+
+impl<const D: usize> Kkt<D> {
+    /// The round-off floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs`: `|x|`), from
+    /// the stored jets of a linearisation.
+    pub fn row_floors(&self, stored: &StoredJets<'_, D>, xabs: &[f64], floor: &mut [f64]) {
+        floor.fill(0.0);
+        for k in 0..=self.steps {
+            let jets = NodeJets::stored(stored.jets, stored.fin, k);
+            self.visit_node(k, jets, |part| add_floor(&part, xabs, floor));
+        }
+    }
 }
 
 /// Why a factorisation of the Newton matrix failed: the band LU, or the jets of a node.
@@ -401,26 +423,32 @@ impl KktSolver for BandLu {
         // of node N − 1 (the final rows reach back to node N − 1 and into ν).
         let columns = 2 * D * kkt.steps.saturating_sub(1);
         let result = self.band.factor_as_produced(2 * D, columns, &mut |band| {
-            let k = next;
-            next += 1;
-            let rows = kkt.rows_of(k, size);
-            let mut floors = floors.as_mut().map(|(xabs, floor)| (*xabs, &mut **floor));
-            // Whole rows are written as they come; the others are cleared and accumulated.
-            if k == 0 || k >= kkt.steps {
-                band.clear_rows(rows.clone());
-                if let Some((_, floor)) = &mut floors {
-                    floor[rows.clone()].fill(0.0);
+            let last = if J::ALL_AT_ONCE { kkt.steps } else { next };
+            let mut written = 0;
+            while next <= last && failure.is_ok() {
+                let k = next;
+                next += 1;
+                let rows = kkt.rows_of(k, size);
+                let mut floors = floors.as_mut().map(|(xabs, floor)| (*xabs, &mut **floor));
+                // Whole rows are written as they come; the others are cleared and accumulated.
+                if k == 0 || k >= kkt.steps {
+                    band.clear_rows(rows.clone());
+                    if let Some((_, floor)) = &mut floors {
+                        floor[rows.clone()].fill(0.0);
+                    }
                 }
+                let mut assembly = Assembly {
+                    band: &mut *band,
+                    floors,
+                    inside: true,
+                };
+                failure = source.node(k, |jets| {
+                    kkt.visit_node(k, jets, |part| assembly.put(part));
+                });
+                inside &= assembly.inside;
+                written = rows.end;
             }
-            let mut assembly = Assembly {
-                band,
-                floors,
-                inside: true,
-            };
-            let made = source.node(k, |jets| kkt.visit_node(k, jets, |part| assembly.put(part)));
-            inside &= assembly.inside;
-            failure = made;
-            failure.is_ok().then_some(rows.end)
+            failure.is_ok().then_some(written)
         });
         debug_assert!(inside, "the layout fits the band");
         failure.map_err(KktError::Source)?;
