@@ -249,14 +249,9 @@ impl BandMatrix {
         }
     }
 
-    /// Whether every block `m ≤ columns / block` of `block` rows has entries only in the
-    /// columns `block (m − 1) .. block (m + 2)` (the precondition of
-    /// [`Self::factor_in_blocks`]; unfactored matrix).
-    fn has_blocks(&self, block: usize, columns: usize) -> bool {
-        self.has_blocks_in(block, columns, 0..self.n)
-    }
-
-    /// [`Self::has_blocks`] for the rows `rows` only.
+    /// Whether every row among `rows` of a block `m ≤ columns / block` of `block` rows has
+    /// entries only in the columns `block (m − 1) .. block (m + 2)` (the precondition of
+    /// [`Self::factor_in_blocks`], checked as the rows are written; unfactored matrix).
     fn has_blocks_in(&self, block: usize, columns: usize, rows: core::ops::Range<usize>) -> bool {
         let last = (block * (columns / block.max(1) + 1)).min(self.n);
         (rows.start..rows.end.min(last)).all(|i| {
@@ -367,13 +362,9 @@ impl BandMatrix {
                         Ok(())
                     })*
                     _ => {
-                        let mut rows = 0;
-                        while rows < self.n {
-                            let next = produce(self).ok_or(FactorError::Stopped { rows })?;
-                            debug_assert!(next > rows, "the producer writes rows");
-                            rows = if next > rows { next } else { self.n };
-                        }
-                        debug_assert!(self.has_blocks(block, columns), "rows outside their blocks");
+                        // All the rows first, then the factorisation of any width.
+                        let mut rows = Produced { rows: 0, scale: 0.0, check: (block, columns) };
+                        rows.reach::<0>(self, self.n, produce)?;
                         self.factor().map_err(FactorError::Pivot)
                     }
                 }
@@ -1005,9 +996,9 @@ mod tests {
                 band.add(i, j, 1.0 + (i + j) as f64);
             }
         }
-        assert!(band.has_blocks(b, 4));
+        assert!(band.has_blocks_in(b, 4, 0..n));
         assert!(band.add(3, 8, 0.5));
-        assert!(!band.has_blocks(b, 4));
+        assert!(!band.has_blocks_in(b, 4, 0..n));
     }
 
     #[test]

@@ -205,17 +205,15 @@ pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     /// Whether steps are inertia-controlled, and the last primal shift `δ` (0: none).
     inertia_control: bool,
     last_shift: f64,
-    /// The shift of the matrix in the solver: a simplified step reuses it only when it is
-    /// the Newton matrix itself (0).
-    factored_shift: f64,
     /// A linearisation at the current iterate that no direction has used yet (made by
     /// [`Driver::start`]), with the stage floor ratio it found.
     linearised: Option<f64>,
     /// Whether the last linearisation made the round-off floors of its rows.
     floors_made: bool,
-    /// Whether it stored its jets (and the regularisation of its matrix): its floors can be
-    /// made from them.
+    /// Whether it stored its jets: its floors can be made from them.
     stored: bool,
+    /// The primal shift of the matrix in the solver (inertia control), or none: a simplified
+    /// step reuses the factors only when they are of the Newton matrix itself.
     regularisation: Option<Regularisation<D>>,
     shape: PhantomData<K>,
 }
@@ -233,7 +231,6 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             problem: *problem,
             inertia_control: false,
             last_shift: 0.0,
-            factored_shift: 0.0,
             linearised: None,
             floors_made: false,
             stored: false,
@@ -671,7 +668,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
         if self.floors_made {
             absolute_values(at, &mut ws.floor);
         }
-        (self.stored, self.factored_shift, self.regularisation) = (!streamed, 0.0, None);
+        (self.stored, self.regularisation) = (!streamed, None);
         let jets = if streamed {
             Jets::LastTwo([StepJet::zeros(); 2])
         } else {
@@ -735,7 +732,6 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
     /// minimum (see [`primal_shift`]), as the regularisation of the Newton matrix.
     fn shifted(&mut self) -> Option<Regularisation<D>> {
         let shift = primal_shift(&self.problem, self.ws, &mut self.last_shift);
-        self.factored_shift = shift;
         let (q_free, v_free) = self.equations.fin.free_components();
         (shift > 0.0).then_some(Regularisation {
             delta: shift,
@@ -838,7 +834,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         // matrix allowing it and this one not): the test waits for the next linearisation.
         let floors = (near && self.floors_made).then_some(&ws.row_floor[..]);
         let mut direction = measured_direction(at, (residual, &ws.delta), floors, tolerance)?;
-        direction.regularised = self.factored_shift > 0.0;
+        direction.regularised = self.regularisation.is_some();
         if K::INTERIOR > 0 && direction.floor_ratio.is_finite() {
             direction.floor_ratio = direction.floor_ratio.max(stage_floor_ratio);
             if direction.floor_ratio <= FLOOR_FACTOR {
@@ -851,7 +847,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     fn reused_direction(&mut self) -> Option<Result<Direction, SolveError>> {
         // The condensed rows need the stages' Hessians at the new point; a shifted matrix is
         // not the Newton matrix.
-        if K::INTERIOR > 0 || self.factored_shift > 0.0 {
+        if K::INTERIOR > 0 || self.regularisation.is_some() {
             return None;
         }
         let ws = &mut *self.ws;
