@@ -6,7 +6,11 @@
 //! `O(n · kl · (kl + ku))` time and `O(n · (2 kl + ku))` memory.
 //!
 //! Storage is by rows: row `i` keeps columns `i − kl ..= i + kl + ku` (the `kl` extra columns
-//! hold the fill that row interchanges bring in).
+//! hold the fill that row interchanges bring in). The factorisation copies each row of `U`,
+//! once final, into rows of its own (`U_jj ..= U_j,j+kl+ku` and `1 / U_jj`): the back
+//! substitution reads only them, and a factorisation whose rows are produced as it needs them
+//! keeps the rows it is eliminating in a window at the start of the storage, which stays in
+//! the cache (see [`BandMatrix::factor_as_produced`]).
 
 use alloc::{vec, vec::Vec};
 
@@ -18,11 +22,15 @@ pub struct BandMatrix {
     ku: usize,
     width: usize,
     data: Vec<f64>,
+    /// The row held at the start of `data`: 0, except while a factorisation slides its window
+    /// of rows (rows below it are finished).
+    base: usize,
+    /// Row `j` of `U` in `kl + ku + 2` slots: `U_jj ..= U_j,j+kl+ku`, then `1 / U_jj` (the back
+    /// substitution multiplies by it, which keeps a division and its latency off the chain
+    /// from one row to the next).
+    upper: Vec<f64>,
     /// Multipliers of the elimination: `kl` per column.
     multipliers: Vec<f64>,
-    /// `1 / U_jj`: the back substitution multiplies by them, which keeps a division (and its
-    /// latency) off the chain from one row to the next.
-    reciprocals: Vec<f64>,
     pivots: Vec<usize>,
     factored: bool,
     /// Largest `|A_ij|` of the matrix last factorised.
@@ -90,7 +98,7 @@ impl Produced {
             debug_assert!(next > self.rows, "the producer writes rows");
             let next = if next > self.rows { next } else { n };
             for i in self.rows..next {
-                self.scale = max(self.scale, band_max::<L>(&band.data, i * band.width));
+                self.scale = max(self.scale, band_max::<L>(&band.data, band.row_at(i)));
             }
             let (block, columns) = self.check;
             debug_assert!(
@@ -113,8 +121,9 @@ impl BandMatrix {
             ku,
             width,
             data: vec![0.0; n * width],
+            base: 0,
+            upper: vec![0.0; n * (kl + ku + 2)],
             multipliers: vec![0.0; n * kl],
-            reciprocals: vec![0.0; n],
             pivots: vec![0; n],
             factored: false,
             max_abs: 0.0,
@@ -132,22 +141,29 @@ impl BandMatrix {
         self.factored = false;
     }
 
+    /// Where row `i ≥ base` starts in `data`.
+    #[inline(always)]
+    fn row_at(&self, i: usize) -> usize {
+        (i - self.base) * self.width
+    }
+
     #[inline]
     fn index(&self, i: usize, j: usize) -> usize {
         debug_assert!(j + self.kl >= i && j <= i + self.kl + self.ku);
-        i * self.width + (j + self.kl - i)
+        self.row_at(i) + (j + self.kl - i)
     }
 
-    /// Whether `(i, j)` lies inside the band `i − kl ≤ j ≤ i + ku`.
+    /// Whether `(i, j)` lies inside the band `i − kl ≤ j ≤ i + ku` (and, while
+    /// [`Self::factor_as_produced`] takes rows from a producer, in a row not yet finished).
     pub fn in_band(&self, i: usize, j: usize) -> bool {
-        i < self.n && j < self.n && j + self.kl >= i && j <= i + self.ku
+        i < self.n && i >= self.base && j < self.n && j + self.kl >= i && j <= i + self.ku
     }
 
     /// Sets rows `rows` to zero (before assembling them entry by entry).
     pub fn clear_rows(&mut self, rows: core::ops::Range<usize>) {
-        let w = self.width;
-        let (start, end) = (rows.start.min(self.n), rows.end.min(self.n));
-        self.data[start * w..end.max(start) * w].fill(0.0);
+        let (start, end) = (rows.start.clamp(self.base, self.n), rows.end.min(self.n));
+        let (from, to) = (self.row_at(start), self.row_at(end.max(start)));
+        self.data[from..to].fill(0.0);
         self.factored = false;
     }
 
@@ -175,9 +191,9 @@ impl BandMatrix {
         if !(self.in_band(i, col) && self.in_band(i, last)) {
             return false;
         }
-        let w = self.width;
-        let start = self.index(i, col) - i * w;
-        let row = &mut self.data[i * w..(i + 1) * w];
+        let (w, at) = (self.width, self.row_at(i));
+        let start = self.index(i, col) - at;
+        let row = &mut self.data[at..at + w];
         row[..start].fill(0.0);
         write(&mut row[start..start + len]);
         row[start + len..].fill(0.0);
@@ -265,9 +281,9 @@ impl BandMatrix {
 
     /// Rows `a < b` of the storage, both mutable.
     fn two_rows(&mut self, a: usize, b: usize) -> (&mut [f64], &mut [f64]) {
-        let w = self.width;
-        let (head, tail) = self.data.split_at_mut(b * w);
-        (&mut head[a * w..(a + 1) * w], &mut tail[..w])
+        let (w, a, b) = (self.width, self.row_at(a), self.row_at(b));
+        let (head, tail) = self.data.split_at_mut(b);
+        (&mut head[a..a + w], &mut tail[..w])
     }
 
     /// Factorises `P A = L U` in place. A pivot of magnitude at most `1e-14 · max |A|` (or
@@ -279,7 +295,7 @@ impl BandMatrix {
             ($($k:literal)*) => {
                 match (self.kl, self.ku) {
                     $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
-                        (0, 0),
+                        (0, 0, false),
                         |_, w, m| eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
                         &mut assembled,
                     ),)*
@@ -323,7 +339,7 @@ impl BandMatrix {
     /// check the structure.
     pub fn factor_in_blocks(&mut self, block: usize, columns: usize) -> Result<(), SingularPivot> {
         let mut assembled = self.assembled();
-        self.factor_as_produced(block, columns, &mut assembled)
+        self.factor_rows(block, columns, false, &mut assembled)
             .map_err(FactorError::pivot)
     }
 
@@ -335,12 +351,33 @@ impl BandMatrix {
     /// before they are eliminated are still in the cache: the matrix is not read back from
     /// memory between its assembly and its factorisation.
     ///
+    /// A producer that writes a few rows at a time has them written into a window of rows at
+    /// the start of the storage: the factorisation slides the rows it has still to eliminate
+    /// back to the start now and then, so that rows are written where finished ones were
+    /// (and not to memory); the factors go to rows of their own. The producer writes through
+    /// the matrix's methods ([`Self::set_row`], [`Self::add`], …), which take rows by their
+    /// index in the matrix wherever they are held, and refuse the finished rows.
+    ///
     /// # Errors
     /// The producer stopped (the factorisation stops there), or a singular pivot.
     pub fn factor_as_produced(
         &mut self,
         block: usize,
         columns: usize,
+        produce: &mut RowProducer<'_>,
+    ) -> Result<(), FactorError> {
+        let result = self.factor_rows(block, columns, true, produce);
+        self.base = 0;
+        result
+    }
+
+    /// [`Self::factor_as_produced`], the window of rows sliding (`slide`) or not (the rows of
+    /// an assembled matrix are where it was assembled).
+    fn factor_rows(
+        &mut self,
+        block: usize,
+        columns: usize,
+        slide: bool,
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
         // kl = ku = 2b − 1 + k for k ≤ b terminal multipliers, b = 2d ≤ 8.
@@ -351,7 +388,7 @@ impl BandMatrix {
                         self.factored = false;
                         let columns = columns.min(self.n.saturating_sub($k + 1));
                         self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
-                            (block, columns),
+                            (block, columns, slide),
                             |j, w, m| match j % $b {
                                 $($c => eliminate_column::<$k, { 2 * $b - $c }, { 3 * $b - 1 - $c }>(w, m),)*
                                 _ => eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
@@ -385,31 +422,33 @@ impl BandMatrix {
 
     /// [`Self::factor`] for `kl = ku = K` (`R = K + 1` rows per column, `L = 2K` entries right
     /// of each pivot), the rows from `produce` (see [`Self::factor_as_produced`]; blocks of
-    /// `block` rows, `0` for none). The first `structured` columns go through `kernel`
-    /// (column, window, multipliers as for [`eliminate_column`]), the other columns with `K`
-    /// rows below and `L` columns right of the pivot inside the matrix (all but the last `L`)
-    /// through [`eliminate_column`], whose loops have lengths known at compile time; the rest
-    /// through [`Self::eliminate_columns`].
+    /// `block` rows, `0` for none; the window of rows sliding with `slide`). The first
+    /// `structured` columns go through `kernel` (column, window, multipliers as for
+    /// [`eliminate_column`]), the other columns with `K` rows below and `L` columns right of
+    /// the pivot inside the matrix (all but the last `L`) through [`eliminate_column`], whose
+    /// loops have lengths known at compile time; the rest through [`Self::eliminate_columns`].
     ///
     /// The test of the pivots waits until the end (the scale `max |A|` is gathered row by row
     /// as rows are written), off the chain of dependent operations from one column to the
-    /// next.
+    /// next: the loop keeps the smallest pivot magnitude, and only a failing test looks for
+    /// the first failing pivot.
     #[inline(always)]
     fn factor_fixed<const K: usize, const R: usize, const L: usize>(
         &mut self,
-        (block, structured): (usize, usize),
+        (block, structured, slide): (usize, usize, bool),
         mut kernel: impl FnMut(usize, &mut [f64], &mut [f64]) -> (usize, f64),
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
         debug_assert!(self.kl == K && self.ku == K && R == K + 1 && L == 2 * K);
-        let (n, w) = (self.n, self.width);
-        let interior = n.saturating_sub(L);
+        let interior = self.n.saturating_sub(L);
         let end = interior.max(structured);
         let mut rows = Produced {
             rows: 0,
             scale: 0.0,
             check: (block, structured),
         };
+        // The smallest pivot magnitude, and whether one was not finite.
+        let (mut smallest, mut not_finite) = (f64::INFINITY, false);
         for j in 0..end {
             // The rows column j reaches: to the end of the next block, or K below it.
             let reach = if j < structured {
@@ -417,8 +456,12 @@ impl BandMatrix {
             } else {
                 j + K + 1
             };
+            if slide {
+                self.slide_window(j, rows.rows);
+            }
             rows.reach::<L>(self, reach, produce)?;
-            let window = &mut self.data[j * w + K..][..R * 3 * K];
+            let at = self.row_at(j) + K;
+            let window = &mut self.data[at..][..R * 3 * K];
             let multipliers = &mut self.multipliers[j * K..][..K];
             let (p, inv) = if j < structured {
                 kernel(j, window, multipliers)
@@ -426,19 +469,40 @@ impl BandMatrix {
                 eliminate_column::<K, R, L>(window, multipliers)
             };
             self.pivots[j] = j + p;
-            self.reciprocals[j] = inv;
+            let u = &mut self.upper[j * (L + 2)..][..L + 2];
+            u[..=L].copy_from_slice(&window[..=L]);
+            u[L + 1] = inv;
+            let best = u[0].abs();
+            not_finite |= !best.is_finite();
+            smallest = if best < smallest { best } else { smallest };
         }
-        rows.reach::<L>(self, n, produce)?;
+        rows.reach::<L>(self, self.n, produce)?;
         self.max_abs = rows.scale;
         let tiny = 1e-14 * rows.scale;
-        for j in 0..end {
-            let best = self.data[j * w + K].abs();
-            if !best.is_finite() || best <= tiny {
-                return Err(FactorError::Pivot(SingularPivot { row: j }));
-            }
+        if not_finite || smallest <= tiny {
+            let failing = (0..end).find(|&j| {
+                let best = self.upper[j * (L + 2)].abs();
+                !best.is_finite() || best <= tiny
+            });
+            let row = failing.unwrap_or(0);
+            return Err(FactorError::Pivot(SingularPivot { row }));
         }
         self.eliminate_columns(end, tiny)
             .map_err(FactorError::Pivot)
+    }
+
+    /// Before column `j` is eliminated, with `written` rows written: once the rows written
+    /// fill three quarters of the window and few rows are left to eliminate among them,
+    /// moves those to the start of the storage (rows below `j` are finished). The window is
+    /// 8 rows of storage per entry of a row: a few hundred rows, in the L1 cache.
+    #[inline(always)]
+    fn slide_window(&mut self, j: usize, written: usize) {
+        let window = 8 * self.width;
+        if written > self.base + window * 3 / 4 && written - j <= window / 8 {
+            let (from, to) = (self.row_at(j), self.row_at(written));
+            self.data.copy_within(from..to, 0);
+            self.base = j;
+        }
     }
 
     /// Columns `start .. n` of the factorisation, for any widths.
@@ -449,7 +513,7 @@ impl BandMatrix {
             let last_col = (j + kl + ku).min(n - 1);
             // Pivot: largest |A[i][j]| among rows j..=last_row; row i holds column j at
             // i·w + j + kl − i: a stride of w − 1 down the column.
-            let column = self.data[j * w + kl..].iter().step_by(w - 1);
+            let column = self.data[self.row_at(j) + kl..].iter().step_by(w - 1);
             let (mut p, mut best) = (j, f64::NEG_INFINITY);
             for (i, v) in (j..=last_row).zip(column) {
                 let v = v.abs();
@@ -470,10 +534,14 @@ impl BandMatrix {
             }
             // Eliminate below the pivot (row j above, rows j+1..=last_row below), the
             // multiplier by the reciprocal pivot.
-            let (head, tail) = self.data.split_at_mut((j + 1) * w);
-            let row_j = &head[j * w..];
+            let at = self.row_at(j);
+            let (head, tail) = self.data.split_at_mut(at + w);
+            let row_j = &head[at..];
             let inv = 1.0 / row_j[kl];
-            self.reciprocals[j] = inv;
+            let u = &mut self.upper[j * (kl + ku + 2)..][..kl + ku + 2];
+            u[..len].copy_from_slice(&row_j[kl..kl + len]);
+            u[len..].fill(0.0);
+            u[kl + ku + 1] = inv;
             let src = &row_j[kl + 1..kl + len];
             let multipliers = &mut self.multipliers[j * kl..(j + 1) * kl];
             for (r, m) in multipliers[..last_row - j].iter_mut().enumerate() {
@@ -564,12 +632,13 @@ impl BandMatrix {
     fn back_substitute<const K: usize>(&self, b: &mut [f64]) {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
         let rows = if K > 0 { n.saturating_sub(2 * K) } else { 0 };
+        let uw = kl + ku + 2;
         // `b[i + 1]`, the unknown the row below has just found, kept in a register: read back
         // from memory it would wait for its own store.
         let mut newest = 0.0;
         for i in (0..n).rev() {
-            let start = i * self.width + kl;
-            let (right, x) = (&self.data[start + 1..], &b[i + 1..]);
+            let u = &self.upper[i * uw..(i + 1) * uw];
+            let (right, x) = (&u[1..], &b[i + 1..]);
             let (rest, next) = if i < rows {
                 // The general case's sum, with a length known at compile time.
                 let rest = dot_from_the_right(&right[1..2 * K], &x[1..2 * K]);
@@ -583,7 +652,7 @@ impl BandMatrix {
                     ),
                 }
             };
-            b[i] = ((b[i] - rest) - next) * self.reciprocals[i];
+            b[i] = ((b[i] - rest) - next) * u[uw - 1];
             newest = b[i];
         }
     }
@@ -880,14 +949,7 @@ mod tests {
                 bits(&general.multipliers),
                 "kl = {k}"
             );
-            // Fill slots past the last column may hold zeros of either sign.
-            let upper = |m: &BandMatrix| {
-                (0..n)
-                    .flat_map(|i| (i..(i + 2 * k + 1).min(n)).map(move |j| (i, j)))
-                    .map(|(i, j)| m.data[m.index(i, j)].to_bits())
-                    .collect::<Vec<_>>()
-            };
-            assert_eq!(upper(&fixed), upper(&general), "kl = {k}");
+            assert_eq!(bits(&fixed.upper), bits(&general.upper), "kl = {k}");
             let (mut x, mut y) = (b.clone(), b.clone());
             fixed.solve_in_place(&mut x).unwrap();
             general.solve_in_place(&mut y).unwrap();
@@ -902,7 +964,13 @@ mod tests {
     #[test]
     fn blocked_factorisation_is_the_plain_one() {
         let mut rnd = uniform(11);
-        for (b, k, blocks) in [(2, 0, 9), (2, 2, 7), (4, 0, 12), (4, 2, 10), (6, 1, 6)] {
+        // The last two are long enough for the produced factorisation to slide its window.
+        let shapes = [(2, 0, 9), (2, 2, 7), (4, 0, 12), (4, 2, 10), (6, 1, 6)];
+        for (b, k, blocks) in
+            shapes
+                .into_iter()
+                .chain([(2, 0, 89), (2, 2, 89), (4, 0, 150), (4, 2, 150)])
+        {
             let (n, kl) = (b * (blocks + 1) + k, 2 * b - 1 + k);
             let mut plain = BandMatrix::zeros(n, kl, kl);
             for i in 0..n {
@@ -918,15 +986,17 @@ mod tests {
                 }
             }
             let mut blocked = plain.clone();
-            let produced = factor_block_by_block(&plain, b, b * (blocks - 1));
+            let produced = factor_block_by_block(&plain, b, b * (blocks - 1), b);
+            let at_once = factor_block_by_block(&plain, b, b * (blocks - 1), n);
+            assert_eq!(at_once.upper, produced.upper, "b = {b}, k = {k}");
             plain.factor().expect("nonsingular");
             blocked
                 .factor_in_blocks(b, b * (blocks - 1))
                 .expect("nonsingular");
             assert_eq!(plain.pivots, blocked.pivots, "b = {b}, k = {k}");
-            assert_eq!(blocked.data, produced.data, "b = {b}, k = {k}");
+            assert_eq!(blocked.upper, produced.upper, "b = {b}, k = {k}");
             assert_eq!(blocked.multipliers, produced.multipliers);
-            assert_eq!(blocked.reciprocals, produced.reciprocals);
+            assert_eq!(blocked.pivots, produced.pivots);
             assert_eq!(blocked.max_abs, produced.max_abs);
             assert!(
                 plain
@@ -943,26 +1013,34 @@ mod tests {
         }
     }
 
-    /// `source` factorised by [`BandMatrix::factor_as_produced`] from a zero matrix, its rows
-    /// copied in one block at a time; checks that no row is requested after the elimination
-    /// has written into it.
-    fn factor_block_by_block(source: &BandMatrix, b: usize, columns: usize) -> BandMatrix {
+    /// `source` factorised by [`BandMatrix::factor_as_produced`] (blocks of `b`), its rows
+    /// written `per_call` at a time (a row requested after the elimination has written into
+    /// it would undo the elimination there: the factors would differ); checks that the
+    /// window slides on a long matrix written block by block.
+    fn factor_block_by_block(
+        source: &BandMatrix,
+        b: usize,
+        columns: usize,
+        per_call: usize,
+    ) -> BandMatrix {
         let mut band = BandMatrix::zeros(source.n, source.kl, source.ku);
         let (n, w) = (source.n, source.width);
-        let mut rows = 0;
+        let (mut rows, mut slid) = (0, false);
         let mut produce = |band: &mut BandMatrix| {
-            let end = (rows + b).min(n);
-            let slots = rows * w..end * w;
-            assert!(
-                band.data[slots.clone()].iter().all(|&v| v == 0.0),
-                "rows {rows}.."
-            );
-            band.data[slots.clone()].copy_from_slice(&source.data[slots]);
+            let end = (rows + per_call).min(n);
+            slid |= band.base > 0;
+            let slots = band.row_at(rows)..band.row_at(end);
+            band.data[slots].copy_from_slice(&source.data[rows * w..end * w]);
             rows = end;
             Some(end)
         };
         band.factor_as_produced(b, columns, &mut produce)
             .expect("nonsingular");
+        assert!(
+            slid || n <= 8 * w || per_call > b,
+            "n = {n}: the window did not slide"
+        );
+        assert_eq!(band.base, 0);
         band
     }
 
