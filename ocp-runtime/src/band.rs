@@ -32,6 +32,10 @@ pub struct BandMatrix {
     /// Multipliers of the elimination: `kl` per column.
     multipliers: Vec<f64>,
     pivots: Vec<usize>,
+    /// A right-hand side written with the rows, `L⁻¹ P b` once [`Self::factor_and_forward`]
+    /// has factorised them (`forwarded`).
+    rhs: Vec<f64>,
+    forwarded: bool,
     factored: bool,
     /// Largest `|A_ij|` of the matrix last factorised.
     max_abs: f64,
@@ -125,6 +129,8 @@ impl BandMatrix {
             upper: vec![0.0; n * (kl + ku + 2)],
             multipliers: vec![0.0; n * kl],
             pivots: vec![0; n],
+            rhs: vec![0.0; n],
+            forwarded: false,
             factored: false,
             max_abs: 0.0,
         }
@@ -165,6 +171,13 @@ impl BandMatrix {
         let (from, to) = (self.row_at(start), self.row_at(end.max(start)));
         self.data[from..to].fill(0.0);
         self.factored = false;
+    }
+
+    /// Rows `rows` of the right-hand side that [`Self::factor_and_forward`] takes with the
+    /// rows of the matrix.
+    pub fn rhs_mut(&mut self, rows: core::ops::Range<usize>) -> &mut [f64] {
+        let (start, end) = (rows.start.min(self.n), rows.end.min(self.n));
+        &mut self.rhs[start..end.max(start)]
     }
 
     /// Sets row `i` to `values` in columns `col .. col + values.len()` and to zero everywhere
@@ -289,13 +302,13 @@ impl BandMatrix {
     /// Factorises `P A = L U` in place. A pivot of magnitude at most `1e-14 · max |A|` (or
     /// not finite) is reported as singular.
     pub fn factor(&mut self) -> Result<(), SingularPivot> {
-        self.factored = false;
+        (self.factored, self.forwarded) = (false, false);
         let mut assembled = self.assembled();
         macro_rules! widths {
             ($($k:literal)*) => {
                 match (self.kl, self.ku) {
                     $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
-                        (0, 0, false),
+                        (0, 0, false, false),
                         |_, w, m| eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
                         &mut assembled,
                     ),)*
@@ -339,7 +352,7 @@ impl BandMatrix {
     /// check the structure.
     pub fn factor_in_blocks(&mut self, block: usize, columns: usize) -> Result<(), SingularPivot> {
         let mut assembled = self.assembled();
-        self.factor_rows(block, columns, false, &mut assembled)
+        self.factor_rows(block, columns, (false, false), &mut assembled)
             .map_err(FactorError::pivot)
     }
 
@@ -366,20 +379,41 @@ impl BandMatrix {
         columns: usize,
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
-        let result = self.factor_rows(block, columns, true, produce);
+        let result = self.factor_rows(block, columns, (true, false), produce);
         self.base = 0;
         result
     }
 
-    /// [`Self::factor_as_produced`], the window of rows sliding (`slide`) or not (the rows of
-    /// an assembled matrix are where it was assembled).
+    /// [`Self::factor_as_produced`] of rows written with their right-hand side `b`
+    /// ([`Self::rhs_mut`]): applies `L⁻¹ P` to it column by column as the elimination goes,
+    /// so that [`Self::solve_forwarded`] has only the back substitution left, and the
+    /// multipliers are not read back from memory for it.
+    ///
+    /// # Errors
+    /// As [`Self::factor_as_produced`].
+    pub fn factor_and_forward(
+        &mut self,
+        block: usize,
+        columns: usize,
+        produce: &mut RowProducer<'_>,
+    ) -> Result<(), FactorError> {
+        let result = self.factor_rows(block, columns, (true, true), produce);
+        self.base = 0;
+        self.forwarded = result.is_ok();
+        result
+    }
+
+    /// [`Self::factor_as_produced`], the window of rows sliding or not (the rows of an
+    /// assembled matrix are where it was assembled), and forward-substituting [`Self::rhs`]
+    /// along or not.
     fn factor_rows(
         &mut self,
         block: usize,
         columns: usize,
-        slide: bool,
+        (slide, forward): (bool, bool),
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
+        self.forwarded = false;
         // kl = ku = 2b − 1 + k for k ≤ b terminal multipliers, b = 2d ≤ 8.
         macro_rules! blocks {
             ($(($k:literal, $b:literal, [$($c:literal)*]))*) => {
@@ -388,7 +422,7 @@ impl BandMatrix {
                         self.factored = false;
                         let columns = columns.min(self.n.saturating_sub($k + 1));
                         self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
-                            (block, columns, slide),
+                            (block, columns, slide, forward),
                             |j, w, m| match j % $b {
                                 $($c => eliminate_column::<$k, { 2 * $b - $c }, { 3 * $b - 1 - $c }>(w, m),)*
                                 _ => eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
@@ -402,7 +436,13 @@ impl BandMatrix {
                         // All the rows first, then the factorisation of any width.
                         let mut rows = Produced { rows: 0, scale: 0.0, check: (block, columns) };
                         rows.reach::<0>(self, self.n, produce)?;
-                        self.factor().map_err(FactorError::Pivot)
+                        self.factor().map_err(FactorError::Pivot)?;
+                        if forward {
+                            let mut rhs = core::mem::take(&mut self.rhs);
+                            self.forward_substitute::<0>(&mut rhs, 0);
+                            self.rhs = rhs;
+                        }
+                        Ok(())
                     }
                 }
             };
@@ -422,7 +462,8 @@ impl BandMatrix {
 
     /// [`Self::factor`] for `kl = ku = K` (`R = K + 1` rows per column, `L = 2K` entries right
     /// of each pivot), the rows from `produce` (see [`Self::factor_as_produced`]; blocks of
-    /// `block` rows, `0` for none; the window of rows sliding with `slide`). The first
+    /// `block` rows, `0` for none; the window of rows sliding with `slide`, [`Self::rhs`]
+    /// forward-substituted along with `forward`). The first
     /// `structured` columns go through `kernel` (column, window, multipliers as for
     /// [`eliminate_column`]), the other columns with `K` rows below and `L` columns right of
     /// the pivot inside the matrix (all but the last `L`) through [`eliminate_column`], whose
@@ -435,7 +476,7 @@ impl BandMatrix {
     #[inline(always)]
     fn factor_fixed<const K: usize, const R: usize, const L: usize>(
         &mut self,
-        (block, structured, slide): (usize, usize, bool),
+        (block, structured, slide, forward): (usize, usize, bool, bool),
         mut kernel: impl FnMut(usize, &mut [f64], &mut [f64]) -> (usize, f64),
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
@@ -469,6 +510,12 @@ impl BandMatrix {
                 eliminate_column::<K, R, L>(window, multipliers)
             };
             self.pivots[j] = j + p;
+            if forward {
+                if let Some(m) = multipliers.first_chunk::<K>() {
+                    let current = self.rhs[j];
+                    forward_column(&mut self.rhs, (j, j + p), m, current);
+                }
+            }
             let u = &mut self.upper[j * (L + 2)..][..L + 2];
             u[..=L].copy_from_slice(&window[..=L]);
             u[L + 1] = inv;
@@ -488,7 +535,13 @@ impl BandMatrix {
             return Err(FactorError::Pivot(SingularPivot { row }));
         }
         self.eliminate_columns(end, tiny)
-            .map_err(FactorError::Pivot)
+            .map_err(FactorError::Pivot)?;
+        if forward {
+            let mut rhs = core::mem::take(&mut self.rhs);
+            self.forward_substitute::<K>(&mut rhs, end);
+            self.rhs = rhs;
+        }
+        Ok(())
     }
 
     /// Before column `j` is eliminated, with `written` rows written: once the rows written
@@ -563,55 +616,72 @@ impl BandMatrix {
         if !self.factored || b.len() < self.n {
             return Err(NotFactored);
         }
+        self.substitute(b, true);
+        Ok(())
+    }
+
+    /// The solution `x` (in `x[..n]`) for the right-hand side that [`Self::factor_and_forward`]
+    /// took with the rows: its back substitution. An error (and `x` untouched) unless the
+    /// last factorisation was one.
+    pub fn solve_forwarded(&self, x: &mut [f64]) -> Result<(), NotFactored> {
+        if !self.factored || !self.forwarded || x.len() < self.n {
+            return Err(NotFactored);
+        }
+        x[..self.n].copy_from_slice(&self.rhs);
+        self.substitute(x, false);
+        Ok(())
+    }
+
+    /// The back substitution of `b`, after the forward one with `forward`; for
+    /// `K = kl = ku > 0` the rows away from the end run as fixed-length loops (`K`
+    /// multipliers, `2K` entries right of the diagonal), `K = 0` is the general case.
+    fn substitute(&self, b: &mut [f64], forward: bool) {
+        let b = &mut b[..self.n];
         macro_rules! widths {
             ($($kl:literal)*) => {
                 match (self.kl, self.ku) {
-                    $(($kl, $kl) => self.substitute::<$kl>(b),)*
-                    _ => self.substitute::<0>(b),
+                    $(($kl, $kl) => {
+                        if forward {
+                            self.forward_substitute::<$kl>(b, 0);
+                        }
+                        self.back_substitute::<$kl>(b);
+                    })*
+                    _ => {
+                        if forward {
+                            self.forward_substitute::<0>(b, 0);
+                        }
+                        self.back_substitute::<0>(b);
+                    }
                 }
             };
         }
         // kl = ku = 4d − 1 + k for d ≤ 4 and k ≤ 2d terminal multipliers.
         widths!(3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23);
-        Ok(())
     }
 
-    /// The forward and back substitutions of [`Self::solve_in_place`]; for `K = kl = ku > 0`
-    /// the rows away from the end run as fixed-length loops (`K` multipliers, `2K` entries
-    /// right of the diagonal), `K = 0` is the general case.
+    /// `b ← L⁻¹ P b` from column `from` on (the columns before it applied already): the row
+    /// swaps and multipliers of the elimination, column by column (the columns with all `K`
+    /// multipliers inside the matrix as fixed-length loops).
     #[inline(always)]
-    fn substitute<const K: usize>(&self, b: &mut [f64]) {
-        let b = &mut b[..self.n];
-        self.forward_substitute::<K>(b);
-        self.back_substitute::<K>(b);
-    }
-
-    /// `b ← L⁻¹ P b`: the row swaps and multipliers of the elimination, column by column (the
-    /// columns with all `K` multipliers inside the matrix as fixed-length loops).
-    #[inline(always)]
-    fn forward_substitute<const K: usize>(&self, b: &mut [f64]) {
+    fn forward_substitute<const K: usize>(&self, b: &mut [f64], from: usize) {
         let (n, kl) = (self.n, self.kl);
         let columns = if K > 0 { n.saturating_sub(K) } else { 0 };
         // `b[j]` as the column before left it, kept in a register: read back from memory it
         // would wait for its own store, and it is on the chain from one column to the next.
-        let mut current = b.first().copied().unwrap_or(0.0);
-        for j in 0..n {
+        let mut current = b.get(from).copied().unwrap_or(0.0);
+        for j in from..n {
             let p = self.pivots[j];
-            let bj = if p == j {
-                current
-            } else {
-                core::mem::replace(&mut b[p], current)
-            };
-            b[j] = bj;
-            let (m, t) = (&self.multipliers[j * kl..], &mut b[j + 1..]);
-            match (m.first_chunk::<K>(), t.first_chunk_mut::<K>()) {
-                (Some(m), Some(t)) if j < columns => {
-                    for r in 0..K {
-                        t[r] -= bj * m[r];
-                    }
-                    current = t[0];
-                }
+            let m = &self.multipliers[j * kl..];
+            match m.first_chunk::<K>() {
+                Some(m) if j < columns => current = forward_column(b, (j, p), m, current),
                 _ => {
+                    let bj = if p == j {
+                        current
+                    } else {
+                        core::mem::replace(&mut b[p], current)
+                    };
+                    b[j] = bj;
+                    let t = &mut b[j + 1..];
                     let rows = (j + kl).min(n - 1) - j;
                     axpy(
                         -bj,
@@ -726,6 +796,31 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
         }
     }
     (p, inv)
+}
+
+/// Column `j` of the forward substitution `b ← L⁻¹ P b`, whose pivot row is `p` and
+/// multipliers `m` (`b[j]` as the columns before left it in `current`, `j + K < b.len()`):
+/// swaps `b_j` and `b_p`, then `b_{j+1+r} −= b_j m_r`. Returns the new `b[j + 1]`.
+#[inline(always)]
+fn forward_column<const K: usize>(
+    b: &mut [f64],
+    (j, p): (usize, usize),
+    m: &[f64; K],
+    current: f64,
+) -> f64 {
+    let bj = if p == j {
+        current
+    } else {
+        core::mem::replace(&mut b[p], current)
+    };
+    b[j] = bj;
+    let Some(t) = b[j + 1..].first_chunk_mut::<K>() else {
+        return 0.0;
+    };
+    for r in 0..K {
+        t[r] -= bj * m[r];
+    }
+    t[0]
 }
 
 /// `max |A_ij|` over the band of the row stored at `data[start..]` (its slots `0 ..= L`; the
@@ -1042,6 +1137,50 @@ mod tests {
         );
         assert_eq!(band.base, 0);
         band
+    }
+
+    /// The forward substitution taken along with the factorisation, rows and right-hand side
+    /// written block by block, leaves the back substitution to solve as the plain solve does
+    /// (the window sliding on the longer matrices; widths with and without kernels).
+    #[test]
+    fn forward_substitution_along_the_factorisation_is_the_solve() {
+        let mut rnd = uniform(5);
+        for (b, k, blocks) in [(2, 0, 9), (4, 2, 10), (2, 2, 89), (4, 0, 150), (10, 0, 8)] {
+            let (n, kl) = (b * (blocks + 1) + k, 2 * b - 1 + k);
+            let mut plain = BandMatrix::zeros(n, kl, kl);
+            for i in 0..n {
+                let m = (i / b).min(blocks);
+                let (lo, hi) = if m == blocks {
+                    (b * (blocks - 1), n)
+                } else {
+                    ((b * m).saturating_sub(b), (b * (m + 2)).min(n))
+                };
+                for j in lo..hi {
+                    assert!(plain.add(i, j, if i / 2 == j / 2 { 0.0 } else { rnd() }));
+                }
+            }
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            let mut along = BandMatrix::zeros(n, kl, kl);
+            let (w, mut rows) = (plain.width, 0);
+            let mut produce = |band: &mut BandMatrix| {
+                let end = (rows + b).min(n);
+                let slots = band.row_at(rows)..band.row_at(end);
+                band.data[slots].copy_from_slice(&plain.data[rows * w..end * w]);
+                band.rhs_mut(rows..end).copy_from_slice(&rhs[rows..end]);
+                rows = end;
+                Some(end)
+            };
+            along
+                .factor_and_forward(b, b * (blocks - 1), &mut produce)
+                .expect("nonsingular");
+            plain.factor().expect("nonsingular");
+            let (mut x, mut y) = (rhs.clone(), vec![f64::NAN; n]);
+            plain.solve_in_place(&mut x).unwrap();
+            along.solve_forwarded(&mut y).unwrap();
+            assert_eq!(x, y, "b = {b}, k = {k}");
+            // Only the factorisation that took it along has a right-hand side to finish.
+            assert_eq!(plain.solve_forwarded(&mut y), Err(NotFactored));
+        }
     }
 
     /// A producer that stops ends the factorisation, which reports how far it got.

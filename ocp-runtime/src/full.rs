@@ -553,8 +553,17 @@ fn singular<const D: usize>(e: KktError<SolveError>, steps: usize) -> SolveError
     }
 }
 
-/// `Δ = −F'⁻¹ r` in place of the rows `r` in `delta`, with the factors in `solver`.
-fn newton_correction(solver: &mut BandLu, delta: &mut [f64]) -> Result<(), SolveError> {
+/// `Δ = −F'⁻¹ r` in place of the rows `r` in `delta`, with the factors in `solver`; with
+/// `forwarded`, `r` is the right-hand side the factorisation took along (see
+/// [`KktSolver::solve_forwarded`]).
+fn newton_correction(
+    solver: &mut BandLu,
+    delta: &mut [f64],
+    forwarded: bool,
+) -> Result<(), SolveError> {
+    if forwarded && solver.solve_forwarded(delta).is_ok() {
+        return Ok(());
+    }
     for d in delta.iter_mut() {
         *d = -*d;
     }
@@ -632,6 +641,10 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> NodeSource<D
             0 => NodeJets::First(lin.jets.get(0)),
             _ => NodeJets::Between(lin.jets.get(k - 1), lin.jets.get(k)),
         }))
+    }
+
+    fn rhs(&self) -> Option<&[f64]> {
+        Some(self.lin.rhs)
     }
 }
 
@@ -723,6 +736,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
         let mut stored = StoredJets {
             jets: &ws.jets,
             fin: &ws.fin_rows,
+            rhs: Some(&ws.delta),
         };
         let factored = ws.solver.factor(&kkt, &mut stored, None);
         factored.map_err(|e| singular::<D>(e.map_source(), kkt.steps))
@@ -811,7 +825,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             None => self.linearise_and_factor(tolerance, true)?,
         };
         let ws = &mut *self.ws;
-        newton_correction(&mut ws.solver, &mut ws.delta)?;
+        newton_correction(&mut ws.solver, &mut ws.delta, true)?;
         let nodes = ws.delta.len();
         let at = (&ws.x[..], &ws.nu[..]);
         let residual = &ws.residual[..nodes];
@@ -826,6 +840,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             let stored = StoredJets {
                 jets: &ws.jets,
                 fin: &ws.fin_rows,
+                rhs: None,
             };
             kkt.row_floors(&stored, &ws.floor, &mut ws.row_floor);
             self.floors_made = true;
@@ -853,7 +868,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         let ws = &mut *self.ws;
         let nodes = ws.delta.len();
         ws.delta.copy_from_slice(&ws.residual[..nodes]);
-        if let Err(e) = newton_correction(&mut ws.solver, &mut ws.delta) {
+        if let Err(e) = newton_correction(&mut ws.solver, &mut ws.delta, false) {
             return Some(Err(e));
         }
         Some(Direction::untested(&ws.delta))

@@ -134,12 +134,17 @@ pub(crate) trait NodeSource<const D: usize> {
         k: usize,
         rows: impl FnOnce(NodeJets<'_, D>) -> R,
     ) -> Result<R, Self::Error>;
+
+    /// The right-hand side `F` of the Newton system `J Δ = −F`, if the source has one: its
+    /// rows of the nodes made so far.
+    fn rhs(&self) -> Option<&[f64]>;
 }
 
-/// The stored jets of a linearisation and its final rows.
+/// The stored jets of a linearisation, its final rows and the right-hand side, if any.
 pub(crate) struct StoredJets<'s, const D: usize> {
     pub jets: &'s [StepJet<D>],
     pub fin: &'s FinalRows<D>,
+    pub rhs: Option<&'s [f64]>,
 }
 
 impl<const D: usize> NodeSource<D> for StoredJets<'_, D> {
@@ -152,6 +157,10 @@ impl<const D: usize> NodeSource<D> for StoredJets<'_, D> {
         rows: impl FnOnce(NodeJets<'_, D>) -> R,
     ) -> Result<R, Self::Error> {
         Ok(rows(NodeJets::stored(self.jets, self.fin, k)))
+    }
+
+    fn rhs(&self) -> Option<&[f64]> {
+        self.rhs
     }
 }
 
@@ -380,7 +389,9 @@ impl KktError<core::convert::Infallible> {
 pub(crate) trait KktSolver {
     /// Factorises the system of layout `kkt` whose nodes' jets `source` makes as the
     /// factorisation reaches them, and with `floors = (xabs, floor)` writes the round-off
-    /// floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs`: `|x|`).
+    /// floor `Σ_j |J_ij||x_j|` of every row into `floor` (`xabs`: `|x|`). A source with a
+    /// right-hand side `F` has the factorisation take `−F` along, for
+    /// [`Self::solve_forwarded`].
     fn factor<const D: usize, J: NodeSource<D>>(
         &mut self,
         kkt: &Kkt<D>,
@@ -391,6 +402,10 @@ pub(crate) trait KktSolver {
     fn max_abs(&self) -> f64;
     /// Overwrites `rhs` with the solution of the factorised system.
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored>;
+    /// Writes the Newton correction `Δ = −J⁻¹ F` for the right-hand side the last
+    /// factorisation took from its source into `delta` (an error, `delta` untouched, if it
+    /// took none).
+    fn solve_forwarded(&self, delta: &mut [f64]) -> Result<(), NotFactored>;
 }
 
 /// Band LU with partial pivoting across the whole band (see [`crate::band`]).
@@ -422,7 +437,8 @@ impl KktSolver for BandLu {
         // Rows in blocks of 2d, block m over the nodes m − 1 ..= m + 1, up to the DEL rows
         // of node N − 1 (the final rows reach back to node N − 1 and into ν).
         let columns = 2 * D * kkt.steps.saturating_sub(1);
-        let result = self.band.factor_as_produced(2 * D, columns, &mut |band| {
+        let forward = source.rhs().is_some();
+        let mut produce = |band: &mut BandMatrix| {
             let last = if J::ALL_AT_ONCE { kkt.steps } else { next };
             let mut written = 0;
             while next <= last && failure.is_ok() {
@@ -446,10 +462,21 @@ impl KktSolver for BandLu {
                     kkt.visit_node(k, jets, |part| assembly.put(part));
                 });
                 inside &= assembly.inside;
+                if let (Ok(()), Some(rhs)) = (&failure, source.rhs()) {
+                    let out = band.rhs_mut(rows.clone());
+                    for (o, f) in out.iter_mut().zip(&rhs[rows.clone()]) {
+                        *o = -f;
+                    }
+                }
                 written = rows.end;
             }
             failure.is_ok().then_some(written)
-        });
+        };
+        let result = if forward {
+            self.band.factor_and_forward(2 * D, columns, &mut produce)
+        } else {
+            self.band.factor_as_produced(2 * D, columns, &mut produce)
+        };
         debug_assert!(inside, "the layout fits the band");
         failure.map_err(KktError::Source)?;
         result.map_err(KktError::Band)
@@ -457,6 +484,10 @@ impl KktSolver for BandLu {
 
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored> {
         self.band.solve_in_place(rhs)
+    }
+
+    fn solve_forwarded(&self, delta: &mut [f64]) -> Result<(), NotFactored> {
+        self.band.solve_forwarded(delta)
     }
 
     fn max_abs(&self) -> f64 {
