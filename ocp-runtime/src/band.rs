@@ -309,7 +309,7 @@ impl BandMatrix {
                 match (self.kl, self.ku) {
                     $(($k, $k) => self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
                         (0, 0, false, false),
-                        |_, w, m| eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
+                        |_, w, m, u| eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m, u),
                         &mut assembled,
                     ),)*
                     _ => {
@@ -423,9 +423,9 @@ impl BandMatrix {
                         let columns = columns.min(self.n.saturating_sub($k + 1));
                         self.factor_fixed::<$k, { $k + 1 }, { 2 * $k }>(
                             (block, columns, slide, forward),
-                            |j, w, m| match j % $b {
-                                $($c => eliminate_column::<$k, { 2 * $b - $c }, { 3 * $b - 1 - $c }>(w, m),)*
-                                _ => eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m),
+                            |j, w, m, u| match j % $b {
+                                $($c => eliminate_column::<$k, { 2 * $b - $c }, { 3 * $b - 1 - $c }>(w, m, u),)*
+                                _ => eliminate_column::<$k, { $k + 1 }, { 2 * $k }>(w, m, u),
                             },
                             produce,
                         )?;
@@ -438,9 +438,8 @@ impl BandMatrix {
                         rows.reach::<0>(self, self.n, produce)?;
                         self.factor().map_err(FactorError::Pivot)?;
                         if forward {
-                            let mut rhs = core::mem::take(&mut self.rhs);
-                            self.forward_substitute::<0>(&mut rhs, 0);
-                            self.rhs = rhs;
+                            let factors = (&self.pivots[..], &self.multipliers[..], self.kl);
+                            forward_substitute::<0>(factors, &mut self.rhs, 0..self.n);
                         }
                         Ok(())
                     }
@@ -477,7 +476,7 @@ impl BandMatrix {
     fn factor_fixed<const K: usize, const R: usize, const L: usize>(
         &mut self,
         (block, structured, slide, forward): (usize, usize, bool, bool),
-        mut kernel: impl FnMut(usize, &mut [f64], &mut [f64]) -> (usize, f64),
+        mut kernel: impl FnMut(usize, &mut [f64], &mut [f64], &mut [f64]) -> usize,
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
         debug_assert!(self.kl == K && self.ku == K && R == K + 1 && L == 2 * K);
@@ -504,22 +503,18 @@ impl BandMatrix {
             let at = self.row_at(j) + K;
             let window = &mut self.data[at..][..R * 3 * K];
             let multipliers = &mut self.multipliers[j * K..][..K];
-            let (p, inv) = if j < structured {
-                kernel(j, window, multipliers)
+            let u = &mut self.upper[j * (L + 2)..][..L + 2];
+            let p = if j < structured {
+                kernel(j, window, multipliers, u)
             } else {
-                eliminate_column::<K, R, L>(window, multipliers)
+                eliminate_column::<K, R, L>(window, multipliers, u)
             };
             self.pivots[j] = j + p;
             if forward {
-                if let Some(m) = multipliers.first_chunk::<K>() {
-                    let current = self.rhs[j];
-                    forward_column(&mut self.rhs, (j, j + p), m, current);
-                }
+                let factors = (&self.pivots[..], &self.multipliers[..], K);
+                forward_substitute::<K>(factors, &mut self.rhs, j..j + 1);
             }
-            let u = &mut self.upper[j * (L + 2)..][..L + 2];
-            u[..=L].copy_from_slice(&window[..=L]);
-            u[L + 1] = inv;
-            let best = u[0].abs();
+            let best = self.upper[j * (L + 2)].abs();
             not_finite |= !best.is_finite();
             smallest = if best < smallest { best } else { smallest };
         }
@@ -537,9 +532,8 @@ impl BandMatrix {
         self.eliminate_columns(end, tiny)
             .map_err(FactorError::Pivot)?;
         if forward {
-            let mut rhs = core::mem::take(&mut self.rhs);
-            self.forward_substitute::<K>(&mut rhs, end);
-            self.rhs = rhs;
+            let factors = (&self.pivots[..], &self.multipliers[..], K);
+            forward_substitute::<K>(factors, &mut self.rhs, end..self.n);
         }
         Ok(())
     }
@@ -637,18 +631,19 @@ impl BandMatrix {
     /// multipliers, `2K` entries right of the diagonal), `K = 0` is the general case.
     fn substitute(&self, b: &mut [f64], forward: bool) {
         let b = &mut b[..self.n];
+        let factors = (&self.pivots[..], &self.multipliers[..], self.kl);
         macro_rules! widths {
             ($($kl:literal)*) => {
                 match (self.kl, self.ku) {
                     $(($kl, $kl) => {
                         if forward {
-                            self.forward_substitute::<$kl>(b, 0);
+                            forward_substitute::<$kl>(factors, b, 0..self.n);
                         }
                         self.back_substitute::<$kl>(b);
                     })*
                     _ => {
                         if forward {
-                            self.forward_substitute::<0>(b, 0);
+                            forward_substitute::<0>(factors, b, 0..self.n);
                         }
                         self.back_substitute::<0>(b);
                     }
@@ -657,41 +652,6 @@ impl BandMatrix {
         }
         // kl = ku = 4d − 1 + k for d ≤ 4 and k ≤ 2d terminal multipliers.
         widths!(3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23);
-    }
-
-    /// `b ← L⁻¹ P b` from column `from` on (the columns before it applied already): the row
-    /// swaps and multipliers of the elimination, column by column (the columns with all `K`
-    /// multipliers inside the matrix as fixed-length loops).
-    #[inline(always)]
-    fn forward_substitute<const K: usize>(&self, b: &mut [f64], from: usize) {
-        let (n, kl) = (self.n, self.kl);
-        let columns = if K > 0 { n.saturating_sub(K) } else { 0 };
-        // `b[j]` as the column before left it, kept in a register: read back from memory it
-        // would wait for its own store, and it is on the chain from one column to the next.
-        let mut current = b.get(from).copied().unwrap_or(0.0);
-        for j in from..n {
-            let p = self.pivots[j];
-            let m = &self.multipliers[j * kl..];
-            match m.first_chunk::<K>() {
-                Some(m) if j < columns => current = forward_column(b, (j, p), m, current),
-                _ => {
-                    let bj = if p == j {
-                        current
-                    } else {
-                        core::mem::replace(&mut b[p], current)
-                    };
-                    b[j] = bj;
-                    let t = &mut b[j + 1..];
-                    let rows = (j + kl).min(n - 1) - j;
-                    axpy(
-                        -bj,
-                        &self.multipliers[j * kl..j * kl + rows],
-                        &mut t[..rows],
-                    );
-                    current = t.first().copied().unwrap_or(0.0);
-                }
-            }
-        }
     }
 
     /// `b ← U⁻¹ b`, row by row from the last (the rows with all `2K` entries right of the
@@ -732,11 +692,13 @@ impl BandMatrix {
 /// rows that can have an entry in this column (`K + 1` in general, fewer by blocks: see
 /// [`BandMatrix::factor_in_blocks`]), from their entry in this column on (row `r` at `3K · r`:
 /// row stride `3K + 1`, one column further right per row). Chooses the pivot row among them
-/// (the first of the largest magnitude; NaN never chosen), swaps it to the top, eliminates the
-/// `R − 1` rows below over the `L ≤ 2K` columns right of the pivot that can have entries, and
-/// stores their multipliers (zero for the other rows of the `K`). Returns the pivot's offset
-/// and its reciprocal. A zero or non-finite pivot leaves infinities or NaN, harmless: the
-/// caller reports it.
+/// (the first of the largest magnitude; NaN never chosen), writes it as the row of `U` into
+/// `upper` (its `2K + 2` slots, zeros past the `L` columns, then the reciprocal pivot) and the
+/// top row in its place, eliminates the `R − 1` rows below over the `L ≤ 2K` columns right of
+/// the pivot that can have entries, and stores their multipliers (zero for the other rows of
+/// the `K`). Returns the pivot's offset. The window's top row and the
+/// column's entries below it are left as they are: nothing reads them again. A zero or
+/// non-finite pivot leaves infinities or NaN, harmless: the caller reports it.
 ///
 /// The arithmetic is that of the general path (`l = a · (1 / pivot)`, `a −= l · u`). The
 /// reciprocal is taken of the largest magnitude as soon as it is known (`1 / |p|` is
@@ -748,7 +710,8 @@ impl BandMatrix {
 fn eliminate_column<const K: usize, const R: usize, const L: usize>(
     window: &mut [f64],
     multipliers: &mut [f64],
-) -> (usize, f64) {
+    upper: &mut [f64],
+) -> usize {
     let stride = 3 * K;
     let window = &mut window[..R * stride];
     // Rows past the `R − 1` below the pivot have a zero in this column: no multiplier.
@@ -770,23 +733,28 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
     let p = first_equal(&magnitude, largest);
     let at = p * stride;
     let Ok(pivot_row) = <[f64; L]>::try_from(&window[at + 1..at + 1 + L]) else {
-        return (p, reciprocal);
+        return p;
     };
     let sign = window[at].to_bits() & (1 << 63);
     let inv = f64::from_bits(reciprocal.to_bits() | sign);
+    if let Some(u) = upper.get_mut(..2 * K + 2) {
+        u[0] = window[at];
+        u[1..=L].copy_from_slice(&pivot_row);
+        u[L + 1..=2 * K].fill(0.0);
+        u[2 * K + 1] = inv;
+    }
     let mut rows = window.chunks_exact_mut(stride);
     let Some(top) = rows.next() else {
-        return (p, inv);
+        return p;
     };
     if p != 0 {
         if let Some(other) = rows.nth(p - 1) {
-            top[..=L].swap_with_slice(&mut other[..=L]);
+            other[..=L].copy_from_slice(&top[..=L]);
         }
         rows = window[stride..].chunks_exact_mut(stride);
     }
     for (row, m) in rows.zip(multipliers) {
         let l = row[0] * inv;
-        row[0] = 0.0;
         *m = l;
         // A zero multiplier changes nothing (up to the sign of zeros): no branch for it.
         if let Ok(row) = <&mut [f64; L]>::try_from(&mut row[1..=L]) {
@@ -795,32 +763,47 @@ fn eliminate_column<const K: usize, const R: usize, const L: usize>(
             }
         }
     }
-    (p, inv)
+    p
 }
 
-/// Column `j` of the forward substitution `b ← L⁻¹ P b`, whose pivot row is `p` and
-/// multipliers `m` (`b[j]` as the columns before left it in `current`, `j + K < b.len()`):
-/// swaps `b_j` and `b_p`, then `b_{j+1+r} −= b_j m_r`. Returns the new `b[j + 1]`.
+/// `b ← L⁻¹ P b` over the columns `columns` of the factors `(pivots, multipliers, kl)` (the
+/// columns before them applied already; `b` of the matrix's order): the row swaps and
+/// multipliers of the elimination, column by column (the columns with all `K` multipliers
+/// inside the matrix as fixed-length loops; `K = 0` is the general case).
 #[inline(always)]
-fn forward_column<const K: usize>(
+fn forward_substitute<const K: usize>(
+    (pivots, multipliers, kl): (&[usize], &[f64], usize),
     b: &mut [f64],
-    (j, p): (usize, usize),
-    m: &[f64; K],
-    current: f64,
-) -> f64 {
-    let bj = if p == j {
-        current
-    } else {
-        core::mem::replace(&mut b[p], current)
-    };
-    b[j] = bj;
-    let Some(t) = b[j + 1..].first_chunk_mut::<K>() else {
-        return 0.0;
-    };
-    for r in 0..K {
-        t[r] -= bj * m[r];
+    columns: core::ops::Range<usize>,
+) {
+    let n = b.len();
+    let interior = if K > 0 { n.saturating_sub(K) } else { 0 };
+    // `b[j]` as the column before left it, kept in a register: read back from memory it
+    // would wait for its own store, and it is on the chain from one column to the next.
+    let mut current = b.get(columns.start).copied().unwrap_or(0.0);
+    for j in columns {
+        let p = pivots[j];
+        let bj = if p == j {
+            current
+        } else {
+            core::mem::replace(&mut b[p], current)
+        };
+        b[j] = bj;
+        let (m, t) = (&multipliers[j * kl..], &mut b[j + 1..]);
+        match (m.first_chunk::<K>(), t.first_chunk_mut::<K>()) {
+            (Some(m), Some(t)) if j < interior => {
+                for r in 0..K {
+                    t[r] -= bj * m[r];
+                }
+                current = t[0];
+            }
+            _ => {
+                let rows = (j + kl).min(n - 1) - j;
+                axpy(-bj, &multipliers[j * kl..j * kl + rows], &mut t[..rows]);
+                current = t.first().copied().unwrap_or(0.0);
+            }
+        }
     }
-    t[0]
 }
 
 /// `max |A_ij|` over the band of the row stored at `data[start..]` (its slots `0 ..= L`; the
