@@ -141,13 +141,19 @@ fn band_lu(flat: &[[f64; 4]], h: f64) {
             black_box(&x_hand);
         },
         || {
-            assemble(&mut ocp_band, &blocks);
-            // As the full driver factorises: by blocks of 2d = 4 rows.
+            // As the full driver factorises: node by node (blocks of 2d = 4 rows) as the
+            // elimination reaches them, the right-hand side taken along.
+            let mut k = 0;
+            let mut produce = |band: &mut BandMatrix| {
+                let (start, end) = (4 * k, assemble_node(band, &blocks, k));
+                band.rhs_mut(start..end).copy_from_slice(&rhs[start..end]);
+                k += 1;
+                Some(end)
+            };
             ocp_band
-                .factor_in_blocks(4, 4 * (steps - 1))
+                .factor_and_forward(4, 4 * (steps - 1), &mut produce)
                 .expect("nonsingular");
-            x_ocp.copy_from_slice(&rhs);
-            ocp_band.solve_in_place(&mut x_ocp).expect("factored");
+            ocp_band.solve_forwarded(&mut x_ocp).expect("factored");
             black_box(&x_ocp);
         },
     );
@@ -174,22 +180,25 @@ fn band_lu(flat: &[[f64; 4]], h: f64) {
 /// `jac[a][b]` of one step as `2 × 2` blocks `[r][c]`.
 type StepBlocks = [[[[SMatrix<f64, 2, 2>; 2]; 2]; 2]; 2];
 
-/// The Newton matrix from the 2 × 2 blocks of the step Jacobians, in the layout and the way
-/// of the full driver (`Kkt::visit`, `BandLu`): initial rows by blocks, DEL rows as whole rows,
-/// final rows by entries, the rows not written whole cleared first.
-fn assemble(band: &mut BandMatrix, blocks: &[StepBlocks]) {
+/// The rows of node `k` of the Newton matrix from the 2 × 2 blocks of the step Jacobians, in
+/// the layout and the way of the full driver (`Kkt::visit_node`, `BandLu`): initial rows by
+/// blocks, DEL rows as whole rows, final rows by entries, the rows not written whole cleared
+/// first. Returns the rows written so far.
+fn assemble_node(band: &mut BandMatrix, blocks: &[StepBlocks], k: usize) -> usize {
     let steps = blocks.len();
     let n = band.size();
-    band.clear_rows(0..4);
-    band.clear_rows(4 * steps..n);
-    band.add(0, 0, 1.0);
-    band.add(1, 1, 1.0);
-    for b in 0..2 {
-        for c in 0..2 {
-            band.add_matrix(2, 4 * b + 2 * c, &blocks[0][0][b][1][c], -1.0);
+    if k == 0 {
+        band.clear_rows(0..4);
+        band.add(0, 0, 1.0);
+        band.add(1, 1, 1.0);
+        for b in 0..2 {
+            for c in 0..2 {
+                band.add_matrix(2, 4 * b + 2 * c, &blocks[0][0][b][1][c], -1.0);
+            }
         }
+        return 4;
     }
-    for k in 1..steps {
+    if k < steps {
         let (before, after) = (&blocks[k - 1], &blocks[k]);
         for r in 0..2 {
             for i in 0..2 {
@@ -205,8 +214,10 @@ fn assemble(band: &mut BandMatrix, blocks: &[StepBlocks]) {
                 band.set_row(4 * k + 2 * r + i, 4 * (k - 1), &values);
             }
         }
+        return 4 * (k + 1);
     }
     // p⁺_φ, −p⁺_λ of the last step.
+    band.clear_rows(4 * steps..n);
     let last = &blocks[steps - 1];
     for b in 0..2 {
         for c in 0..2 {
@@ -224,6 +235,7 @@ fn assemble(band: &mut BandMatrix, blocks: &[StepBlocks]) {
         }
     }
     band.add(4 * steps, 4 * steps, 1.0);
+    n
 }
 
 /// Whole full-discretisation solves against the hand-written solve (analytic step, the tuned
