@@ -489,6 +489,14 @@ impl BandMatrix {
         };
         // The smallest pivot magnitude, and whether one was not finite.
         let (mut smallest, mut not_finite) = (f64::INFINITY, false);
+        // The window slides once the rows written fill three quarters of it and few of them
+        // are left to eliminate; not at all on a matrix that fits in it.
+        let w = self.width;
+        let mut slide_after = if slide && self.n > WINDOW_ROWS_PER_SLOT * w {
+            WINDOW_ROWS_PER_SLOT * w * 3 / 4
+        } else {
+            usize::MAX
+        };
         for j in 0..end {
             // The rows column j reaches: to the end of the next block, or K below it.
             let reach = if j < structured {
@@ -496,8 +504,8 @@ impl BandMatrix {
             } else {
                 j + K + 1
             };
-            if slide {
-                self.slide_window(j, rows.rows);
+            if rows.rows > slide_after && rows.rows - j <= WINDOW_ROWS_PER_SLOT * w / 8 {
+                slide_after = self.slide_window(j, rows.rows);
             }
             rows.reach::<L>(self, reach, produce)?;
             let at = self.row_at(j) + K;
@@ -538,18 +546,15 @@ impl BandMatrix {
         Ok(())
     }
 
-    /// Before column `j` is eliminated, with `written` rows written: once the rows written
-    /// fill three quarters of the window and few rows are left to eliminate among them,
-    /// moves those to the start of the storage (rows below `j` are finished). The window is
-    /// 8 rows of storage per entry of a row: a few hundred rows, in the L1 cache.
+    /// Before column `j` is eliminated, with `written` rows written: moves the rows `j ..
+    /// written` to the start of the storage (rows below `j` are finished); returns the
+    /// number of rows written after which the window is to slide next.
     #[inline(always)]
-    fn slide_window(&mut self, j: usize, written: usize) {
-        let window = 8 * self.width;
-        if written > self.base + window * 3 / 4 && written - j <= window / 8 {
-            let (from, to) = (self.row_at(j), self.row_at(written));
-            self.data.copy_within(from..to, 0);
-            self.base = j;
-        }
+    fn slide_window(&mut self, j: usize, written: usize) -> usize {
+        let (from, to) = (self.row_at(j), self.row_at(written));
+        self.data.copy_within(from..to, 0);
+        self.base = j;
+        j + WINDOW_ROWS_PER_SLOT * self.width * 3 / 4
     }
 
     /// Columns `start .. n` of the factorisation, for any widths.
@@ -687,6 +692,10 @@ impl BandMatrix {
         }
     }
 }
+
+/// Rows of the window of a factorisation whose rows are produced as it goes, per entry of a
+/// row of the storage: 8 (176 rows for kl = ku = 7, 31 KB), in the L1 cache.
+const WINDOW_ROWS_PER_SLOT: usize = 8;
 
 /// One interior column of a band with `kl = ku = K`: `window` holds at least its `R ≤ K + 1`
 /// rows that can have an entry in this column (`K + 1` in general, fewer by blocks: see
@@ -1115,7 +1124,7 @@ mod tests {
         band.factor_as_produced(b, columns, &mut produce)
             .expect("nonsingular");
         assert!(
-            slid || n <= 8 * w || per_call > b,
+            slid || n <= WINDOW_ROWS_PER_SLOT * w || per_call > b,
             "n = {n}: the window did not slide"
         );
         assert_eq!(band.base, 0);
