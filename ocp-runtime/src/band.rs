@@ -508,21 +508,8 @@ impl BandMatrix {
                 slide_after = self.slide_window(j, rows.rows);
             }
             rows.reach::<L>(self, reach, produce)?;
-            let at = self.row_at(j) + K;
-            let window = &mut self.data[at..][..R * 3 * K];
-            let multipliers = &mut self.multipliers[j * K..][..K];
-            let u = &mut self.upper[j * (L + 2)..][..L + 2];
-            let p = if j < structured {
-                kernel(j, window, multipliers, u)
-            } else {
-                eliminate_column::<K, R, L>(window, multipliers, u)
-            };
-            self.pivots[j] = j + p;
-            if forward {
-                let factors = (&self.pivots[..], &self.multipliers[..], K);
-                forward_substitute::<K>(factors, &mut self.rhs, j..j + 1);
-            }
-            let best = self.upper[j * (L + 2)].abs();
+            let kernel = (j < structured).then_some(&mut kernel);
+            let best = self.fixed_column::<K, R, L>(j, kernel, forward);
             not_finite |= !best.is_finite();
             smallest = if best < smallest { best } else { smallest };
         }
@@ -530,12 +517,7 @@ impl BandMatrix {
         self.max_abs = rows.scale;
         let tiny = 1e-14 * rows.scale;
         if not_finite || smallest <= tiny {
-            let failing = (0..end).find(|&j| {
-                let best = self.upper[j * (L + 2)].abs();
-                !best.is_finite() || best <= tiny
-            });
-            let row = failing.unwrap_or(0);
-            return Err(FactorError::Pivot(SingularPivot { row }));
+            return Err(FactorError::Pivot(self.first_failing_pivot(end, tiny)));
         }
         self.eliminate_columns(end, tiny)
             .map_err(FactorError::Pivot)?;
@@ -544,6 +526,45 @@ impl BandMatrix {
             forward_substitute::<K>(factors, &mut self.rhs, end..self.n);
         }
         Ok(())
+    }
+
+    /// Column `j` of [`Self::factor_fixed`], through `kernel` if given: its pivot row (the
+    /// offset of it into `pivots`), multipliers and row of `U`, and with `forward` the column
+    /// of the forward substitution of [`Self::rhs`]. Returns the pivot's magnitude.
+    #[inline(always)]
+    fn fixed_column<const K: usize, const R: usize, const L: usize>(
+        &mut self,
+        j: usize,
+        kernel: Option<&mut impl FnMut(usize, &mut [f64], &mut [f64], &mut [f64]) -> usize>,
+        forward: bool,
+    ) -> f64 {
+        let at = self.row_at(j) + K;
+        let window = &mut self.data[at..][..R * 3 * K];
+        let multipliers = &mut self.multipliers[j * K..][..K];
+        let u = &mut self.upper[j * (L + 2)..][..L + 2];
+        let p = match kernel {
+            Some(kernel) => kernel(j, window, multipliers, u),
+            None => eliminate_column::<K, R, L>(window, multipliers, u),
+        };
+        self.pivots[j] = j + p;
+        if forward {
+            let factors = (&self.pivots[..], &self.multipliers[..], K);
+            forward_substitute::<K>(factors, &mut self.rhs, j..j + 1);
+        }
+        self.upper[j * (L + 2)].abs()
+    }
+
+    /// The first of the columns `0 .. end` whose pivot is not finite or at most `tiny` in
+    /// magnitude (column 0 if none is).
+    fn first_failing_pivot(&self, end: usize, tiny: f64) -> SingularPivot {
+        let stride = self.kl + self.ku + 2;
+        let failing = (0..end).find(|&j| {
+            let best = self.upper[j * stride].abs();
+            !best.is_finite() || best <= tiny
+        });
+        SingularPivot {
+            row: failing.unwrap_or(0),
+        }
     }
 
     /// Before column `j` is eliminated, with `written` rows written: moves the rows `j ..
@@ -1044,34 +1065,21 @@ mod tests {
         }
     }
 
-    /// A matrix with the block rows of the full discretisation (blocks of `b`, block `m` over
-    /// the columns `b(m − 1) .. b(m + 2)`, the last block `b + k` rows over the last `2b + k`
-    /// columns), zero 2 × 2 diagonal blocks so that pivoting crosses blocks: the blocked
-    /// factorisation pivots as the plain one and solves to the same numbers.
+    /// On matrices with the block rows of the full discretisation ([`block_rows`]) the blocked
+    /// factorisation pivots as the plain one and solves to the same numbers, and so does the
+    /// factorisation of rows produced block by block.
     #[test]
     fn blocked_factorisation_is_the_plain_one() {
         let mut rnd = uniform(11);
-        // The last two are long enough for the produced factorisation to slide its window.
+        // The last four are long enough for the produced factorisation to slide its window.
         let shapes = [(2, 0, 9), (2, 2, 7), (4, 0, 12), (4, 2, 10), (6, 1, 6)];
         for (b, k, blocks) in
             shapes
                 .into_iter()
                 .chain([(2, 0, 89), (2, 2, 89), (4, 0, 150), (4, 2, 150)])
         {
-            let (n, kl) = (b * (blocks + 1) + k, 2 * b - 1 + k);
-            let mut plain = BandMatrix::zeros(n, kl, kl);
-            for i in 0..n {
-                let m = (i / b).min(blocks);
-                let (lo, hi) = if m == blocks {
-                    (b * (blocks - 1), n)
-                } else {
-                    ((b * m).saturating_sub(b), (b * (m + 2)).min(n))
-                };
-                for j in lo..hi {
-                    let v = if i / 2 == j / 2 { 0.0 } else { rnd() };
-                    assert!(plain.add(i, j, v));
-                }
-            }
+            let mut plain = block_rows((b, k, blocks), &mut rnd);
+            let n = plain.n;
             let mut blocked = plain.clone();
             let produced = factor_block_by_block(&plain, b, b * (blocks - 1), b);
             let at_once = factor_block_by_block(&plain, b, b * (blocks - 1), n);
@@ -1098,6 +1106,30 @@ mod tests {
             blocked.solve_in_place(&mut y).unwrap();
             assert_eq!(x, y, "b = {b}, k = {k}");
         }
+    }
+
+    /// A matrix with the block rows of the full discretisation for `(b, k, blocks)`: blocks
+    /// of `b` rows, block `m` over the columns `b(m − 1) .. b(m + 2)`, the last block `b + k`
+    /// rows over the last `2b + k` columns; zero 2 × 2 diagonal blocks, so that pivoting
+    /// crosses blocks, and the other entries from `rnd`.
+    fn block_rows(
+        (b, k, blocks): (usize, usize, usize),
+        rnd: &mut impl FnMut() -> f64,
+    ) -> BandMatrix {
+        let (n, kl) = (b * (blocks + 1) + k, 2 * b - 1 + k);
+        let mut band = BandMatrix::zeros(n, kl, kl);
+        for i in 0..n {
+            let m = (i / b).min(blocks);
+            let (lo, hi) = if m == blocks {
+                (b * (blocks - 1), n)
+            } else {
+                ((b * m).saturating_sub(b), (b * (m + 2)).min(n))
+            };
+            for j in lo..hi {
+                assert!(band.add(i, j, if i / 2 == j / 2 { 0.0 } else { rnd() }));
+            }
+        }
+        band
     }
 
     /// `source` factorised by [`BandMatrix::factor_as_produced`] (blocks of `b`), its rows
@@ -1138,19 +1170,8 @@ mod tests {
     fn forward_substitution_along_the_factorisation_is_the_solve() {
         let mut rnd = uniform(5);
         for (b, k, blocks) in [(2, 0, 9), (4, 2, 10), (2, 2, 89), (4, 0, 150), (10, 0, 8)] {
-            let (n, kl) = (b * (blocks + 1) + k, 2 * b - 1 + k);
-            let mut plain = BandMatrix::zeros(n, kl, kl);
-            for i in 0..n {
-                let m = (i / b).min(blocks);
-                let (lo, hi) = if m == blocks {
-                    (b * (blocks - 1), n)
-                } else {
-                    ((b * m).saturating_sub(b), (b * (m + 2)).min(n))
-                };
-                for j in lo..hi {
-                    assert!(plain.add(i, j, if i / 2 == j / 2 { 0.0 } else { rnd() }));
-                }
-            }
+            let mut plain = block_rows((b, k, blocks), &mut rnd);
+            let (n, kl) = (plain.n, plain.kl);
             let rhs: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
             let mut along = BandMatrix::zeros(n, kl, kl);
             let (w, mut rows) = (plain.width, 0);
