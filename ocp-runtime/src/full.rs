@@ -55,9 +55,10 @@ pub struct Workspace<const D: usize> {
     /// `|x|`, flat, and the round-off floor `Σ_j |J_ij||x_j|` of every node row.
     floor: Vec<f64>,
     row_floor: Vec<f64>,
-    /// The (condensed) step jets of the last linearisation with inertia control (without
-    /// it the factorisation takes each jet as it is made, and none is stored), and the final
-    /// rows of the last linearisation.
+    /// The (condensed) step jets of the last linearisation that stored them (a large grid
+    /// without inertia control has the factorisation take each jet as it is made, and stores
+    /// none), and the final rows of the last linearisation. Made empty with room for all the
+    /// jets: a grid that never stores them never writes their memory.
     jets: Vec<StepJet<D>>,
     fin_rows: FinalRows<D>,
     /// Interior stage values of every step (higher-order schemes): unknowns of the solve,
@@ -96,7 +97,7 @@ impl<const D: usize> Workspace<D> {
             delta: vec![0.0; nodes],
             floor: vec![0.0; nodes],
             row_floor: vec![0.0; nodes],
-            jets: vec![StepJet::zeros(); steps],
+            jets: Vec::with_capacity(steps),
             fin_rows: FinalRows::empty(multipliers),
             stages: vec![StageValues::new(); steps],
             trial_stages: vec![StageValues::new(); per_step],
@@ -685,6 +686,8 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
         let jets = if streamed {
             Jets::LastTwo([StepJet::zeros(); 2])
         } else {
+            // Within the capacity the workspace was made with: no allocation.
+            ws.jets.resize(ws.steps, StepJet::zeros());
             Jets::All(&mut ws.jets)
         };
         let mut lin = Linearisation {
