@@ -16,7 +16,7 @@
 //! The inertia is computed in O(N) from the condensed step Hessians (the solver's step jets)
 //! and, by Haynsworth's formula, the inertias of the interior stage Hessians.
 
-use alloc::vec::Vec;
+use core::borrow::Borrow;
 
 use crate::boundary::{EndUnknown, Final};
 use crate::discretisation::{StageValues, StepJet};
@@ -211,29 +211,36 @@ impl ActionHessian {
         }
     }
 
-    /// The inertia of `H + δE` for the step jets `jets` and the end `(y_N, p⁺_N, ν)`, `E` the
-    /// identity on the `q` and free final-velocity unknowns (the primal ones); `None` when a
-    /// pivot block is singular or the storage does not fit the problem.
+    /// The inertia of `H + δE` for the step jets `jets` (of steps `0, 1, …`, in order; each
+    /// is read once, so they can be made as they are read) and the end `(y_N, p⁺_N, ν)`, `E`
+    /// the identity on the `q` and free final-velocity unknowns (the primal ones); `None` when
+    /// a pivot block is singular, the jets are not one per step or the storage does not fit
+    /// the problem.
     pub fn inertia<S: System<D, M>, const D: usize, const M: usize>(
         &mut self,
         problem: &Problem<'_, S, D, M>,
-        jets: &[StepJet<D>],
+        jets: impl IntoIterator<Item = impl Borrow<StepJet<D>>>,
         end: (&State<D>, &State<D>, &[f64]),
         delta: f64,
     ) -> Option<Inertia> {
         let layout = Layout::new(&problem.fin, problem.steps, problem.multipliers());
         let band = &mut self.band;
-        if jets.len() != layout.steps || !band.reset(layout.size(), layout.bandwidth(), 2 * D) {
+        if !band.reset(layout.size(), layout.bandwidth(), 2 * D) {
             return None;
         }
         let mut ends = [layout.unknowns(0), layout.unknowns(1)];
-        for (k, jet) in jets.iter().enumerate() {
+        let mut steps = 0;
+        for (k, jet) in jets.into_iter().take(layout.steps).enumerate() {
             if k > 0 {
                 ends = [ends[1], layout.unknowns(k + 1)];
             }
             for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                add_step_block(band, (&ends[a], &ends[b]), &jet.jac[a][b]);
+                add_step_block(band, (&ends[a], &ends[b]), &jet.borrow().jac[a][b]);
             }
+            steps += 1;
+        }
+        if steps != layout.steps {
+            return None;
         }
         problem.fin.terminal_hessian(problem.model, end, |a, b, v| {
             add_symmetric(band, layout.end(a), layout.end(b), v)
@@ -254,9 +261,8 @@ impl ActionHessian {
 }
 
 /// Storage a certificate works in instead of allocating its own (a full-discretisation
-/// workspace's step jets and Hessian).
-pub(crate) struct Scratch<'s, const D: usize> {
-    pub jets: &'s mut Vec<StepJet<D>>,
+/// workspace's Hessian).
+pub(crate) struct Scratch<'s> {
     pub hessian: &'s mut Option<ActionHessian>,
 }
 
@@ -265,7 +271,7 @@ pub(crate) struct Scratch<'s, const D: usize> {
 pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
     (states, stages, nu): (&[State<D>], &[StageValues<D>], &[f64]),
-    scratch: Option<Scratch<'_, D>>,
+    scratch: Option<Scratch<'_>>,
 ) -> Certificate {
     let n = problem.steps;
     let interior = problem.scheme.interior_points() * D * n;
@@ -275,9 +281,8 @@ pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
         negative: nodes.negative + interior,
         zero: 0,
     };
-    let (mut jets, mut hessian) = (Vec::new(), None);
+    let mut hessian = None;
     let scratch = scratch.unwrap_or(Scratch {
-        jets: &mut jets,
         hessian: &mut hessian,
     });
     let inertia = (states.len() == n + 1)
@@ -287,29 +292,34 @@ pub(crate) fn certify<S: System<D, M>, const D: usize, const M: usize>(
 }
 
 /// The inertia of the uncondensed Hessian of `S̃`, or `None` (singular, or a model error):
-/// the condensed one plus the interior stages' (Haynsworth).
+/// the condensed one plus the interior stages' (Haynsworth). Each step jet is made as the
+/// Hessian is assembled (none is stored), the last one first as well, for `p⁺_N`.
 fn hessian_inertia<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
     (states, stages, nu): (&[State<D>], &[StageValues<D>], &[f64]),
-    scratch: Scratch<'_, D>,
+    scratch: Scratch<'_>,
 ) -> Option<Inertia> {
     let disc = problem.discretisation();
-    let mut stage_inertia = Inertia::default();
-    let jets = scratch.jets;
-    jets.clear();
-    jets.reserve(problem.steps);
-    for k in 0..problem.steps {
+    // Step k's condensed jet, with its interior stages' inertia.
+    let step_jet = |k: usize| {
         let (y0, y1) = (&states[k], &states[k + 1]);
         let mut st = stages.get(k).copied().unwrap_or_default();
         let step = disc.at_step(k);
-        jets.push(step.step_jet_from(y0, y1, &mut st).ok()?);
-        stage_inertia += step.interior_inertia(y0, y1, &st).ok()??;
-    }
-    let last = jets.last()?.d2;
+        let jet = step.step_jet_from(y0, y1, &mut st).ok()?;
+        Some((jet, step.interior_inertia(y0, y1, &st).ok()??))
+    };
+    let last = step_jet(problem.steps.checked_sub(1)?)?.0.d2;
     let end = (&states[problem.steps], &last, nu);
     let hessian = (scratch.hessian).get_or_insert_with(|| {
         ActionHessian::with_capacity::<D>(problem.steps, problem.multipliers())
     });
+    let mut stage_inertia = Inertia::default();
+    let jets = (0..problem.steps).map_while(|k| {
+        let (jet, inertia) = step_jet(k)?;
+        stage_inertia += inertia;
+        Some(jet)
+    });
+    // Jets missing after a model error make it `None`.
     let condensed = hessian.inertia(problem, jets, end, 0.0)?;
     Some(condensed + stage_inertia)
 }

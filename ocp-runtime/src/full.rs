@@ -108,9 +108,8 @@ impl<const D: usize> Workspace<D> {
         }
     }
 
-    /// The current iterate as a trajectory for a [`Solution`], with the step jets and the
-    /// Hessian storage lent to its certificate (scratch once the solve has ended), and the
-    /// residual history.
+    /// The current iterate as a trajectory for a [`Solution`], with the Hessian storage lent
+    /// to its certificate (scratch once the solve has ended), and the residual history.
     pub(crate) fn trajectory(&mut self) -> (Trajectory<'_, D>, &History) {
         let trajectory = Trajectory {
             states: &self.x,
@@ -118,7 +117,6 @@ impl<const D: usize> Workspace<D> {
             nu: &self.nu,
             stages: &self.stages,
             scratch: Some(Scratch {
-                jets: &mut self.jets,
                 hessian: &mut self.hessian,
             }),
         };
@@ -520,7 +518,7 @@ fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
         .hessian
         .get_or_insert_with(|| ActionHessian::with_capacity::<D>(n, ws.nu.len()));
     let mut has_minimum_inertia =
-        |delta: f64| hessian.inertia(problem, &ws.jets, end, delta) == Some(minimum);
+        |delta: f64| hessian.inertia(problem, &ws.jets[..], end, delta) == Some(minimum);
     if has_minimum_inertia(0.0) {
         *last = 0.0;
         return 0.0;

@@ -25,7 +25,7 @@ pub(crate) struct Trajectory<'s, const D: usize> {
     /// Interior stage values of every step, or empty (then recomputed from the nodes).
     pub stages: &'s [StageValues<D>],
     /// Storage for the certificate (a full-discretisation workspace's), or `None`.
-    pub scratch: Option<Scratch<'s, D>>,
+    pub scratch: Option<Scratch<'s>>,
 }
 
 /// A converged discrete trajectory with everything derived from it.
