@@ -241,14 +241,13 @@ fn assemble_node(band: &mut BandMatrix, blocks: &[StepBlocks], k: usize) -> usiz
 /// Whole full-discretisation solves against the hand-written solve (analytic step, the tuned
 /// band LU, the same guess, rows and stopping point; the rest of it plain), in the same run:
 /// `solve()` (with the `Solution` and its certificate) and `solve_in` (in a workspace); then
-/// how the times grow from N = 10⁴ to 10⁵.
+/// how the times grow from N = 10⁴ to 10⁵ ([`growth`]).
 fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
     println!("full solves (polar transfer, r_T = 2, d = 0.5, φ(T) free):");
     println!(
         "  {:>6} {:>10} {:>8} {:>12} {:>12} {:>9} {:>9}",
         "N", "hand [ms]", "iters", "solve [ms]", "solve_in", "ratio", "ratio_in"
     );
-    let mut times = Vec::new();
     for n in [100, 1000, 10_000, 100_000] {
         let reps = match n {
             100_000 => 3,
@@ -284,18 +283,42 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
             t / hand,
             t_in / hand
         );
-        times.push((hand, t, t_in));
     }
     println!("  (hand: a hand-written solve with the tuned band LU, the rest plain; iters:");
     println!(
         "  hand / ocp (its linearisations; the other iterations reuse the last factorisation))"
     );
-    let ((h4, s4, i4), (h5, s5, i5)) = (times[2], times[3]);
+    growth(transfer, model);
+}
+
+/// `t(10⁵)/t(10⁴)` of the hand-written solve, `solve()` and `solve_in`, each the median of
+/// pairs of solves timed back to back: a slow phase of the machine during one size and not
+/// the other would otherwise show as growth.
+fn growth(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
+    const PAIRS: usize = 7;
+    let (small, large) = (10_000, 100_000);
+    let hand = |n| {
+        black_box(polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n).nodes[n][1]);
+    };
+    let hand = timing::paired_ratio(PAIRS, || hand(small), || hand(large));
+    let problems = [small, large].map(|n| transfer.polar_problem(model, n));
+    let solve = |p: &ocp::Problem<_, 2, 1>| {
+        black_box(p.solve().expect("converges").cost());
+    };
+    let solve = timing::paired_ratio(PAIRS, || solve(&problems[0]), || solve(&problems[1]));
+    let [mut ws_small, mut ws_large] = problems.map(|p| p.workspace());
+    let solve_in = timing::paired_ratio(
+        PAIRS,
+        || {
+            black_box(problems[0].solve_in(&mut ws_small).expect("converges"));
+        },
+        || {
+            black_box(problems[1].solve_in(&mut ws_large).expect("converges"));
+        },
+    );
     println!(
-        "  t(10⁵)/t(10⁴): hand {:.1}, solve {:.1}, solve_in {:.1}",
-        h5 / h4,
-        s5 / s4,
-        i5 / i4
+        "  t(10⁵)/t(10⁴), the median of {PAIRS} pairs timed back to back: hand {hand:.1}, \
+         solve {solve:.1}, solve_in {solve_in:.1}"
     );
 }
 

@@ -32,6 +32,25 @@ pub fn median_of_50ms(mut f: impl FnMut()) -> f64 {
     median(reps, f)
 }
 
+/// The median over `pairs` pairs of `t(g) / t(f)`, each pair timing `f` and then `g` (after
+/// one warm-up of each): the ratio of two sizes of one problem, each pair of times taken in
+/// the same state of a noisy machine.
+pub fn paired_ratio(pairs: usize, mut f: impl FnMut(), mut g: impl FnMut()) -> f64 {
+    f();
+    g();
+    let ratios: Vec<f64> = (0..pairs)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            let tf = s.elapsed().as_secs_f64();
+            let s = Instant::now();
+            g();
+            s.elapsed().as_secs_f64() / tf
+        })
+        .collect();
+    middle(ratios)
+}
+
 /// Median wall times of `f` and `g` over `reps` runs each, the runs interleaved (`f, g, f, g,
 /// …` after one warm-up of each), so that both see the same state of a noisy machine and their
 /// ratio does not drift with it.
