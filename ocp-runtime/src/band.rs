@@ -379,9 +379,7 @@ impl BandMatrix {
         columns: usize,
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
-        let result = self.factor_rows(block, columns, (true, false), produce);
-        self.base = 0;
-        result
+        self.factor_rows(block, columns, (true, false), produce)
     }
 
     /// [`Self::factor_as_produced`] of rows written with their right-hand side `b`
@@ -397,15 +395,13 @@ impl BandMatrix {
         columns: usize,
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
-        let result = self.factor_rows(block, columns, (true, true), produce);
-        self.base = 0;
-        self.forwarded = result.is_ok();
-        result
+        self.factor_rows(block, columns, (true, true), produce)
     }
 
     /// [`Self::factor_as_produced`], the window of rows sliding or not (the rows of an
     /// assembled matrix are where it was assembled), and forward-substituting [`Self::rhs`]
-    /// along or not.
+    /// along or not; the rows held from the start of the storage again after it, whatever
+    /// its outcome.
     fn factor_rows(
         &mut self,
         block: usize,
@@ -413,7 +409,21 @@ impl BandMatrix {
         (slide, forward): (bool, bool),
         produce: &mut RowProducer<'_>,
     ) -> Result<(), FactorError> {
-        self.forwarded = false;
+        let result = self.factor_kernels(block, columns, (slide, forward), produce);
+        self.base = 0;
+        self.forwarded = forward && result.is_ok();
+        result
+    }
+
+    /// [`Self::factor_rows`] through the kernels of its widths and blocks, or the general
+    /// path for widths without them.
+    fn factor_kernels(
+        &mut self,
+        block: usize,
+        columns: usize,
+        (slide, forward): (bool, bool),
+        produce: &mut RowProducer<'_>,
+    ) -> Result<(), FactorError> {
         // kl = ku = 2b − 1 + k for k ≤ b terminal multipliers, b = 2d ≤ 8.
         macro_rules! blocks {
             ($(($k:literal, $b:literal, [$($c:literal)*]))*) => {
@@ -726,9 +736,9 @@ const WINDOW_ROWS_PER_SLOT: usize = 8;
 /// `upper` (its `2K + 2` slots, zeros past the `L` columns, then the reciprocal pivot) and the
 /// top row in its place, eliminates the `R − 1` rows below over the `L ≤ 2K` columns right of
 /// the pivot that can have entries, and stores their multipliers (zero for the other rows of
-/// the `K`). Returns the pivot's offset. The window's top row and the
-/// column's entries below it are left as they are: nothing reads them again. A zero or
-/// non-finite pivot leaves infinities or NaN, harmless: the caller reports it.
+/// the `K`). Returns the pivot's offset. The window's top row and the column's entries below
+/// it are left as they are: nothing reads them again. A zero or non-finite pivot leaves
+/// infinities or NaN, harmless: the caller reports it.
 ///
 /// The arithmetic is that of the general path (`l = a · (1 / pivot)`, `a −= l · u`). The
 /// reciprocal is taken of the largest magnitude as soon as it is known (`1 / |p|` is
