@@ -29,7 +29,7 @@ use std::hint::black_box;
 use ocp::__private::SMatrix;
 use ocp::__private::band::BandMatrix;
 use ocp::models::OrbitTransfer;
-use ocp::{Discretisation, Scheme};
+use ocp::{Discretisation, FullDiscretisation, Scheme};
 use step_timing::StepNodes;
 
 fn main() {
@@ -76,6 +76,7 @@ fn main() {
     let t = timing::median(11, || {
         let sol = transfer
             .polar_problem(&model, 1000)
+            .solver()
             .solve_single_shooting()
             .expect("converges");
         iterations = sol.iterations();
@@ -87,6 +88,7 @@ fn main() {
     let t = timing::median(11, || {
         let sol = transfer
             .polar_problem(&model, 1000)
+            .solver()
             .solve_multiple_shooting(10)
             .expect("converges");
         iterations = sol.iterations();
@@ -261,7 +263,7 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
             iterations = (sol.iterations, sol.linearisations);
             black_box(sol.cost());
         });
-        let mut ws = problem.workspace();
+        let mut ws = FullDiscretisation::new(&problem);
         let (hand, t_in) = timing::medians_interleaved(
             reps,
             || {
@@ -270,7 +272,7 @@ fn full_solves(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
                 black_box(s.nodes[n][1]);
             },
             || {
-                black_box(problem.solve_in(&mut ws).expect("converges"));
+                black_box(problem.solver().solve_in(&mut ws).expect("converges"));
             },
         );
         println!(
@@ -306,14 +308,24 @@ fn growth(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
         black_box(p.solve().expect("converges").cost());
     };
     let solve = timing::paired_ratio(PAIRS, || solve(&problems[0]), || solve(&problems[1]));
-    let [mut ws_small, mut ws_large] = problems.map(|p| p.workspace());
+    let [mut ws_small, mut ws_large] = problems.map(|p| FullDiscretisation::new(&p));
     let solve_in = timing::paired_ratio(
         PAIRS,
         || {
-            black_box(problems[0].solve_in(&mut ws_small).expect("converges"));
+            black_box(
+                problems[0]
+                    .solver()
+                    .solve_in(&mut ws_small)
+                    .expect("converges"),
+            );
         },
         || {
-            black_box(problems[1].solve_in(&mut ws_large).expect("converges"));
+            black_box(
+                problems[1]
+                    .solver()
+                    .solve_in(&mut ws_large)
+                    .expect("converges"),
+            );
         },
     );
     println!(

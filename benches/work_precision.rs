@@ -139,6 +139,7 @@ fn main() {
     let polar_problem = |n, scheme| transfer.polar_problem(&polar, n).scheme(scheme);
     let cartesian_problem = |n, scheme| {
         (transfer.cartesian_definition(&cartesian, n).scheme(scheme))
+            .solver()
             .initial_guess(Guess::States(transfer.spiral_guess(n)))
     };
 
@@ -161,8 +162,8 @@ fn main() {
         |n, s| outcome(polar_problem(n, s).solve()),
         |n, s| {
             let problem = polar_problem(n, s);
-            let mut ws = problem.workspace();
-            timing::median_of_50ms(|| drop(problem.solve_in(&mut ws)))
+            let mut ws = FullDiscretisation::new(&problem);
+            timing::median_of_50ms(|| drop(problem.solver().solve_in(&mut ws)))
         },
     );
     let cartesian_points = sweep(
@@ -170,7 +171,7 @@ fn main() {
         |n, s| outcome(cartesian_problem(n, s).solve()),
         |n, s| {
             let mut solve = cartesian_problem(n, s);
-            let mut ws = solve.problem().workspace();
+            let mut ws = FullDiscretisation::new(solve.problem());
             timing::median_of_50ms(|| drop(solve.solve_in(&mut ws)))
         },
     );
@@ -179,8 +180,8 @@ fn main() {
         |n, s| outcome(kepler_problem(n, s).solve()),
         |n, s| {
             let problem = kepler_problem(n, s);
-            let mut ws = problem.workspace();
-            timing::median_of_50ms(|| drop(problem.solve_in(&mut ws)))
+            let mut ws = FullDiscretisation::new(&problem);
+            timing::median_of_50ms(|| drop(problem.solver().solve_in(&mut ws)))
         },
     );
 

@@ -68,7 +68,7 @@ fn solve(
     };
     let paths = swing_paths(horizon);
     let guesses: Vec<Guess<'_, 2, 1>> = paths.iter().map(|p| Guess::path(p.as_ref())).collect();
-    let found = ocp::Batch::new(2).multi_start(&coarse, &guesses);
+    let found = ocp::Batch::new(2).multi_start(|| coarse, &guesses);
     let minima = found
         .extremals
         .iter()
@@ -115,7 +115,9 @@ fn refine(
     let mut steps = first;
     while steps < args.steps {
         steps = (2 * steps).min(args.steps);
-        let mut finer = problem(steps, args.scheme, horizon).initial_guess(Guess::Solution(&sol));
+        let mut finer = problem(steps, args.scheme, horizon)
+            .solver()
+            .initial_guess(Guess::Solution(&sol));
         let next = finer.solve()?;
         route.path.push((steps as f64, next.cost()));
         sol = next;

@@ -54,6 +54,7 @@ fn solve(
 ) -> Result<(Solution<2, 1>, gallery::Route), Box<dyn Error>> {
     let (cold, cold_history) = gallery::recording_residuals(|record| {
         problem(args.steps, args.scheme, horizon, PI)
+            .solver()
             .on_iteration(record)
             .solve()
     });
@@ -76,7 +77,7 @@ fn solve(
         |theta, previous| {
             let p = problem(args.steps, args.scheme, horizon, theta);
             match previous {
-                Some(prev) => p.initial_guess(Guess::Solution(prev)).solve(),
+                Some(prev) => p.solver().initial_guess(Guess::Solution(prev)).solve(),
                 None => p.solve(),
             }
         },
@@ -115,6 +116,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let rows = gallery::refinement_study(&MODEL, &sol, gallery::RK4_PER_STEP, |steps, fine| {
         let guess = Guess::Solution(fine);
         problem(steps, args.scheme, horizon, PI)
+            .solver()
             .initial_guess(guess)
             .solve()
     })?;

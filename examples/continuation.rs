@@ -38,6 +38,7 @@ fn main() {
         let guess = previous.map_or(Guess::Interpolate, Guess::Solution);
         transfer
             .polar_problem(&model, steps)
+            .solver()
             .initial_guess(guess)
             .max_iterations(40)
             .solve()

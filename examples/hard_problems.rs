@@ -127,7 +127,7 @@ fn survey<S: System<D, M>, const D: usize, const M: usize>(
     for (tally, fallbacks) in tallies.iter_mut().zip([false, true]) {
         let clock = Instant::now();
         for guess in &starts {
-            let solve = problem.initial_guess(Guess::States(guess.clone()));
+            let solve = problem.solver().initial_guess(Guess::States(guess.clone()));
             tally.record(&solve.fallbacks(fallbacks).solve());
         }
         tally.seconds = clock.elapsed().as_secs_f64();

@@ -44,6 +44,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let start = Instant::now();
     let (cold, cold_history) = gallery::recording_residuals(|record| {
         problem(args.steps, args.scheme)
+            .solver()
             .on_iteration(record)
             .solve()
     });
@@ -54,6 +55,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let misses = gallery::replay_misses(&sol, &MODEL, &[n, 4 * n, 16 * n])?;
     let rows = gallery::refinement_study(&MODEL, &sol, gallery::RK4_PER_STEP, |steps, fine| {
         problem(steps, args.scheme)
+            .solver()
             .initial_guess(Guess::Solution(fine))
             .solve()
     })?;

@@ -137,6 +137,7 @@ fn solve_at(
         transfer
             .cartesian_definition(&cart, args.steps)
             .scheme(args.scheme)
+            .solver()
             .initial_guess(guess)
             .solve()
     } else {
@@ -144,6 +145,7 @@ fn solve_at(
         transfer
             .polar_problem(&polar, args.steps)
             .scheme(args.scheme)
+            .solver()
             .initial_guess(guess)
             .solve()
     }

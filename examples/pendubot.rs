@@ -48,6 +48,7 @@ fn solve(
 ) -> Result<(Solution<2, 1>, gallery::Route), Box<dyn Error>> {
     let (cold, cold_history) = gallery::recording_residuals(|record| {
         problem(args.steps, args.scheme, horizon)
+            .solver()
             .on_iteration(record)
             .solve()
     });
@@ -71,7 +72,7 @@ fn solve(
         |t, previous| {
             let p = problem(args.steps, args.scheme, t);
             match previous {
-                Some(prev) => p.initial_guess(Guess::Solution(prev)).solve(),
+                Some(prev) => p.solver().initial_guess(Guess::Solution(prev)).solve(),
                 None => p.solve(),
             }
         },

@@ -50,6 +50,7 @@ fn arm_with_gravity(gravity: f64) -> TwoLinkArm {
 fn solve(args: &gallery::Args) -> Result<(Solution<2, 2>, gallery::Route), Box<dyn Error>> {
     let (cold, cold_history) = gallery::recording_residuals(|record| {
         problem(&MODEL, args.steps, args.scheme)
+            .solver()
             .on_iteration(record)
             .solve()
     });
@@ -73,7 +74,7 @@ fn solve(args: &gallery::Args) -> Result<(Solution<2, 2>, gallery::Route), Box<d
             let model = arm_with_gravity(gravity);
             let p = problem(&model, args.steps, args.scheme);
             match previous {
-                Some(prev) => p.initial_guess(Guess::Solution(prev)).solve(),
+                Some(prev) => p.solver().initial_guess(Guess::Solution(prev)).solve(),
                 None => p.solve(),
             }
         },
@@ -112,6 +113,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let rows = gallery::refinement_study(&MODEL, &sol, gallery::RK4_PER_STEP, |steps, fine| {
         let guess = Guess::Solution(fine);
         problem(&MODEL, steps, args.scheme)
+            .solver()
             .initial_guess(guess)
             .solve()
     })?;

@@ -58,12 +58,15 @@ pub mod __macro {
 /// Everything a model file needs: `use ocp::prelude::*;`.
 pub mod prelude {
     pub use ocp_macros::ocp_system;
+    #[cfg(feature = "std")]
+    pub use ocp_runtime::Batch;
     pub use ocp_runtime::Scheme;
-    #[cfg(feature = "alloc")]
-    pub use ocp_runtime::Solution;
     pub use ocp_runtime::{
-        Final, Guess, ModelError, Problem, Scalar, Solve, SolveError, State, System, Vector,
+        Final, Guess, ModelError, Problem, Scalar, SingleShooting, SolveError, Solver, State,
+        System, Vector, Workspace,
     };
+    #[cfg(feature = "alloc")]
+    pub use ocp_runtime::{FullDiscretisation, MultipleShooting, Solution};
 }
 
 /// The README's code blocks, compiled and run as doctests.

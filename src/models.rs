@@ -311,8 +311,9 @@ impl OrbitTransfer {
         &self,
         model: &'a OrbitCartesian,
         steps: usize,
-    ) -> Solve<'a, OrbitCartesian, 2, 1> {
+    ) -> Solver<'a, OrbitCartesian, 2, 1> {
         self.cartesian_definition(model, steps)
+            .solver()
             .initial_guess(Guess::States(self.spiral_guess(steps)))
     }
 

@@ -76,8 +76,8 @@ fn single_shooting_solves_the_polar_transfer() {
     let problem = Problem::new(&model, horizon, 200)
         .initial([1.0, 0.0], [0.0, 1.0])
         .final_conditions(Final::fixed([rt, 0.0], [0.0, rt.powf(-1.5)]).free_q(1));
-    let mut ws = SingleShooting::<2>::new(0);
-    let report = problem.single_shooting_in(&mut ws).unwrap();
+    let mut ws = SingleShooting::new(&problem);
+    let report = problem.solver().solve_in(&mut ws).unwrap();
     assert!(report.residual <= 1e-12);
     // The same discrete problem by the full discretisation (needs `alloc`).
     let full = problem.solve().unwrap();

@@ -5,9 +5,9 @@
 #[path = "../examples/support/sweep.rs"]
 mod sweep;
 
+use ocp::Batch;
 use ocp::models::{DoubleIntegrator, OrbitPolar, OrbitTransfer};
 use ocp::prelude::*;
-use ocp::{Batch, solve_batch};
 use sweep::{Cell, Grid, Shard};
 
 /// A porkchop grid small enough for the test profile: 6 radii × 5 times, N = 12. Its
@@ -31,13 +31,18 @@ fn sequential_rows(grid: &Grid) -> Vec<Result<Solution<2, 1>, SolveError>> {
             let problem = grid.problem(&model, (row, col));
             let warm = latest.as_ref().map(|prev| {
                 problem
+                    .solver()
                     .options(sweep::options())
                     .initial_guess(Guess::Solution(prev))
                     .solve()
             });
             let result = match warm {
                 Some(Ok(sol)) => Ok(sol),
-                _ => problem.options(sweep::options()).fallbacks(false).solve(),
+                _ => problem
+                    .solver()
+                    .options(sweep::options())
+                    .fallbacks(false)
+                    .solve(),
             };
             if let Ok(sol) = &result {
                 latest = Some(sol.clone());
@@ -102,7 +107,7 @@ fn independent_jobs_equal_fresh_solves_across_grids_and_schemes() {
     };
     let fresh: Vec<_> = jobs.iter().map(|job| problem(job).solve()).collect();
     for threads in [0, 1, 2] {
-        let batch = solve_batch(&jobs, threads, |job| problem(job));
+        let batch = Batch::new(threads).solve(&jobs, |job| problem(job));
         assert_eq!(batch.len(), jobs.len());
         for (got, want) in batch.iter().zip(&fresh) {
             let (got, want) = (got.as_ref().unwrap(), want.as_ref().unwrap());
@@ -230,7 +235,7 @@ fn a_panicking_closure_reaches_the_caller() {
         v_target: [0.0],
     };
     let outcome = std::panic::catch_unwind(|| {
-        solve_batch(0..8, 2, |&i: &i32| {
+        Batch::new(2).solve(0..8, |&i: &i32| {
             assert!(i != 5, "job 5 refuses");
             Problem::new(&model, 1.0, 10)
                 .initial([0.0], [0.0])
@@ -247,6 +252,56 @@ fn workers_are_bounded_by_the_chains() {
     assert_eq!(Batch::new(2).workers(0), 1);
     assert!(Batch::new(0).workers(1000) >= 1);
     let model = OrbitPolar { mu: 1.0 };
-    let none = solve_batch(Vec::<f64>::new(), 0, |_| Problem::new(&model, 1.0, 10));
+    let none = Batch::new(0).solve(Vec::<f64>::new(), |_| Problem::new(&model, 1.0, 10));
     assert!(none.is_empty());
+}
+
+/// Jobs of every scheme (0 to 3 interior stages) and of several grids, interleaved so that a
+/// worker's workspace meets each change: every job gives bit for bit its solo solve, on 1,
+/// 2, 3 and 7 threads, with independent jobs and with chains (the warm start of a chain
+/// crosses schemes and grids).
+#[test]
+fn mixed_schemes_and_grids_give_the_same_results_on_any_number_of_threads() {
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    let jobs: Vec<(Scheme, usize)> = [
+        Scheme::Gauss2,
+        Scheme::Gauss3,
+        Scheme::Midpoint,
+        Scheme::Lobatto3,
+        Scheme::Gauss4,
+        Scheme::Lobatto5,
+    ]
+    .iter()
+    .flat_map(|&s| [(s, 24), (s, 32)])
+    .collect();
+    let problem =
+        |&(scheme, steps): &(Scheme, usize)| transfer.polar_problem(&model, steps).scheme(scheme);
+    let solo: Vec<f64> = jobs
+        .iter()
+        .map(|j| problem(j).solve().unwrap().cost())
+        .collect();
+    for chain in [1, 4] {
+        let reference: Vec<f64> = Batch::new(1)
+            .chains(chain)
+            .solve(&jobs, |job| problem(job))
+            .into_iter()
+            .map(|r| r.unwrap().cost())
+            .collect();
+        if chain == 1 {
+            assert_eq!(reference, solo, "independent jobs are their solo solves");
+        }
+        for threads in [2, 3, 7] {
+            let costs: Vec<f64> = Batch::new(threads)
+                .chains(chain)
+                .solve(&jobs, |job| problem(job))
+                .into_iter()
+                .map(|r| r.unwrap().cost())
+                .collect();
+            assert_eq!(costs, reference, "chains of {chain} on {threads} threads");
+        }
+    }
 }

@@ -149,7 +149,10 @@ fn pendulum_extremals(problem: &Problem<'_, Pendulum, 1, 1>) -> Vec<Solution<1, 
                 State::new(Vector::from([q]), Vector::zeros())
             })
             .collect();
-        let mut solve = problem.initial_guess(Guess::States(guess)).fallbacks(false);
+        let mut solve = problem
+            .solver()
+            .initial_guess(Guess::States(guess))
+            .fallbacks(false);
         let Ok(sol) = solve.solve() else {
             continue;
         };

@@ -86,6 +86,7 @@ fn continuation_in_the_number_of_revolutions() {
         };
         transfer
             .polar_problem(&model, steps)
+            .solver()
             .initial_guess(prev.map_or(Guess::Interpolate, Guess::Solution))
             .solve()
     };

@@ -3,8 +3,8 @@
 
 use ocp::models::{DoubleIntegrator, OrbitPolar, OrbitTransfer};
 use ocp::{
-    ContinuationError, ContinuationOptions, Final, Flow, Guess, Problem, Scheme, SolveError, State,
-    Termination, Vector, continuation,
+    ContinuationError, ContinuationOptions, Final, Flow, FullDiscretisation, Guess,
+    MultipleShooting, Problem, Scheme, SolveError, State, Termination, Vector, continuation,
 };
 
 fn integrator1() -> DoubleIntegrator<1> {
@@ -28,15 +28,15 @@ fn shifting_a_workspace_by_the_whole_horizon_or_more_does_not_panic() {
     let problem = Problem::new(&model, 1.0, 4)
         .initial([0.0], [0.0])
         .final_conditions(Final::fixed([1.0], [0.0]));
-    let mut ws = problem.workspace();
-    problem.solve_in(&mut ws).unwrap();
+    let mut ws = FullDiscretisation::new(&problem);
+    problem.solver().solve_in(&mut ws).unwrap();
     let last = ws.states()[4];
     for shift in [4, 5, 1000] {
         ws.shift_left(shift);
         assert!(ws.states().iter().all(|y| *y == last), "shift {shift}");
     }
     // And the workspace still solves.
-    problem.solve_in(&mut ws).unwrap();
+    problem.solver().solve_in(&mut ws).unwrap();
 }
 
 #[test]
@@ -140,6 +140,7 @@ fn the_debug_of_a_failure_prints_the_size_of_the_iterate_not_its_numbers() {
     let model = OrbitPolar { mu: 1.0 };
     let err = transfer()
         .polar_problem(&model, 2000)
+        .solver()
         .max_iterations(1)
         .solve()
         .unwrap_err();
@@ -239,7 +240,7 @@ fn degenerate_horizons_and_steps_are_errors_not_answers() {
     let tiny = Problem::new(&model, 1e-6, 20)
         .initial([1.0, 0.0], [0.0, 1.0])
         .final_conditions(Final::fixed([1.5, 0.5], [0.0, 0.0]));
-    if let Ok(sol) = tiny.solve_single_shooting() {
+    if let Ok(sol) = tiny.solver().solve_single_shooting() {
         let n = sol.steps();
         assert!(
             (sol.q(n) - Vector::from([1.5, 0.5])).amax() < 1e-6,
@@ -269,6 +270,7 @@ fn a_warm_started_solve_that_is_converged_takes_no_iteration() {
     let sol = problem.solve().unwrap();
     assert_eq!(sol.termination(), Termination::Tolerance);
     let again = problem
+        .solver()
         .initial_guess(Guess::Solution(&sol))
         .solve()
         .unwrap();
@@ -281,12 +283,12 @@ fn problems_and_workspaces_are_send() {
     let model = OrbitPolar { mu: 1.0 };
     let problem = transfer().polar_problem(&model, 10);
     send(&problem);
-    send(&problem.workspace());
-    send(&problem.multiple_shooting_workspace(2));
-    send(&ocp::SingleShooting::<2>::new(0));
+    send(&FullDiscretisation::new(&problem));
+    send(&MultipleShooting::new(&problem, 2));
+    send(&ocp::SingleShooting::new(&problem));
     let mut seen = 0;
     let mut observer = |_: &ocp::IterationReport| seen += 1;
-    let solve = problem.on_iteration(&mut observer);
+    let solve = problem.solver().on_iteration(&mut observer);
     send(&solve);
     // Independent solves on threads.
     std::thread::scope(|s| {
@@ -345,7 +347,7 @@ fn the_largest_model_solves_on_a_default_thread_stack() {
                     .scheme(scheme);
                 [
                     problem.solve().map(|s| s.cost()),
-                    problem.solve_single_shooting().map(|s| s.cost()),
+                    problem.solver().solve_single_shooting().map(|s| s.cost()),
                     problem
                         .solver()
                         .solve_multiple_shooting(3)

@@ -21,7 +21,7 @@ impl Pendulum {
 }
 
 /// The guess itself, as the last iterate of a solve allowed no iteration: `(q_k, λ_k)`.
-fn guess_nodes(solve: ocp::Solve<'_, DoubleIntegrator<1>, 1, 1>) -> Vec<(f64, f64)> {
+fn guess_nodes(solve: ocp::Solver<'_, DoubleIntegrator<1>, 1, 1>) -> Vec<(f64, f64)> {
     match solve.max_iterations(0).solve() {
         Err(SolveError::NotConverged { last_iterate, .. }) => last_iterate
             .values()
@@ -49,7 +49,7 @@ fn inverse_dynamics_gives_the_costate_of_the_path() {
         ("interpolant", Guess::InverseDynamics, 1e-12),
         ("path", Guess::path(&path), 1e-6),
     ] {
-        let nodes = guess_nodes(problem.initial_guess(guess));
+        let nodes = guess_nodes(problem.solver().initial_guess(guess));
         for (k, (q, lam)) in nodes.iter().enumerate() {
             let t = k as f64 / n as f64;
             assert!((q - path(t)[0]).abs() < 1e-14, "{name}: q at {t}");
@@ -64,7 +64,10 @@ fn inverse_dynamics_gives_the_costate_of_the_path() {
     assert!(nodes.iter().all(|&(_, lam)| lam == 0.0));
     // From the exact costate Newton has less to do.
     let from_zero = problem.solve().expect("from λ = 0");
-    let from_costate = problem.initial_guess(Guess::InverseDynamics).solve();
+    let from_costate = problem
+        .solver()
+        .initial_guess(Guess::InverseDynamics)
+        .solve();
     let from_costate = from_costate.expect("from the costate");
     assert!(from_costate.iterations() <= from_zero.iterations());
     assert!((from_costate.cost() - from_zero.cost()).abs() < 1e-12);
@@ -89,6 +92,7 @@ fn a_failed_default_start_falls_back_to_a_certified_minimum() {
     let direct = match sol.start {
         Start::InertiaControl => problem.solver().inertia_control(true),
         Start::InverseDynamics { inertia_control } => problem
+            .solver()
             .initial_guess(Guess::InverseDynamics)
             .inertia_control(inertia_control),
         other => panic!("{other:?}"),
@@ -117,13 +121,18 @@ fn inertia_control_leaves_a_saddle_for_a_minimum_and_changes_nothing_at_a_minimu
     let family = (1..=4).flat_map(|k| [-2.0, -1.0, 1.0, 2.0].map(|a| (k as f64, a)));
     let (plain, (k, a)) = family
         .filter_map(|(k, a)| {
-            let plain = problem.initial_guess(guess(k, a)).fallbacks(false).solve();
+            let plain = problem
+                .solver()
+                .initial_guess(guess(k, a))
+                .fallbacks(false)
+                .solve();
             plain.ok().map(|sol| (sol, (k, a)))
         })
         .find(|(sol, _)| matches!(sol.certificate().extremal, ocp::Extremal::Saddle { .. }))
         .expect("a guess that leads plain Newton to a saddle");
     let saddle_guess = || guess(k, a);
     let sol = problem
+        .solver()
         .initial_guess(saddle_guess())
         .solve()
         .expect("default");
@@ -173,7 +182,7 @@ fn the_fallbacks_reach_the_transfer_continuation_reaches() {
             };
             let problem = transfer.polar_problem(&model, n);
             match previous {
-                Some(sol) => problem.initial_guess(Guess::Solution(sol)).solve(),
+                Some(sol) => problem.solver().initial_guess(Guess::Solution(sol)).solve(),
                 None => problem.solve(),
             }
         },
@@ -206,8 +215,8 @@ fn multi_start_returns_the_best_certified_minimum_whatever_the_threads() {
             Guess::States(states.collect())
         })
         .collect();
-    let one = ocp::Batch::new(1).multi_start(&problem, &guesses);
-    let two = ocp::Batch::new(2).multi_start(&problem, &guesses);
+    let one = ocp::Batch::new(1).multi_start(|| problem, &guesses);
+    let two = ocp::Batch::new(2).multi_start(|| problem, &guesses);
     assert_eq!(one.extremals, two.extremals);
     assert!(one.extremals.len() >= 2, "{:?}", one.extremals);
     let total: usize = one.extremals.iter().map(|e| e.count).sum();
@@ -224,6 +233,7 @@ fn multi_start_returns_the_best_certified_minimum_whatever_the_threads() {
     assert!((best.cost() - least).abs() <= 1e-8 * least);
     for e in &one.extremals {
         let alone = problem
+            .solver()
             .initial_guess(guesses[e.first_guess].clone())
             .solve();
         assert_eq!(alone.expect("reproducible").cost(), e.cost);

@@ -437,10 +437,10 @@ fn coupling_and_control_law_with_a_configuration_dependent_metric() {
         let u = ginv * rho.transpose() * y.lam;
         assert!((pend.control(&y.q, &y.lam).unwrap() - u).amax() < 1e-14);
         let cost = 0.5 * (u.transpose() * g * u)[0];
-        assert!(rel(pend.running_cost(&y.q, &y.lam).unwrap(), cost) < 1e-13);
+        assert!(rel(pend.control_cost(&y.q, &y.lam).unwrap(), cost) < 1e-13);
         assert!(
             rel(
-                pend.running_cost(&y.q, &y.lam).unwrap(),
+                pend.control_cost(&y.q, &y.lam).unwrap(),
                 0.5 * y.lam.dot(&(b * y.lam))
             ) < 1e-13
         );

@@ -33,16 +33,16 @@ fn warm_started_solves_do_not_allocate() {
     let gauss = |v0: f64| problem(v0).scheme(Scheme::Gauss3);
 
     // Workspaces and first (cold) solves: these may allocate.
-    let mut full = problem(1.0).workspace();
-    problem(1.0).solve_in(&mut full).unwrap();
-    let mut single = SingleShooting::<2>::new(0);
-    problem(1.0).single_shooting_in(&mut single).unwrap();
-    let mut multi = problem(1.0).multiple_shooting_workspace(5);
-    problem(1.0).multiple_shooting_in(&mut multi).unwrap();
-    let mut full_gauss = gauss(1.0).workspace();
-    gauss(1.0).solve_in(&mut full_gauss).unwrap();
-    let mut single_gauss = SingleShooting::<2>::new(0);
-    gauss(1.0).single_shooting_in(&mut single_gauss).unwrap();
+    let mut full = FullDiscretisation::new(&problem(1.0));
+    problem(1.0).solver().solve_in(&mut full).unwrap();
+    let mut single = SingleShooting::new(&problem(1.0));
+    problem(1.0).solver().solve_in(&mut single).unwrap();
+    let mut multi = MultipleShooting::new(&problem(1.0), 5);
+    problem(1.0).solver().solve_in(&mut multi).unwrap();
+    let mut full_gauss = FullDiscretisation::new(&gauss(1.0));
+    gauss(1.0).solver().solve_in(&mut full_gauss).unwrap();
+    let mut single_gauss = SingleShooting::new(&gauss(1.0));
+    gauss(1.0).solver().solve_in(&mut single_gauss).unwrap();
 
     let before = allocations();
     let mut iterations = 0;
@@ -50,28 +50,28 @@ fn warm_started_solves_do_not_allocate() {
         // A slightly different initial state each time, warm-started from the last solve.
         let v0 = 1.0 + 1e-3 * (i as f64).sin();
         iterations += problem(v0)
-            .initial_guess(Guess::Current)
-            .solve_in(&mut full)
+            .solver()
+            .warm_start_in(&mut full)
             .unwrap()
             .iterations;
         iterations += problem(v0)
-            .initial_guess(Guess::Current)
-            .single_shooting_in(&mut single)
+            .solver()
+            .warm_start_in(&mut single)
             .unwrap()
             .iterations;
         iterations += problem(v0)
-            .initial_guess(Guess::Current)
-            .multiple_shooting_in(&mut multi)
+            .solver()
+            .warm_start_in(&mut multi)
             .unwrap()
             .iterations;
         iterations += gauss(v0)
-            .initial_guess(Guess::Current)
-            .solve_in(&mut full_gauss)
+            .solver()
+            .warm_start_in(&mut full_gauss)
             .unwrap()
             .iterations;
         iterations += gauss(v0)
-            .initial_guess(Guess::Current)
-            .single_shooting_in(&mut single_gauss)
+            .solver()
+            .warm_start_in(&mut single_gauss)
             .unwrap()
             .iterations;
     }

@@ -228,6 +228,7 @@ fn a_warm_start_from_a_solution_reuses_its_stages() {
         let problem = transfer.polar_problem(&model, 16).scheme(scheme);
         let first = problem.solve().unwrap();
         let again = problem
+            .solver()
             .initial_guess(Guess::Solution(&first))
             .solve()
             .unwrap();

@@ -31,6 +31,7 @@ fn three_methods_agree_on_the_polar_transfer() {
         let single = transfer
             .polar_problem(&model, n)
             .scheme(scheme)
+            .solver()
             .solve_single_shooting()
             .unwrap();
         let gap = max_gap(&single, &full);
@@ -43,6 +44,7 @@ fn three_methods_agree_on_the_polar_transfer() {
             let multi = transfer
                 .polar_problem(&model, n)
                 .scheme(scheme)
+                .solver()
                 .solve_multiple_shooting(segments)
                 .unwrap();
             let gap = max_gap(&multi, &full);
@@ -93,15 +95,13 @@ fn single_shooting_lives_on_the_stack_and_warm_starts() {
         revolutions: 0.5,
     };
     let model = transfer.polar_model();
-    let mut ws = SingleShooting::<2>::new(0);
     let problem = transfer.polar_problem(&model, 300);
-    let cold = problem.single_shooting_in(&mut ws).unwrap();
+    let mut ws = SingleShooting::new(&problem);
+    let cold = problem.solver().solve_in(&mut ws).unwrap();
     // Memory independent of N: the whole workspace is a small fixed-size value.
     assert!(std::mem::size_of::<SingleShooting<2>>() < 1024);
-    let mut again = transfer
-        .polar_problem(&model, 300)
-        .initial_guess(Guess::Current);
-    let warm = again.single_shooting_in(&mut ws).unwrap();
+    let mut again = transfer.polar_problem(&model, 300).solver();
+    let warm = again.warm_start_in(&mut ws).unwrap();
     assert!(cold.iterations >= 3);
     assert_eq!(warm.iterations, 0, "{cold:?} {warm:?}");
     let (y0, p0) = again.problem().initial_state().start(&ws.lam0, &ws.pq0);

@@ -389,6 +389,7 @@ fn solution_outputs() {
     let mut observer = |r: &ocp::IterationReport| reports.push(*r);
     let sol = transfer
         .polar_problem(&model, 50)
+        .solver()
         .on_iteration(&mut observer)
         .solve()
         .unwrap();
@@ -417,6 +418,7 @@ fn solution_outputs() {
     // A warm start from a previous solution converges at once.
     let warm = transfer
         .polar_problem(&model, 50)
+        .solver()
         .initial_guess(Guess::Solution(&sol))
         .solve()
         .unwrap();
@@ -449,7 +451,7 @@ fn invalid_problems_are_caught_before_any_work() {
     // No initial state given: an error, not a silent q(0) = q̇(0) = 0.
     let unset = Problem::new(&model, 1.0, 10).final_conditions(*base().final_state());
     assert!(invalid(unset.solve().unwrap_err()).contains(".initial(q0, v0)"));
-    assert!(invalid(unset.solve_single_shooting().unwrap_err()).contains("initial state"));
+    assert!(invalid(unset.solver().solve_single_shooting().unwrap_err()).contains("initial state"));
     assert!(
         invalid(
             base()
@@ -480,14 +482,15 @@ fn invalid_problems_are_caught_before_any_work() {
     assert!(
         invalid(
             base()
+                .solver()
                 .initial_guess(Guess::States(vec![State::zeros(); 3]))
                 .solve()
                 .unwrap_err()
         )
         .contains("N + 1")
     );
-    let mut ws = transfer.polar_problem(&model, 20).workspace();
-    assert!(invalid(base().solve_in(&mut ws).unwrap_err()).contains("workspace"));
+    let mut ws = FullDiscretisation::new(&transfer.polar_problem(&model, 20));
+    assert!(invalid(base().solver().solve_in(&mut ws).unwrap_err()).contains("workspace"));
 }
 
 #[test]
@@ -499,6 +502,7 @@ fn not_converged_reports_iterations_residual_and_the_last_iterate() {
     let model = transfer.polar_model();
     match transfer
         .polar_problem(&model, 30)
+        .solver()
         .max_iterations(2)
         .solve()
         .unwrap_err()
@@ -575,6 +579,7 @@ fn non_finite_residuals_and_model_failures_are_reported_with_their_node() {
         Problem::new(&Fragile, 1.0, 10)
             .initial([1.0], [0.0])
             .final_conditions(Final::fixed([1.0], [0.0]))
+            .solver()
             .initial_guess(guess(bad))
     };
     // ln of a negative midpoint (q_5 = 1, q_6 = −3): the step from node 5.
@@ -608,9 +613,10 @@ fn refined<'a>(
     model: &'a ocp::models::OrbitPolar,
     previous: ocp::Solution<2, 1>,
     steps: usize,
-) -> ocp::Solve<'a, ocp::models::OrbitPolar, 2, 1> {
+) -> ocp::Solver<'a, ocp::models::OrbitPolar, 2, 1> {
     transfer
         .polar_problem(model, steps)
+        .solver()
         .initial_guess(Guess::from(previous))
 }
 
@@ -624,6 +630,7 @@ fn an_owned_solution_warm_starts_like_a_borrowed_one() {
     let coarse = transfer.polar_problem(&model, 50).solve().expect("coarse");
     let borrowed = transfer
         .polar_problem(&model, 200)
+        .solver()
         .initial_guess(Guess::Solution(&coarse))
         .solve()
         .expect("borrowed");

@@ -360,8 +360,8 @@ fn full_discretisation_and_shooting_agree_on_a_time_dependent_problem() {
     for scheme in [Scheme::Midpoint, Scheme::Gauss2] {
         let problem = swing_problem(&Swing, scheme, 40);
         let full = problem.solve().unwrap();
-        let single = problem.solve_single_shooting().unwrap();
-        let multiple = problem.solve_multiple_shooting(4).unwrap();
+        let single = problem.solver().solve_single_shooting().unwrap();
+        let multiple = problem.solver().solve_multiple_shooting(4).unwrap();
         for other in [&single, &multiple] {
             let dj = (full.cost() - other.cost()).abs();
             let dy = (full.states.iter().zip(&other.states))

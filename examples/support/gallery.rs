@@ -508,7 +508,10 @@ pub fn finish_double_pendulum<S: System<2, 1> + 'static>(
     let n = sol.steps();
     let misses = replay_misses(sol, model, &[n, 4 * n, 16 * n])?;
     let rows = refinement_study(model, sol, RK4_PER_STEP, |steps, fine| {
-        problem(steps).initial_guess(Guess::Solution(fine)).solve()
+        problem(steps)
+            .solver()
+            .initial_guess(Guess::Solution(fine))
+            .solve()
     })?;
     println!("{}", motor.title);
     print_solve(sol, route, solve_seconds);

@@ -91,7 +91,7 @@ fn advance(model: &OrbitPolar, (q, v): (&mut Vector<2>, &mut Vector<2>), u: f64,
 }
 
 /// The control of the plan's first step (at its midpoint), which the plant gets.
-fn first_control(model: &OrbitPolar, ws: &ocp::Workspace<2>) -> Result<f64, SolveError> {
+fn first_control(model: &OrbitPolar, ws: &ocp::FullDiscretisation<2>) -> Result<f64, SolveError> {
     let (y0, y1) = (ws.states()[0], ws.states()[1]);
     let mid = 0.5 * (y0 + y1);
     let u = model
@@ -126,17 +126,15 @@ pub fn run(settings: Settings) -> Result<Outcome, SolveError> {
     };
     let thrust_error = 1.03;
     let (mut q, mut v) = (Vector::from([1.0, 0.0]), Vector::from([0.0, 1.0]));
-    let mut ws = problem(&q, &v).workspace();
-    problem(&q, &v).solve_in(&mut ws)?;
+    let mut ws = FullDiscretisation::new(&problem(&q, &v));
+    problem(&q, &v).solver().solve_in(&mut ws)?;
     let mut out = Outcome::new(periods, (q, v));
     let before = allocations();
     for period in 0..periods {
         if period > 0 {
             ws.shift_left(1);
             let start = Instant::now();
-            let report = problem(&q, &v)
-                .initial_guess(Guess::Current)
-                .solve_in(&mut ws);
+            let report = problem(&q, &v).solver().warm_start_in(&mut ws);
             let elapsed = start.elapsed().as_secs_f64();
             match report {
                 Ok(r) => {

@@ -159,9 +159,10 @@ pub fn solve_rows(grid: &Grid, rows: &[usize], threads: usize) -> Vec<Cell> {
     // transfers to the outer radii) at four times the cost of the whole map.
     let results = Batch::new(threads)
         .chains(grid.cols())
-        .fallbacks(false)
-        .options(options())
-        .solve(&jobs, |&&cell| grid.problem(&model, cell));
+        .solve(&jobs, |&&cell| {
+            let problem = grid.problem(&model, cell);
+            problem.solver().options(options()).fallbacks(false)
+        });
     jobs.iter()
         .zip(&results)
         .map(|(&cell, result)| Cell::new(grid, cell, result))

@@ -48,6 +48,7 @@ fn model_functions(model: &Model) -> Vec<&ModelFn> {
         &model.anchor,
         &model.metric,
         &model.terminal,
+        &model.running_cost,
         &model.terminal_constraint,
     ]
     .into_iter()
@@ -368,6 +369,7 @@ impl<'a> Expander<'a> {
             self.metric_method(),
             self.control_jet(anchor),
             self.terminal_jet(),
+            self.running_cost_jet(),
             self.terminal_constraint_jet(),
             self.symmetry_generator(),
         ];
@@ -407,19 +409,25 @@ impl<'a> Expander<'a> {
                 const TIME_DEPENDENT: ::core::primitive::bool = true;
             )
         });
+        let running_cost = self.model.running_cost.is_some().then(|| {
+            quote!(
+                const RUNNING_COST: ::core::primitive::bool = true;
+            )
+        });
         quote! {
             const NAME: &'static ::core::primitive::str = #name;
             const SYMMETRIES: &'static [&'static ::core::primitive::str] =
                 &[#(#symmetry_names),*];
             const TERMINAL_CONSTRAINTS: #usize_ = #k;
             #time_dependent
+            #running_cost
         }
     }
 
-    /// Whether a drift, anchor or metric takes the time.
+    /// Whether a drift, anchor, metric or running cost takes the time.
     fn time_dependent(&self) -> bool {
         let m = self.model;
-        [&m.drift, &m.anchor, &m.metric]
+        [&m.drift, &m.anchor, &m.metric, &m.running_cost]
             .into_iter()
             .flatten()
             .any(|f| f.time.is_some())
@@ -747,7 +755,7 @@ impl<'a> Expander<'a> {
             Some(f) => {
                 let terminal_dual2 = self.call(f, quote!(#p::Dual2SVec64<#n2>));
                 quote! {
-                    fn terminal_jet(&self, q: &#vec_d, v: &#vec_d) -> #p::TerminalJet<#d> {
+                    fn terminal_jet(&self, q: &#vec_d, v: &#vec_d) -> #p::CostJet<#d> {
                         let phi = #terminal_dual2(
                             self,
                             #p::seed_dual2::<#d, #n2>(q, 0),
@@ -758,10 +766,50 @@ impl<'a> Expander<'a> {
                 }
             }
             None => quote! {
-                fn terminal_jet(&self, _q: &#vec_d, _v: &#vec_d) -> #p::TerminalJet<#d> {
-                    #p::TerminalJet::zero()
+                fn terminal_jet(&self, _q: &#vec_d, _v: &#vec_d) -> #p::CostJet<#d> {
+                    #p::CostJet::zero()
                 }
             },
+        }
+    }
+
+    /// `running_cost_jet` (`running_cost_jet_at` when ℓ takes the time): ℓ(t, q, v) on
+    /// second-order duals seeded in the components of q and v it reads; nothing (the trait's
+    /// zero) when the model has no running cost.
+    fn running_cost_jet(&self) -> TokenStream {
+        let Some(f) = &self.model.running_cost else {
+            return TokenStream::new();
+        };
+        let Self { p, vec_d, d, .. } = self;
+        let (q, next) = self.variables(&[&f.reads[0]], 0);
+        let (v, count) = self.variables(&[&f.reads[1]], next);
+        let (seeds, n) = self.seeds(&q, &v, count);
+        let dual2 = quote!(#p::Dual2SVec64<#n>);
+        let cost_dual2 = self.call(f, dual2.clone());
+        let t_dual2 = self.time_arg(f, &dual2);
+        let timed = f.time.is_some();
+        let (name, t) = self.timed("running_cost_jet", timed);
+        let ret = quote!(#p::CostJet<#d>);
+        let autonomous = self.at_time_zero(
+            ("running_cost_jet", timed),
+            quote!(q: &#vec_d, v: &#vec_d),
+            quote!(q, v),
+            ret.clone(),
+        );
+        quote! {
+            #[inline]
+            fn #name(&self, #t q: &#vec_d, v: &#vec_d) -> #ret {
+                const SEEDS: #p::Seeds<#d> = #seeds;
+                let ell = #cost_dual2(
+                    self,
+                    #t_dual2
+                    #p::seed_dual2_with::<#d, #n>(q, &SEEDS.q),
+                    #p::seed_dual2_with::<#d, #n>(v, &SEEDS.v),
+                );
+                #p::cost_jet_with::<#d, #n>(&ell, &SEEDS)
+            }
+
+            #autonomous
         }
     }
 

@@ -45,7 +45,7 @@ pub fn model(model: &Model, dims: Dims, errors: &Errors) -> TokenStream {
             ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
                 ::core::unreachable!()
             }
-            fn terminal_jet(&self, _: &#vec_d, _: &#vec_d) -> #p::TerminalJet<#d> {
+            fn terminal_jet(&self, _: &#vec_d, _: &#vec_d) -> #p::CostJet<#d> {
                 ::core::unreachable!()
             }
             fn terminal_constraint_jet(

@@ -41,23 +41,28 @@ pub enum Role {
     Anchor,
     Metric,
     Terminal,
+    RunningCost,
     TerminalConstraint,
     Symmetry,
 }
 
 impl Role {
     /// The recognised function names, with their roles.
-    pub const NAMED: [(&'static str, Role); 5] = [
+    pub const NAMED: [(&'static str, Role); 6] = [
         ("drift", Role::Drift),
         ("anchor", Role::Anchor),
         ("metric", Role::Metric),
         ("terminal", Role::Terminal),
+        ("running_cost", Role::RunningCost),
         ("terminal_constraint", Role::TerminalConstraint),
     ];
 
     /// Whether the role may take the time `t: S` as an extra first argument.
     pub fn may_take_time(self) -> bool {
-        matches!(self, Role::Drift | Role::Anchor | Role::Metric)
+        matches!(
+            self,
+            Role::Drift | Role::Anchor | Role::Metric | Role::RunningCost
+        )
     }
 
     /// How the role's signature with the time is written, for messages.
@@ -65,6 +70,9 @@ impl Role {
         match self {
             Role::Drift => "fn drift<S: Scalar>(&self, t: S, q: [S; d], v: [S; d]) -> [S; d]",
             Role::Anchor => "fn anchor<S: Scalar>(&self, t: S, q: [S; d]) -> [[S; m]; d]",
+            Role::RunningCost => {
+                "fn running_cost<S: Scalar>(&self, t: S, q: [S; d], v: [S; d]) -> S"
+            }
             _ => "fn metric<S: Scalar>(&self, t: S, q: [S; d]) -> [[S; m]; m]",
         }
     }
@@ -72,7 +80,9 @@ impl Role {
     /// Argument names the role expects besides the time (for messages).
     pub fn arguments(self) -> &'static [&'static str] {
         match self {
-            Role::Drift | Role::Terminal | Role::TerminalConstraint => &["q", "v"],
+            Role::Drift | Role::Terminal | Role::RunningCost | Role::TerminalConstraint => {
+                &["q", "v"]
+            }
             Role::Anchor | Role::Metric | Role::Symmetry => &["q"],
         }
     }
@@ -84,6 +94,7 @@ impl Role {
             Role::Anchor => "fn anchor<S: Scalar>(&self, q: [S; d]) -> [[S; m]; d]",
             Role::Metric => "fn metric<S: Scalar>(&self, q: [S; d]) -> [[S; m]; m]",
             Role::Terminal => "fn terminal<S: Scalar>(&self, q: [S; d], v: [S; d]) -> S",
+            Role::RunningCost => "fn running_cost<S: Scalar>(&self, q: [S; d], v: [S; d]) -> S",
             Role::TerminalConstraint => {
                 "fn terminal_constraint<S: Scalar>(&self, q: [S; d], v: [S; d]) -> [S; k]"
             }
@@ -100,7 +111,7 @@ pub struct ModelFn {
     pub scalar: Ident,
     /// The arguments besides the time.
     pub args: Vec<Spanned<Shape>>,
-    /// The time `t`, when the function takes it first (drift, anchor, metric).
+    /// The time `t`, when the function takes it first (drift, anchor, metric, running cost).
     pub time: Option<Spanned<Shape>>,
     pub ret: Spanned<Shape>,
     /// What the body reads of each argument besides the time (a `metric` that reads nothing
@@ -147,6 +158,8 @@ pub struct Model {
     pub anchor: Option<ModelFn>,
     pub metric: Option<ModelFn>,
     pub terminal: Option<ModelFn>,
+    /// The running state cost ℓ(t, q, q̇).
+    pub running_cost: Option<ModelFn>,
     pub terminal_constraint: Option<ModelFn>,
     pub symmetries: Vec<ModelFn>,
     /// `#[helper]` functions (generic over a scalar parameter, if named here).

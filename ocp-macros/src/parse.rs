@@ -47,6 +47,7 @@ pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Opti
         anchor: None,
         metric: None,
         terminal: None,
+        running_cost: None,
         terminal_constraint: None,
         symmetries: Vec::new(),
         helpers: Vec::new(),
@@ -195,6 +196,7 @@ fn store(parsed: ModelFn, model: &mut Model, errors: &mut Errors) {
         Role::Anchor => &mut model.anchor,
         Role::Metric => &mut model.metric,
         Role::Terminal => &mut model.terminal,
+        Role::RunningCost => &mut model.running_cost,
         Role::TerminalConstraint => &mut model.terminal_constraint,
         Role::Symmetry => {
             if model.symmetries.iter().any(|s| s.ident == parsed.ident) {
@@ -218,7 +220,7 @@ fn unknown_function(name: &str) -> (String, Option<Role>) {
         .map(|(n, r)| (*n, *r, edit_distance(name, n)))
         .min_by_key(|(_, _, d)| *d)
         .filter(|(n, _, d)| *d <= (n.len() / 3).max(2));
-    let known = "`drift`, `anchor`, `metric`, `terminal`, `terminal_constraint`";
+    let known = "`drift`, `anchor`, `metric`, `terminal`, `running_cost`, `terminal_constraint`";
     match closest {
         Some((n, role, _)) => (
             format!("unknown model function `{name}`; did you mean `{n}`?"),
@@ -439,7 +441,7 @@ fn typed_arguments(sig: &syn::Signature) -> Vec<&syn::PatType> {
 }
 
 /// Separates the time `t` from the other arguments: the first of one argument more than the
-/// role's (drift, anchor and metric only). Returns the time, the other arguments, and whether
+/// role's (drift, anchor, metric and running cost only). Returns the time, the other arguments, and whether
 /// an error about the time was recorded (a time argument last, or on another role).
 fn split_time<'s>(
     typed: &[&'s syn::PatType],
@@ -462,8 +464,8 @@ fn split_time<'s>(
         errs.error(
             first,
             format!(
-                "`{name}` cannot depend on time: only `drift`, `anchor` and `metric` take the \
-                 time `t: S` as their first argument: `{}`",
+                "`{name}` cannot depend on time: only `drift`, `anchor`, `metric` and \
+                 `running_cost` take the time `t: S` as their first argument: `{}`",
                 role.signature()
             ),
         );

@@ -34,7 +34,10 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
         metric(f, &d, &m, errors);
     }
     if let Some(f) = &model.terminal {
-        terminal(f, &d, errors);
+        scalar_cost(f, "the terminal cost φ(q, v)", &d, errors);
+    }
+    if let Some(f) = &model.running_cost {
+        scalar_cost(f, "the running cost ℓ(q, v)", &d, errors);
     }
     let constraints = model
         .terminal_constraint
@@ -43,9 +46,14 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
     for f in &model.symmetries {
         symmetry(f, &d, errors);
     }
-    for f in [&model.drift, &model.anchor, &model.metric]
-        .into_iter()
-        .flatten()
+    for f in [
+        &model.drift,
+        &model.anchor,
+        &model.metric,
+        &model.running_cost,
+    ]
+    .into_iter()
+    .flatten()
     {
         time(f, errors);
     }
@@ -87,6 +95,7 @@ fn degrees_of_freedom(model: &Model, errors: &mut Errors) -> Dim {
         .chain(&model.anchor)
         .chain(&model.metric)
         .chain(&model.terminal)
+        .chain(&model.running_cost)
         .chain(&model.terminal_constraint)
         .chain(&model.symmetries)
         .find_map(|f| {
@@ -190,14 +199,14 @@ fn metric(f: &ModelFn, d: &Dim, m: &Dim, errors: &mut Errors) {
     }
 }
 
-/// The terminal cost φ(q, v) is a scalar.
-fn terminal(f: &ModelFn, d: &Dim, errors: &mut Errors) {
+/// A cost of the state, φ(q, v) or ℓ(q, v), is a scalar of two d-vectors.
+fn scalar_cost(f: &ModelFn, what: &str, d: &Dim, errors: &mut Errors) {
     vector_args(f, d, errors);
     if f.ret.value != Shape::Scalar {
         errors.push(syn::Error::new(
             f.ret.span,
             format!(
-                "the terminal cost φ(q, v) returns a scalar `{}`, found `{}`",
+                "{what} returns a scalar `{}`, found `{}`",
                 f.scalar,
                 f.ret.value.describe()
             ),

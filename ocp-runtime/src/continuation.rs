@@ -128,7 +128,7 @@ pub enum ContinuationError {
 ///             .initial([0.0], [0.0])
 ///             .final_conditions(Final::fixed([target], [0.0]));
 ///         match previous {
-///             Some(sol) => problem.initial_guess(Guess::Solution(sol)).solve(),
+///             Some(sol) => problem.solver().initial_guess(Guess::Solution(sol)).solve(),
 ///             None => problem.solve(),
 ///         }
 ///     },

@@ -813,8 +813,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         ))
     }
 
-    /// The discrete running cost of one step, `h Σ_i w_i ½ λ(c_i)ᵀ b(q(c_i)) λ(c_i)`, and the
-    /// controls `u(c_i) = g⁻¹ρᵀλ` at its quadrature nodes, passed to `control(c_i, u)`;
+    /// The discrete running cost of one step, `h Σ_i w_i [ℓ(q(c_i), q̇(c_i)) + ½ λ(c_i)ᵀ b(q(c_i))
+    /// λ(c_i)]`, and the controls `u(c_i) = g⁻¹ρᵀλ` at its quadrature nodes, passed to
+    /// `control(c_i, u)`;
     /// `stages` holds the step's interior points at their stationary values (as left by
     /// [`Self::step_jet_from`]).
     ///
@@ -829,9 +830,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
     ) -> Result<f64, ModelError> {
         let points = stages.points(self.scheme, y0, y1);
         let mut cost = 0.0;
-        for (c, w, _, _, y, _) in self.quadrature(&points) {
-            let jet = self.model_at(c).control_jet(&y.q, &y.lam)?;
-            cost += self.h * w * jet.cost;
+        for (c, w, _, _, y, velocity) in self.quadrature(&points) {
+            let model = self.model_at(c);
+            let jet = model.control_jet(&y.q, &y.lam)?;
+            cost += self.h * w * (jet.cost + model.state_cost(&y.q, &velocity.q));
             control(c, jet.u);
         }
         Ok(cost)

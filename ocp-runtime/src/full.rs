@@ -19,27 +19,31 @@ use crate::boundary::{Final, FinalRows, Initial};
 use crate::certificate::{ActionHessian, Scratch};
 use crate::discretisation::{Discretisation, StageUpdate, StageValues, StepJet, StepRows};
 use crate::engine::{
-    self, Direction, Driver, FLOOR_FACTOR, History, STAGNATION_FACTOR, SolveReport,
+    self, Direction, Driver, FLOOR_FACTOR, History, IterationReport, NewtonOptions,
+    STAGNATION_FACTOR, SolveReport,
 };
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
 use crate::kkt::{
     BandLu, Kkt, KktError, KktSolver, NodeJets, NodeSource, Regularisation, StoredJets,
 };
-use crate::problem::{Problem, Solve};
+use crate::problem::Problem;
 use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
+use crate::solve::workspace::{Layout, sealed::Driven};
 use crate::state::State;
 use crate::system::System;
 
-/// Everything a full-discretisation solve needs, allocated once for a grid of `N` steps,
-/// `k` terminal multipliers and a scheme's interior points; [`Problem::solve_in`] reuses it
-/// without allocating.
+/// The workspace of the full discretisation: everything its solves need, allocated once for
+/// a grid of `N` steps, `k` terminal multipliers and a scheme's interior points;
+/// [`Solver::solve_in`](crate::Solver::solve_in) reuses it without allocating.
 #[derive(Clone, Debug)]
-pub struct Workspace<const D: usize> {
+pub struct FullDiscretisation<const D: usize> {
     steps: usize,
     /// Interior control points per step of the scheme it was made for.
     interior: usize,
+    /// Whether `x` holds a start or a solve (the warm start of the next solve).
+    loaded: bool,
     pub(crate) x: Vec<State<D>>,
     pub(crate) nu: Vec<f64>,
     /// Discrete momenta of `x`: `p⁻_k` for `k < N`, `p⁺_N`.
@@ -75,10 +79,17 @@ pub struct Workspace<const D: usize> {
     pub(crate) history: History,
 }
 
-impl<const D: usize> Workspace<D> {
+impl<const D: usize> FullDiscretisation<D> {
+    /// The workspace for the grid, scheme and final conditions of `problem` (allocate once,
+    /// reuse for repeated solves).
+    pub fn new<S: System<D, M>, const M: usize>(problem: &Problem<'_, S, D, M>) -> Self {
+        let l = Layout::of(problem);
+        Self::with_layout(l.steps, l.multipliers, l.interior_points)
+    }
+
     /// A workspace for `steps ≥ 1` intervals, `multipliers` terminal multipliers and
-    /// `interior` interior control points per step (what [`Problem::workspace`] makes).
-    fn new(steps: usize, multipliers: usize, interior: usize) -> Self {
+    /// `interior` interior control points per step.
+    fn with_layout(steps: usize, multipliers: usize, interior: usize) -> Self {
         let steps = steps.max(1);
         let nodes = 2 * D * (steps + 1) + multipliers;
         let rows = nodes + 2 * D * interior * steps;
@@ -86,6 +97,7 @@ impl<const D: usize> Workspace<D> {
         Self {
             steps,
             interior,
+            loaded: false,
             x: vec![State::zeros(); steps + 1],
             nu: vec![0.0; multipliers],
             momenta: vec![State::zeros(); steps + 1],
@@ -198,7 +210,7 @@ struct Transcription<'a, S, const D: usize, const M: usize> {
 /// The full discretisation as a Newton [`Driver`], for the step shape `K` of its scheme.
 pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     equations: Transcription<'a, S, D, M>,
-    pub ws: &'w mut Workspace<D>,
+    pub ws: &'w mut FullDiscretisation<D>,
     /// The problem (for the inertia of its Hessian).
     problem: Problem<'a, S, D, M>,
     /// Whether steps are inertia-controlled, and the last primal shift `δ` (0: none).
@@ -220,7 +232,7 @@ pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
 impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
     FullDriver<'w, 'a, S, K, D, M>
 {
-    pub fn new(problem: &Problem<'a, S, D, M>, ws: &'w mut Workspace<D>) -> Self {
+    pub fn new(problem: &Problem<'a, S, D, M>, ws: &'w mut FullDiscretisation<D>) -> Self {
         Self {
             equations: Transcription {
                 disc: problem.discretisation(),
@@ -508,7 +520,7 @@ fn constraint_violation<const D: usize>(
 /// already, or when no shift up to `10¹⁰ h` does (then the plain Newton step is taken).
 fn primal_shift<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
-    ws: &mut Workspace<D>,
+    ws: &mut FullDiscretisation<D>,
     last: &mut f64,
 ) -> f64 {
     let n = problem.steps;
@@ -961,57 +973,70 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 }
 
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
-    /// Newton on the full discretisation from the solve's guess alone (no fallbacks).
-    pub(crate) fn solve_from_guess(&mut self) -> Result<Solution<D, M>, SolveError> {
-        self.validate()?;
-        let mut ws = self.problem.workspace();
-        let report = self.solve_in(&mut ws)?;
-        let (trajectory, history) = ws.trajectory();
-        Solution::new(&self.problem, trajectory, &report, history)
+impl<const D: usize> Driven<D> for FullDiscretisation<D> {
+    fn layout_fits(&self, layout: &Layout) -> Result<(), &'static str> {
+        let own = Layout {
+            steps: self.steps,
+            multipliers: self.nu.len(),
+            interior_points: self.interior,
+        };
+        own.holds(layout, true)
     }
 
-    /// [`Solve::solve`] in a caller's workspace (made for the same `N` and multipliers),
-    /// without allocating: the trajectory stays in the workspace (`workspace.states()`).
-    /// With [`Guess::Current`] Newton starts from what the workspace holds.
-    ///
-    /// # Errors
-    /// As [`Solve::solve`], and a workspace made for another grid.
-    pub fn solve_in(&mut self, ws: &mut Workspace<D>) -> Result<SolveReport, SolveError> {
-        self.validate()?;
-        let problem = self.problem;
-        problem.check_workspace(ws.steps(), ws.multipliers())?;
-        if ws.interior_points() != problem.scheme.interior_points() {
-            return Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for a scheme with another number of stages",
-            });
+    fn holds_iterate(&self) -> bool {
+        self.loaded
+    }
+
+    fn has_inertia_control(&self) -> bool {
+        true
+    }
+
+    fn start_from<S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        guess: &Guess<'_, D, M>,
+    ) {
+        for k in 0..=problem.steps {
+            self.x[k] = guess.state(problem, k);
         }
-        if !matches!(self.guess, Guess::Current) {
-            for k in 0..=problem.steps {
-                ws.x[k] = self.guess.state(&problem, k);
+        guess.multipliers(&mut self.nu);
+        // A previous solution on the same grid and scheme also gives its stages; one on
+        // another grid gives nodes close to the solution, whose stages are then solved for
+        // (from a cold guess the stages start on the chord: solving for them there costs
+        // about a quarter of a solve and does not pay).
+        match guess.solution() {
+            Some(sol)
+                if sol.scheme == problem.scheme
+                    && sol.stage_values().len() == self.stages.len() =>
+            {
+                self.stages.copy_from_slice(sol.stage_values())
             }
-            self.guess.multipliers(&mut ws.nu);
-            // A previous solution on the same grid and scheme also gives its stages; one on
-            // another grid gives nodes close to the solution, whose stages are then solved
-            // for (from a cold guess the stages start on the chord: solving for them there
-            // costs about a quarter of a solve and does not pay).
-            match self.guess.solution() {
-                Some(sol)
-                    if sol.scheme == problem.scheme
-                        && sol.stage_values().len() == ws.stages.len() =>
-                {
-                    ws.stages.copy_from_slice(sol.stage_values())
-                }
-                Some(_) => stationary_stages(&problem, ws),
-                None => ws.stages.fill(StageValues::new()),
-            }
+            Some(_) => stationary_stages(problem, self),
+            None => self.stages.fill(StageValues::new()),
         }
-        let observer = self.observer.as_deref_mut();
+        self.loaded = true;
+    }
+
+    fn run<'o, S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        options: &NewtonOptions,
+        observer: Option<&mut (dyn FnMut(&IterationReport) + Send + 'o)>,
+    ) -> Result<SolveReport, SolveError> {
         with_step_shape!(problem.scheme, K => {
-            let mut driver = FullDriver::<S, K, D, M>::new(&problem, ws);
-            driver.inertia_control = self.options.inertia_control;
-            engine::run(&mut driver, &self.options, observer)
+            let mut driver = FullDriver::<S, K, D, M>::new(problem, self);
+            driver.inertia_control = options.inertia_control;
+            engine::run(&mut driver, options, observer)
         })
+    }
+
+    fn solution<S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        report: &SolveReport,
+    ) -> Result<Solution<D, M>, SolveError> {
+        let (trajectory, history) = self.trajectory();
+        Solution::new(problem, trajectory, report, history)
     }
 }
 
@@ -1020,7 +1045,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
 /// solution on another grid then starts the joint iteration as close as its nodes allow.
 fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
     problem: &Problem<'_, S, D, M>,
-    ws: &mut Workspace<D>,
+    ws: &mut FullDiscretisation<D>,
 ) {
     ws.stages.fill(StageValues::new());
     if problem.scheme.interior_points() == 0 {
@@ -1031,46 +1056,5 @@ fn stationary_stages<S: System<D, M>, const D: usize, const M: usize>(
         if let Ok(solved) = disc.at_step(k).stationary_stages(&ws.x[k], &ws.x[k + 1]) {
             *stages = solved;
         }
-    }
-}
-
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
-    /// The workspace of the full discretisation (allocate once, reuse for repeated solves).
-    pub fn workspace(&self) -> Workspace<D> {
-        Workspace::new(
-            self.steps,
-            self.multipliers(),
-            self.scheme.interior_points(),
-        )
-    }
-
-    /// [`Solve::solve`] with the default guess and settings.
-    ///
-    /// ```
-    /// use ocp::models::DoubleIntegrator;
-    /// use ocp::{Final, Problem};
-    ///
-    /// // Steer q̈ = u from rest at 0 to rest at 1 in T = 1: u = 6 − 12t, J = 6.
-    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
-    /// let sol = Problem::new(&model, 1.0, 100)
-    ///     .initial([0.0], [0.0])
-    ///     .final_conditions(Final::fixed([1.0], [0.0]))
-    ///     .solve()?;
-    /// assert!((sol.cost() - 6.0).abs() < 1e-3);
-    /// # Ok::<(), ocp::SolveError>(())
-    /// ```
-    ///
-    /// # Errors
-    /// As [`Solve::solve`].
-    pub fn solve(&self) -> Result<Solution<D, M>, SolveError> {
-        self.solver().solve()
-    }
-
-    /// [`Solve::solve_in`] with the default guess and settings.
-    ///
-    /// # Errors
-    /// As [`Solve::solve_in`].
-    pub fn solve_in(&self, ws: &mut Workspace<D>) -> Result<SolveReport, SolveError> {
-        self.solver().solve_in(ws)
     }
 }

@@ -36,9 +36,6 @@ pub enum Guess<'a, const D: usize, const M: usize> {
     /// function or kept next to its problem.
     #[cfg(feature = "alloc")]
     Owned(alloc::boxed::Box<Solution<D, M>>),
-    /// Whatever the workspace holds (the previous solve in it): the warm start of repeated
-    /// solves, allocation-free.
-    Current,
     /// (Keeps the parameters used in builds without `alloc`; cannot be constructed.)
     #[cfg(not(feature = "alloc"))]
     #[doc(hidden)]
@@ -67,7 +64,6 @@ impl<const D: usize, const M: usize> core::fmt::Debug for Guess<'_, D, M> {
             Guess::Solution(sol) => write!(f, "Solution({} steps)", sol.steps()),
             #[cfg(feature = "alloc")]
             Guess::Owned(sol) => write!(f, "Owned({} steps)", sol.steps()),
-            Guess::Current => f.write_str("Current"),
             #[cfg(not(feature = "alloc"))]
             Guess::Unreachable(never, _) => match *never {},
         }
@@ -86,6 +82,7 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
     /// let sol = Problem::new(&model, 1.0, 50)
     ///     .initial([0.0], [0.0])
     ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .solver()
     ///     .initial_guess(Guess::path(&path))
     ///     .solve()?;
     /// assert!((sol.cost() - 6.0).abs() < 1e-2);
@@ -115,8 +112,7 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
         }
     }
 
-    /// Node `k` of the guess on the problem's grid (for [`Guess::Current`]: of the
-    /// interpolant).
+    /// Node `k` of the guess on the problem's grid.
     pub(crate) fn state<S: System<D, M>>(
         &self,
         problem: &Problem<'_, S, D, M>,
@@ -129,7 +125,7 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
             Guess::Solution(sol) => sol.state_at_fraction(k as f64 / problem.steps as f64),
             #[cfg(feature = "alloc")]
             Guess::Owned(sol) => sol.state_at_fraction(k as f64 / problem.steps as f64),
-            Guess::Interpolate | Guess::Current => interpolated_state(problem, k, false),
+            Guess::Interpolate => interpolated_state(problem, k, false),
             Guess::InverseDynamics => interpolated_state(problem, k, true),
             Guess::Path(path) => path_state(problem, *path, k),
             #[cfg(not(feature = "alloc"))]

@@ -52,19 +52,21 @@ pub struct ControlJet<const D: usize, const M: usize> {
     pub u: SVector<f64, M>,
 }
 
-/// The terminal cost `φ(q, q̇)` with gradient and Hessian in `(q, q̇)` (parts 0 = q, 1 = q̇).
+/// A cost of the state `c(q, q̇)` — the terminal cost `φ(q(T), q̇(T))` or the running state
+/// cost `ℓ(t, q, q̇)` at one time — with gradient and Hessian in `(q, q̇)` (parts 0 = q,
+/// 1 = q̇).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TerminalJet<const D: usize> {
-    /// `φ`.
+pub struct CostJet<const D: usize> {
+    /// `c`.
     pub value: f64,
-    /// `(∇_q φ, ∇_q̇ φ)`.
+    /// `(∇_q c, ∇_q̇ c)`.
     pub grad: [Vector<D>; 2],
-    /// Hessian blocks `[[φ_qq, φ_qq̇], [φ_q̇q, φ_q̇q̇]]`.
+    /// Hessian blocks `[[c_qq, c_qq̇], [c_q̇q, c_q̇q̇]]`.
     pub hess: [[Matrix<D>; 2]; 2],
 }
 
-impl<const D: usize> TerminalJet<D> {
-    /// `φ ≡ 0`.
+impl<const D: usize> CostJet<D> {
+    /// `c ≡ 0`.
     pub fn zero() -> Self {
         Self {
             value: 0.0,
@@ -74,8 +76,8 @@ impl<const D: usize> TerminalJet<D> {
     }
 }
 
-/// The new Lagrangian `L(q, λ, q̇, λ̇) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ` at one point with its
-/// gradient and Hessian, in `d`-blocks ordered `(q, λ, q̇, λ̇)` = parts `0, 1, 2, 3`.
+/// The new Lagrangian `L(q, λ, q̇, λ̇) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ + ℓ(q, q̇)` at one point
+/// with its gradient and Hessian, in `d`-blocks ordered `(q, λ, q̇, λ̇)` = parts `0, 1, 2, 3`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LagrangianJet<const D: usize> {
     /// `L`.
@@ -87,21 +89,24 @@ pub struct LagrangianJet<const D: usize> {
 }
 
 impl<const D: usize> LagrangianJet<D> {
-    /// Assembles the jet of L at `(y, ẏ)` from the drift and control jets (evaluated at the
-    /// same point):
+    /// Assembles the jet of L at `(y, ẏ)` from the drift and control jets and the running
+    /// state cost ℓ (evaluated at the same point; [`CostJet::zero`] for none):
     ///
     /// ```text
-    /// L_q = −(∂f/∂q)ᵀλ − ∇c     L_λ = −f − bλ     L_q̇ = −λ̇ − (∂f/∂q̇)ᵀλ     L_λ̇ = −q̇
-    /// L_qq = −s_qq − c_qq   L_qλ = −(∂f/∂q + ∂(bλ)/∂q)ᵀ   L_qq̇ = −s_qq̇   L_λλ = −b
-    /// L_λq̇ = −∂f/∂q̇   L_q̇q̇ = −s_q̇q̇   L_q̇λ̇ = −I   (all other blocks 0)
+    /// L_q = −(∂f/∂q)ᵀλ − ∇c + ℓ_q   L_λ = −f − bλ   L_q̇ = −λ̇ − (∂f/∂q̇)ᵀλ + ℓ_q̇   L_λ̇ = −q̇
+    /// L_qq = −s_qq − c_qq + ℓ_qq   L_qλ = −(∂f/∂q + ∂(bλ)/∂q)ᵀ   L_qq̇ = −s_qq̇ + ℓ_qq̇
+    /// L_λλ = −b   L_λq̇ = −∂f/∂q̇   L_q̇q̇ = −s_q̇q̇ + ℓ_q̇q̇   L_q̇λ̇ = −I   (all other blocks 0)
     /// ```
     pub fn new<const M: usize>(
         y: &State<D>,
         ydot: &State<D>,
         drift: &DriftJet<D>,
         control: &ControlJet<D, M>,
+        state_cost: &CostJet<D>,
     ) -> Self {
-        LagrangianBlocks::new(y, ydot, drift, control).full()
+        let mut blocks = LagrangianBlocks::new(y, ydot, drift, control);
+        blocks.add_state_cost(state_cost);
+        blocks.full()
     }
 }
 
@@ -138,7 +143,24 @@ impl<const D: usize> LagrangianBlocks<D> {
     ) -> Result<Self, ModelError> {
         let drift = model.drift_jet(&y.q, &ydot.q, &y.lam);
         let control = model.control_jet(&y.q, &y.lam)?;
-        Ok(Self::new(y, ydot, &drift, &control))
+        let mut blocks = Self::new(y, ydot, &drift, &control);
+        // A compile-time constant: a model without ℓ pays nothing for it.
+        if S::RUNNING_COST {
+            blocks.add_state_cost(&model.running_cost_jet(&y.q, &ydot.q));
+        }
+        Ok(blocks)
+    }
+
+    /// Adds the running state cost `+ℓ(q, q̇)` to L: its value, its gradient to `L_q`, `L_q̇`
+    /// and its Hessian to `L_qq`, `L_qq̇`, `L_q̇q̇` (it does not involve λ).
+    #[inline]
+    pub(crate) fn add_state_cost(&mut self, ell: &CostJet<D>) {
+        self.value += ell.value;
+        self.grad[0] += ell.grad[0];
+        self.grad[2] += ell.grad[1];
+        self.qq += ell.hess[0][0];
+        self.qv += ell.hess[0][1];
+        self.vv += ell.hess[1][1];
     }
 
     /// The blocks at `(y, ẏ)` from the drift and control jets at the same point.
@@ -515,12 +537,33 @@ pub fn control_jet<const D: usize, const M: usize, const N: usize>(
     })
 }
 
+/// Unpacks a cost `ℓ(q, q̇)` evaluated on `Dual2SVec64<N>`, seeded as `seeds` says (the
+/// components it does not read have no derivatives).
+#[inline]
+pub fn cost_jet_with<const D: usize, const N: usize>(
+    value: &Dual2SVec64<N>,
+    seeds: &Seeds<D>,
+) -> CostJet<D> {
+    let hessian = |a, b| spread_block_with((a, b), |k, l| value.v2[k][l]);
+    CostJet {
+        value: value.re,
+        grad: [
+            spread(&gradient2(value), &seeds.q),
+            spread(&gradient2(value), &seeds.v),
+        ],
+        hess: [
+            [hessian(&seeds.q, &seeds.q), hessian(&seeds.q, &seeds.v)],
+            [hessian(&seeds.v, &seeds.q), hessian(&seeds.v, &seeds.v)],
+        ],
+    }
+}
+
 /// Unpacks `φ(q, q̇)` evaluated on `Dual2SVec64<N>` (N = 2d, seeds `q` then `q̇`).
-pub fn terminal_jet<const D: usize, const N: usize>(phi: &Dual2SVec64<N>) -> TerminalJet<D> {
+pub fn terminal_jet<const D: usize, const N: usize>(phi: &Dual2SVec64<N>) -> CostJet<D> {
     const { assert!(N == 2 * D) };
     let g = gradient2(phi);
     let h = hessian2(phi);
-    TerminalJet {
+    CostJet {
         value: phi.re,
         grad: [
             Vector::from_fn(|i, _| g[i]),

@@ -24,16 +24,12 @@ mod state;
 mod system;
 
 // The problem and how it is solved.
-#[cfg(feature = "std")]
-mod batch;
 mod boundary;
 #[cfg(feature = "alloc")]
 mod certificate;
 #[cfg(feature = "alloc")]
 mod continuation;
 mod engine;
-#[cfg(feature = "alloc")]
-mod fallback;
 #[cfg(feature = "alloc")]
 mod full;
 mod guess;
@@ -45,6 +41,7 @@ mod problem;
 mod single_shooting;
 #[cfg(feature = "alloc")]
 mod solution;
+mod solve;
 
 // Linear algebra and arithmetic.
 #[cfg(feature = "alloc")]
@@ -59,8 +56,6 @@ mod inertia;
 /// a model or a caller can name its types without depending on a matching version.
 pub use nalgebra;
 
-#[cfg(feature = "std")]
-pub use batch::{Batch, BatchResult, ExtremalFound, MultiStart, solve_batch};
 pub use boundary::{Condition, Final, Initial};
 #[cfg(feature = "alloc")]
 pub use certificate::{Certificate, Extremal};
@@ -72,24 +67,27 @@ pub use engine::{
     HISTORY, History, IterationReport, NewtonOptions, Observer, SolveReport, Termination,
 };
 pub use error::{Iterate, ModelError, SolveError};
-#[cfg(feature = "alloc")]
-pub use fallback::Start;
 pub use flow::{Flow, FlowOptions, FlowStep, Sensitivity};
 #[cfg(feature = "alloc")]
-pub use full::Workspace;
+pub use full::FullDiscretisation;
 pub use guess::{Guess, PathFn};
 #[cfg(feature = "alloc")]
 pub use inertia::Inertia;
-pub use jet::{ControlJet, DriftJet, LagrangianJet, TerminalJet};
+pub use jet::{ControlJet, CostJet, DriftJet, LagrangianJet};
 #[cfg(feature = "alloc")]
 pub use multiple_shooting::MultipleShooting;
-pub use problem::{Problem, Solve};
+pub use problem::Problem;
 pub use scalar::{Elementary, IntoScalar, Scalar};
 pub use scheme::{Scheme, UnknownScheme};
 pub use simulate::{simulate, simulate_midpoint};
 pub use single_shooting::SingleShooting;
 #[cfg(feature = "alloc")]
 pub use solution::Solution;
+#[cfg(feature = "alloc")]
+pub use solve::Start;
+#[cfg(feature = "std")]
+pub use solve::{Batch, BatchResult, ExtremalFound, MultiStart};
+pub use solve::{Layout, Solver, Workspace};
 pub use state::{Block, Matrix, State, Vector};
 pub use system::{AtTime, System};
 

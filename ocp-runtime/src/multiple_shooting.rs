@@ -11,13 +11,16 @@ use alloc::{vec, vec::Vec};
 use crate::band::BandMatrix;
 use crate::boundary::{Final, FinalRows, Initial};
 use crate::discretisation::StageValues;
-use crate::engine::{self, Direction, Driver, History, SolveReport};
+use crate::engine::{
+    self, Direction, Driver, History, IterationReport, NewtonOptions, SolveReport,
+};
 use crate::error::{Iterate, SolveError};
 use crate::flow::{Flow, Sensitivity};
 use crate::guess::Guess;
-use crate::problem::{Problem, Solve};
+use crate::problem::Problem;
 use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
+use crate::solve::workspace::{Layout, sealed::Driven};
 use crate::state::State;
 use crate::system::System;
 use core::marker::PhantomData;
@@ -54,11 +57,12 @@ impl<const D: usize> Point<D> {
 }
 
 /// The workspace of multiple shooting: allocated once for `N` steps, `K` segments and `k`
-/// multipliers; [`Problem::multiple_shooting_in`](crate::Problem::multiple_shooting_in)
-/// then allocates nothing.
+/// multipliers; [`Solver::solve_in`](crate::Solver::solve_in) then allocates nothing.
 #[derive(Clone, Debug)]
 pub struct MultipleShooting<const D: usize> {
     steps: usize,
+    /// Whether the segment starts hold a start or a solve.
+    loaded: bool,
     /// Segment boundaries `0 = n_0 < n_1 < … < n_K = N`.
     bounds: Vec<usize>,
     current: Point<D>,
@@ -75,9 +79,18 @@ pub struct MultipleShooting<const D: usize> {
 }
 
 impl<const D: usize> MultipleShooting<D> {
+    /// The workspace for the grid and final conditions of `problem` on `segments` segments
+    /// (clamped to `1 ..= N`).
+    pub fn new<S: System<D, M>, const M: usize>(
+        problem: &Problem<'_, S, D, M>,
+        segments: usize,
+    ) -> Self {
+        Self::with_layout(problem.steps(), segments, problem.multipliers())
+    }
+
     /// A workspace for `steps` steps in `segments` segments (clamped to `1 ..= steps`) and
     /// `multipliers` terminal multipliers.
-    pub fn new(steps: usize, segments: usize, multipliers: usize) -> Self {
+    fn with_layout(steps: usize, segments: usize, multipliers: usize) -> Self {
         let steps = steps.max(1);
         let kseg = segments.clamp(1, steps);
         let bounds: Vec<usize> = (0..=kseg).map(|j| j * steps / kseg).collect();
@@ -85,6 +98,7 @@ impl<const D: usize> MultipleShooting<D> {
         let width = 6 * D - 1 + multipliers;
         Self {
             steps,
+            loaded: false,
             bounds,
             current: Point::new(kseg, multipliers, n),
             trial: Point::new(kseg, multipliers, n),
@@ -131,11 +145,6 @@ impl<const D: usize> MultipleShooting<D> {
     /// The residual history of the last solve.
     pub fn history(&self) -> &History {
         &self.history
-    }
-
-    /// The segment bounds, and the segment starts `(y, p)` and multipliers to start from.
-    pub(crate) fn starts_mut(&mut self) -> (&[usize], &mut [Phase<D>], &mut [f64]) {
-        (&self.bounds, &mut self.current.starts, &mut self.current.nu)
     }
 }
 
@@ -404,89 +413,67 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize>
     }
 }
 
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
-    /// Solves the problem by multiple shooting with `segments` segments.
-    ///
-    /// # Errors
-    /// As [`Solve::solve`], and a failing implicit step of the flow.
-    pub fn solve_multiple_shooting(
-        &mut self,
-        segments: usize,
-    ) -> Result<Solution<D, M>, SolveError> {
-        self.validate()?;
-        let mut ws = self.problem.multiple_shooting_workspace(segments);
-        let report = self.multiple_shooting_in(&mut ws)?;
-        let trajectory = Trajectory {
-            states: &ws.states,
-            momenta: &ws.momenta,
-            nu: ws.nu(),
-            stages: &ws.stages,
-            scratch: None,
+impl<const D: usize> Driven<D> for MultipleShooting<D> {
+    fn layout_fits(&self, layout: &Layout) -> Result<(), &'static str> {
+        let own = Layout {
+            steps: self.steps,
+            multipliers: self.current.nu.len(),
+            // The stages of the trajectory are stored per step whatever their number.
+            interior_points: layout.interior_points,
         };
-        Solution::new(&self.problem, trajectory, &report, &ws.history)
+        own.holds(layout, true)
     }
 
-    /// Multiple shooting in a caller's workspace, without allocation. The trajectory is left
-    /// in `workspace.states()`. With [`Guess::Current`] it starts from the workspace.
-    ///
-    /// # Errors
-    /// As [`Solve::solve_multiple_shooting`], and a workspace made for another grid.
-    pub fn multiple_shooting_in(
+    fn holds_iterate(&self) -> bool {
+        self.loaded
+    }
+
+    fn start_from<S: System<D, M>, const M: usize>(
         &mut self,
-        ws: &mut MultipleShooting<D>,
-    ) -> Result<SolveReport, SolveError> {
-        self.validate()?;
-        let problem = self.problem;
-        problem.check_workspace(ws.steps(), ws.multipliers())?;
-        if !matches!(self.guess, Guess::Current) {
-            let (bounds, starts, nu) = ws.starts_mut();
-            for (start, &node) in starts.iter_mut().zip(bounds) {
-                *start = self.guess.phase(&problem, node);
-            }
-            self.guess.multipliers(nu);
+        problem: &Problem<'_, S, D, M>,
+        guess: &Guess<'_, D, M>,
+    ) {
+        for (start, &node) in self.current.starts.iter_mut().zip(&self.bounds) {
+            *start = guess.phase(problem, node);
         }
-        let observer = self.observer.as_deref_mut();
+        guess.multipliers(&mut self.current.nu);
+        self.loaded = true;
+    }
+
+    fn run<'o, S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        options: &NewtonOptions,
+        observer: Option<&mut (dyn FnMut(&IterationReport) + Send + 'o)>,
+    ) -> Result<SolveReport, SolveError> {
         with_step_shape!(problem.scheme, K => {
             let mut driver = MultipleDriver::<S, K, D, M> {
                 flow: Flow::of(problem.discretisation()),
                 initial: problem.initial,
                 fin: problem.fin,
-                ws,
+                ws: self,
                 shape: PhantomData,
             };
-            let outcome = engine::run(&mut driver, &self.options, observer);
-            outcome.and_then(|report| {
-                driver
-                    .trajectory()
-                    .map(|()| report)
-                    .map_err(|e| e.at_iteration(report.iterations))
-            })
+            let report = engine::run(&mut driver, options, observer)?;
+            driver
+                .trajectory()
+                .map(|()| report)
+                .map_err(|e| e.at_iteration(report.iterations))
         })
     }
-}
 
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
-    /// A multiple-shooting workspace for `segments` segments (clamped to `1 ..= N`).
-    pub fn multiple_shooting_workspace(&self, segments: usize) -> MultipleShooting<D> {
-        MultipleShooting::new(self.steps, segments, self.multipliers())
-    }
-
-    /// [`Solve::solve_multiple_shooting`] with the default guess and settings.
-    ///
-    /// # Errors
-    /// As [`Solve::solve_multiple_shooting`].
-    pub fn solve_multiple_shooting(&self, segments: usize) -> Result<Solution<D, M>, SolveError> {
-        self.solver().solve_multiple_shooting(segments)
-    }
-
-    /// [`Solve::multiple_shooting_in`] with the default guess and settings.
-    ///
-    /// # Errors
-    /// As [`Solve::multiple_shooting_in`].
-    pub fn multiple_shooting_in(
-        &self,
-        ws: &mut MultipleShooting<D>,
-    ) -> Result<SolveReport, SolveError> {
-        self.solver().multiple_shooting_in(ws)
+    fn solution<S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        report: &SolveReport,
+    ) -> Result<Solution<D, M>, SolveError> {
+        let trajectory = Trajectory {
+            states: &self.states,
+            momenta: &self.momenta,
+            nu: self.nu(),
+            stages: &self.stages,
+            scratch: None,
+        };
+        Solution::new(problem, trajectory, report, &self.history)
     }
 }

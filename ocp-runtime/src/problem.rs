@@ -1,12 +1,13 @@
 //! The optimal control problem as a definition: a model, a horizon, a grid, a scheme and the
-//! boundary conditions. How it is solved (guess, options, observer) is a [`Solve`].
+//! boundary conditions. How it is solved (guess, options, observer, driver) is a [`Solver`].
 
 use crate::boundary::{Final, Initial};
 use crate::discretisation::Discretisation;
-use crate::engine::{IterationReport, NewtonOptions, Observer};
 use crate::error::SolveError;
-use crate::guess::Guess;
 use crate::scheme::Scheme;
+#[cfg(feature = "alloc")]
+use crate::solution::Solution;
+use crate::solve::Solver;
 use crate::system::System;
 
 /// An optimal control problem for the model `S`.
@@ -145,133 +146,32 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         Ok(())
     }
 
-    /// Whether a workspace made for `steps` steps and `multipliers` terminal multipliers
-    /// fits this problem.
-    #[cfg(feature = "alloc")]
-    pub(crate) fn check_workspace(
-        &self,
-        steps: usize,
-        multipliers: usize,
-    ) -> Result<(), SolveError> {
-        if steps == self.steps && multipliers == self.multipliers() {
-            Ok(())
-        } else {
-            Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for another grid",
-            })
-        }
+    /// A solve of this problem to configure: guess, settings, observer, driver.
+    pub fn solver(&self) -> Solver<'a, S, D, M> {
+        Solver::new(*self)
     }
 
-    /// A solve of this problem with default settings, to configure.
-    pub fn solver(&self) -> Solve<'a, S, D, M> {
-        Solve {
-            problem: *self,
-            guess: Guess::Interpolate,
-            options: NewtonOptions::default(),
-            observer: None,
-            fallbacks: true,
-        }
-    }
-
-    /// A solve that starts from `guess`.
-    pub fn initial_guess(self, guess: Guess<'a, D, M>) -> Solve<'a, S, D, M> {
-        self.solver().initial_guess(guess)
-    }
-
-    /// A solve with these Newton settings.
-    pub fn options(self, options: NewtonOptions) -> Solve<'a, S, D, M> {
-        self.solver().options(options)
-    }
-
-    /// A solve with this convergence tolerance on `‖F‖∞`.
-    pub fn tolerance(self, tolerance: f64) -> Solve<'a, S, D, M> {
-        self.solver().tolerance(tolerance)
-    }
-
-    /// A solve with this iteration limit.
-    pub fn max_iterations(self, max_iterations: usize) -> Solve<'a, S, D, M> {
-        self.solver().max_iterations(max_iterations)
-    }
-
-    /// A solve that reports every Newton iteration to `observer`.
-    pub fn on_iteration(
-        self,
-        observer: &'a mut (dyn FnMut(&IterationReport) + Send),
-    ) -> Solve<'a, S, D, M> {
-        self.solver().on_iteration(observer)
-    }
-}
-
-/// One solve of a [`Problem`]: where Newton starts, its settings and an observer. The
-/// drivers (`solve`, `solve_single_shooting`, `solve_multiple_shooting` and their `_in`
-/// forms in caller workspaces) are methods of this type, and of [`Problem`] with defaults.
-pub struct Solve<'a, S, const D: usize, const M: usize> {
-    pub(crate) problem: Problem<'a, S, D, M>,
-    pub(crate) guess: Guess<'a, D, M>,
-    pub(crate) options: NewtonOptions,
-    pub(crate) observer: Option<Observer<'a>>,
-    /// Whether [`Solve::solve`] may try other starts after the default guess fails.
-    pub(crate) fallbacks: bool,
-}
-
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
-    /// The problem being solved.
-    pub fn problem(&self) -> &Problem<'a, S, D, M> {
-        &self.problem
-    }
-
-    /// Where Newton starts.
-    pub fn initial_guess(mut self, guess: Guess<'a, D, M>) -> Self {
-        self.guess = guess;
-        self
-    }
-
-    /// Solver settings.
-    pub fn options(mut self, options: NewtonOptions) -> Self {
-        self.options = options;
-        self
-    }
-
-    /// Convergence tolerance on `‖F‖∞`.
-    pub fn tolerance(mut self, tolerance: f64) -> Self {
-        self.options.tolerance = tolerance;
-        self
-    }
-
-    /// Iteration limit.
-    pub fn max_iterations(mut self, max_iterations: usize) -> Self {
-        self.options.max_iterations = max_iterations;
-        self
-    }
-
-    /// Inertia-controlled Newton steps ([`NewtonOptions::inertia_control`]).
-    pub fn inertia_control(mut self, on: bool) -> Self {
-        self.options.inertia_control = on;
-        self
-    }
-
-    /// Whether [`Solve::solve`] may try other starts when Newton from the default guess
-    /// ([`Guess::Interpolate`]) fails or ends at a saddle (default `true`; see
-    /// [`crate::Start`]). `false` is plain Newton from the guess.
-    pub fn fallbacks(mut self, fallbacks: bool) -> Self {
-        self.fallbacks = fallbacks;
-        self
-    }
-
-    /// Calls `observer` after every Newton iteration.
-    pub fn on_iteration(mut self, observer: &'a mut (dyn FnMut(&IterationReport) + Send)) -> Self {
-        self.observer = Some(observer);
-        self
-    }
-
-    /// Checks the problem, the settings and the guess before any work.
+    /// Solves the problem on the full discretisation with the default guess and settings,
+    /// and the fallbacks ([`Solver::solve`]).
+    ///
+    /// ```
+    /// use ocp::models::DoubleIntegrator;
+    /// use ocp::{Final, Problem};
+    ///
+    /// // Steer q̈ = u from rest at 0 to rest at 1 in T = 1: u = 6 − 12t, J = 6.
+    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+    /// let sol = Problem::new(&model, 1.0, 100)
+    ///     .initial([0.0], [0.0])
+    ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .solve()?;
+    /// assert!((sol.cost() - 6.0).abs() < 1e-3);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
     ///
     /// # Errors
-    /// [`SolveError::InvalidProblem`] saying what is wrong.
-    pub fn validate(&self) -> Result<(), SolveError> {
-        self.problem.validate()?;
-        let invalid = |reason: &'static str| SolveError::InvalidProblem { reason };
-        self.options.check().map_err(invalid)?;
-        self.guess.check(self.problem.steps).map_err(invalid)
+    /// As [`Solver::solve`].
+    #[cfg(feature = "alloc")]
+    pub fn solve(&self) -> Result<Solution<D, M>, SolveError> {
+        self.solver().solve()
     }
 }

@@ -7,14 +7,17 @@
 
 use crate::boundary::{Final, FinalRows, Initial};
 use crate::dense::{self, Square};
-use crate::engine::{self, Direction, Driver, History, SolveReport};
+use crate::engine::{
+    self, Direction, Driver, History, IterationReport, NewtonOptions, SolveReport,
+};
 use crate::error::{Iterate, SolveError};
 use crate::flow::{Flow, Sensitivity};
 use crate::guess::Guess;
-use crate::problem::{Problem, Solve};
+use crate::problem::Problem;
 use crate::shape::{StepShape, with_step_shape};
 #[cfg(feature = "alloc")]
 use crate::solution::{Solution, Trajectory};
+use crate::solve::workspace::{Layout, sealed::Driven};
 use crate::state::{State, Vector};
 use crate::system::System;
 use core::marker::PhantomData;
@@ -30,14 +33,23 @@ pub struct SingleShooting<const D: usize> {
     /// Terminal multipliers (first `k` entries of the flat `2d` storage).
     nu: [[f64; D]; 2],
     multipliers: usize,
+    /// Whether the unknowns hold a start or a solve.
+    loaded: bool,
     pub(crate) history: History,
 }
 
 impl<const D: usize> SingleShooting<D> {
+    /// The workspace for the final conditions of `problem` (its memory does not depend on
+    /// the grid: one workspace serves every `N` and scheme).
+    pub fn new<S: System<D, M>, const M: usize>(problem: &Problem<'_, S, D, M>) -> Self {
+        Self::with_multipliers(problem.multipliers())
+    }
+
     /// A workspace for `multipliers` terminal multipliers (at most `2d`; more make every
     /// solve in it an invalid problem).
-    pub fn new(multipliers: usize) -> Self {
+    fn with_multipliers(multipliers: usize) -> Self {
         Self {
+            loaded: false,
             lam0: Vector::zeros(),
             pq0: Vector::zeros(),
             nu: [[0.0; D]; 2],
@@ -301,17 +313,52 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 }
 
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
-    /// Solves the problem by single shooting.
-    ///
-    /// # Errors
-    /// As [`Solve::solve`], and a failing implicit step of the flow.
+impl<const D: usize> Driven<D> for SingleShooting<D> {
+    fn layout_fits(&self, layout: &Layout) -> Result<(), &'static str> {
+        let own = Layout {
+            multipliers: self.multipliers,
+            ..*layout
+        };
+        own.holds(layout, false)
+    }
+
+    fn holds_iterate(&self) -> bool {
+        self.loaded
+    }
+
+    fn start_from<S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        guess: &Guess<'_, D, M>,
+    ) {
+        let (y0, p0) = guess.phase(problem, 0);
+        (self.lam0, self.pq0) = (y0.lam, p0.q);
+        guess.multipliers(self.nu_mut());
+        self.loaded = true;
+    }
+
+    fn run<'o, S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        options: &NewtonOptions,
+        observer: Option<&mut (dyn FnMut(&IterationReport) + Send + 'o)>,
+    ) -> Result<SolveReport, SolveError> {
+        let flow = Flow::of(problem.discretisation());
+        let ends = (problem.initial, problem.fin, problem.steps);
+        with_step_shape!(problem.scheme, K => {
+            let mut driver = SingleDriver::<S, K, D, M>::new(flow, ends, self);
+            engine::run(&mut driver, options, observer)
+        })
+    }
+
+    /// The trajectory is integrated again from the unknowns (the workspace keeps only them).
     #[cfg(feature = "alloc")]
-    pub fn solve_single_shooting(&mut self) -> Result<Solution<D, M>, SolveError> {
-        let mut ws = SingleShooting::new(self.problem.multipliers());
-        let report = self.single_shooting_in(&mut ws)?;
-        let problem = self.problem;
-        let (y0, p0) = problem.initial.start(&ws.lam0, &ws.pq0);
+    fn solution<S: System<D, M>, const M: usize>(
+        &mut self,
+        problem: &Problem<'_, S, D, M>,
+        report: &SolveReport,
+    ) -> Result<Solution<D, M>, SolveError> {
+        let (y0, p0) = problem.initial.start(&self.lam0, &self.pq0);
         let n = problem.steps;
         let (mut states, mut momenta) = (alloc::vec![y0], alloc::vec![p0]);
         let mut stages = alloc::vec::Vec::with_capacity(n);
@@ -325,63 +372,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
         let trajectory = Trajectory {
             states: &states,
             momenta: &momenta,
-            nu: ws.nu(),
+            nu: self.nu(),
             stages: &stages,
             scratch: None,
         };
-        Solution::new(&problem, trajectory, &report, &ws.history)
-    }
-
-    /// Single shooting in a fixed-size workspace (no allocation; memory independent of `N`).
-    /// With [`Guess::Current`] it starts from the workspace's unknowns.
-    ///
-    /// # Errors
-    /// As [`Solve::solve_single_shooting`], and a workspace made for another number of
-    /// multipliers.
-    pub fn single_shooting_in(
-        &mut self,
-        ws: &mut SingleShooting<D>,
-    ) -> Result<SolveReport, SolveError> {
-        self.validate()?;
-        let problem = self.problem;
-        if ws.multipliers != problem.multipliers() {
-            return Err(SolveError::InvalidProblem {
-                reason: "the workspace was made for another number of multipliers",
-            });
-        }
-        if !matches!(self.guess, Guess::Current) {
-            let (y0, p0) = self.guess.phase(&problem, 0);
-            (ws.lam0, ws.pq0) = (y0.lam, p0.q);
-            self.guess.multipliers(ws.nu_mut());
-        }
-        let flow = Flow::of(problem.discretisation());
-        let ends = (problem.initial, problem.fin, problem.steps);
-        let observer = self.observer.as_deref_mut();
-        with_step_shape!(problem.scheme, K => {
-            let mut driver = SingleDriver::<S, K, D, M>::new(flow, ends, ws);
-            engine::run(&mut driver, &self.options, observer)
-        })
-    }
-}
-
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
-    /// [`Solve::solve_single_shooting`] with the default guess and settings.
-    ///
-    /// # Errors
-    /// As [`Solve::solve_single_shooting`].
-    #[cfg(feature = "alloc")]
-    pub fn solve_single_shooting(&self) -> Result<Solution<D, M>, SolveError> {
-        self.solver().solve_single_shooting()
-    }
-
-    /// [`Solve::single_shooting_in`] with the default guess and settings.
-    ///
-    /// # Errors
-    /// As [`Solve::single_shooting_in`].
-    pub fn single_shooting_in(
-        &self,
-        ws: &mut SingleShooting<D>,
-    ) -> Result<SolveReport, SolveError> {
-        self.solver().single_shooting_in(ws)
+        Solution::new(problem, trajectory, report, &self.history)
     }
 }

@@ -10,9 +10,9 @@ use crate::certificate::{Certificate, Scratch, certify};
 use crate::discretisation::{Discretisation, StageValues};
 use crate::engine::{History, SolveReport, Termination};
 use crate::error::{ModelError, SolveError};
-use crate::fallback::Start;
 use crate::problem::Problem;
 use crate::scheme::Scheme;
+use crate::solve::Start;
 use crate::state::{State, Vector};
 use crate::system::System;
 
@@ -55,7 +55,7 @@ pub struct Solution<const D: usize, const M: usize> {
     pub control_times: Vec<f64>,
     /// Terminal multipliers `ν` (empty unless the final conditions are a manifold).
     pub multipliers: Vec<f64>,
-    /// Discrete running cost `Σ_k h Σ_i w_i ½ λᵀ b λ` at the scheme's quadrature nodes.
+    /// Discrete running cost `Σ_k h Σ_i w_i [ℓ(q, q̇) + ½ λᵀ b λ]` at the scheme's quadrature nodes.
     pub running_cost: f64,
     /// Terminal cost `φ(q_N, v_N)`.
     pub terminal_cost: f64,
@@ -78,7 +78,7 @@ pub struct Solution<const D: usize, const M: usize> {
     pub termination: Termination,
     /// The second-order test: a certified local minimum, a saddle, or inconclusive.
     pub certificate: Certificate,
-    /// Which start gave the solution (the guess, or a fallback of [`crate::Solve::solve`]).
+    /// Which start gave the solution (the guess, or a fallback of [`crate::Solver::solve`]).
     pub start: Start,
     /// Newton iterations of the attempts that failed before it (0 from the guess).
     pub failed_iterations: usize,

@@ -2,19 +2,20 @@
 //! objects of the new Lagrangian that follow from it.
 
 use crate::error::ModelError;
-use crate::jet::{self, ControlJet, DriftJet, LagrangianBlocks, LagrangianJet, TerminalJet};
+use crate::jet::{self, ControlJet, CostJet, DriftJet, LagrangianBlocks, LagrangianJet};
 use crate::state::{Matrix, State, Vector};
 use nalgebra::{SMatrix, SVector};
 
-/// A control-affine mechanical system `q̈ = f(q, q̇) + ρ(q) u` with running cost `½ uᵀ g(q) u`
-/// and terminal cost `φ(q(T), q̇(T))`, with `D` degrees of freedom and `M ≤ D` controls.
+/// A control-affine mechanical system `q̈ = f(q, q̇) + ρ(q) u` with running cost
+/// `ℓ(q, q̇) + ½ uᵀ g(q) u` and terminal cost `φ(q(T), q̇(T))`, with `D` degrees of freedom and
+/// `M ≤ D` controls.
 ///
 /// Implemented by `#[ocp_system]`: the required methods evaluate the user's model functions
 /// on `f64` or on dual numbers seeded where derivatives are needed. The provided methods are
 /// the continuous objects of the new Lagrangian (MATH.md §2)
 ///
 /// ```text
-/// L(q, λ, q̇, λ̇) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ,     b = ρ g⁻¹ ρᵀ,
+/// L(q, λ, q̇, λ̇) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ + ℓ(q, q̇),     b = ρ g⁻¹ ρᵀ,
 /// ```
 ///
 /// where `λ` is the costate of the velocity with the normal multiplier `λ0 = −1`. A point of
@@ -58,7 +59,7 @@ pub trait System<const D: usize, const M: usize> {
     fn control_jet(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<ControlJet<D, M>, ModelError>;
 
     /// The terminal cost `φ(q, q̇)` with gradient and Hessian (`φ ≡ 0` unless declared).
-    fn terminal_jet(&self, q: &Vector<D>, v: &Vector<D>) -> TerminalJet<D>;
+    fn terminal_jet(&self, q: &Vector<D>, v: &Vector<D>) -> CostJet<D>;
 
     /// The terminal constraints `ψ(q, q̇)`: writes `ψ_j` into `value[j]` and
     /// `(∇_q ψ_j, ∇_q̇ ψ_j)` into `grad[j]` (both of length [`Self::TERMINAL_CONSTRAINTS`]), and
@@ -80,9 +81,27 @@ pub trait System<const D: usize, const M: usize> {
     // for it the methods above are the model at `t = 0`. The defaults (autonomous models)
     // ignore `t`, so that the time-taking calls of the solvers cost nothing there.
 
-    /// Whether `f`, `ρ` or `g` depend on time (one of them takes `t` first); then the methods
-    /// without the time evaluate the model at `t = 0`.
+    /// Whether `f`, `ρ`, `g` or `ℓ` depend on time (one of them takes `t` first); then the
+    /// methods without the time evaluate the model at `t = 0`.
     const TIME_DEPENDENT: bool = false;
+
+    /// Whether the model has a running state cost `ℓ` (a `running_cost` function).
+    const RUNNING_COST: bool = false;
+
+    /// The running state cost `ℓ(q, q̇)` with its gradient and Hessian (zero for a model
+    /// without one; the model at `t = 0` for a time-dependent one).
+    #[inline]
+    fn running_cost_jet(&self, q: &Vector<D>, v: &Vector<D>) -> CostJet<D> {
+        let _ = (q, v);
+        CostJet::zero()
+    }
+
+    /// [`Self::running_cost_jet`] at time `t` (derivatives in `(q, q̇)` only).
+    #[inline]
+    fn running_cost_jet_at(&self, t: f64, q: &Vector<D>, v: &Vector<D>) -> CostJet<D> {
+        let _ = t;
+        self.running_cost_jet(q, v)
+    }
 
     /// The drift `f(t, q, q̇)`.
     #[inline]
@@ -161,9 +180,29 @@ pub trait System<const D: usize, const M: usize> {
         Ok(self.control_jet(q, lam)?.u)
     }
 
-    /// The running cost `½ uᵀ g(q) u = ½ λᵀ b(q) λ` at `u = g⁻¹ρᵀλ`.
-    fn running_cost(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<f64, ModelError> {
+    /// The control cost `½ uᵀ g(q) u = ½ λᵀ b(q) λ` at `u = g⁻¹ρᵀλ`.
+    fn control_cost(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<f64, ModelError> {
         Ok(self.control_jet(q, lam)?.cost)
+    }
+
+    /// The running state cost `ℓ(q, q̇)` (0 for a model without one).
+    #[inline]
+    fn state_cost(&self, q: &Vector<D>, v: &Vector<D>) -> f64 {
+        if Self::RUNNING_COST {
+            self.running_cost_jet(q, v).value
+        } else {
+            0.0
+        }
+    }
+
+    /// `∇_q̇ ℓ(q, q̇)`, the running state cost's share of the momentum `p_q`.
+    #[inline]
+    fn state_cost_velocity_gradient(&self, q: &Vector<D>, v: &Vector<D>) -> Vector<D> {
+        if Self::RUNNING_COST {
+            self.running_cost_jet(q, v).grad[1]
+        } else {
+            Vector::zeros()
+        }
     }
 
     /// The terminal cost `φ(q, q̇)`.
@@ -171,11 +210,11 @@ pub trait System<const D: usize, const M: usize> {
         self.terminal_jet(q, v).value
     }
 
-    /// The new Lagrangian `L(y, ẏ) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ`.
+    /// The new Lagrangian `L(y, ẏ) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ + ℓ(q, q̇)`.
     fn lagrangian(&self, y: &State<D>, ydot: &State<D>) -> Result<f64, ModelError> {
         let f = self.drift(&y.q, &ydot.q);
-        let c = self.running_cost(&y.q, &y.lam)?;
-        Ok(jet::lagrangian_value(y, ydot, &f, c))
+        let c = self.control_cost(&y.q, &y.lam)?;
+        Ok(jet::lagrangian_value(y, ydot, &f, c) + self.state_cost(&y.q, &ydot.q))
     }
 
     /// `L` with its first derivatives `(L, L_y, L_ẏ)` (see [`LagrangianJet::new`] for the
@@ -189,9 +228,15 @@ pub trait System<const D: usize, const M: usize> {
         let f = self.drift(&y.q, &ydot.q);
         let (jq_lam, jv_lam) = self.drift_costate_gradient(&y.q, &ydot.q, &y.lam);
         let control = self.control_jet(&y.q, &y.lam)?;
-        Ok(jet::lagrangian_gradient(
-            y, ydot, &f, &jq_lam, &jv_lam, &control,
-        ))
+        let (mut value, mut ly, mut lw) =
+            jet::lagrangian_gradient(y, ydot, &f, &jq_lam, &jv_lam, &control);
+        if Self::RUNNING_COST {
+            let ell = self.running_cost_jet(&y.q, &ydot.q);
+            value += ell.value;
+            ly.q += ell.grad[0];
+            lw.q += ell.grad[1];
+        }
+        Ok((value, ly, lw))
     }
 
     /// `L` with its gradient and Hessian in `(q, λ, q̇, λ̇)` (see [`LagrangianJet::new`]).
@@ -204,44 +249,53 @@ pub trait System<const D: usize, const M: usize> {
     }
 
     /// The Legendre transform `p = ∂L/∂ẏ`:
-    /// `p_q = −λ̇ − (∂f/∂q̇)ᵀ λ`, `p_λ = −q̇`.
+    /// `p_q = −λ̇ − (∂f/∂q̇)ᵀ λ + ∂ℓ/∂q̇`, `p_λ = −q̇`.
     fn momenta(&self, y: &State<D>, ydot: &State<D>) -> State<D> {
         let (_, jv_lam) = self.drift_costate_gradient(&y.q, &ydot.q, &y.lam);
-        State::new(-ydot.lam - jv_lam, -ydot.q)
+        let ell_v = self.state_cost_velocity_gradient(&y.q, &ydot.q);
+        State::new(-ydot.lam - jv_lam + ell_v, -ydot.q)
     }
 
     /// The inverse Legendre transform (L is hyperregular):
-    /// `q̇ = −p_λ`, `λ̇ = −p_q − (∂f/∂q̇(q, −p_λ))ᵀ λ`.
+    /// `q̇ = −p_λ`, `λ̇ = −p_q − (∂f/∂q̇(q, −p_λ))ᵀ λ + ∂ℓ/∂q̇(q, −p_λ)`.
     fn velocities(&self, y: &State<D>, p: &State<D>) -> State<D> {
         let v = -p.lam;
         let (_, jv_lam) = self.drift_costate_gradient(&y.q, &v, &y.lam);
-        State::new(v, -p.q - jv_lam)
+        let ell_v = self.state_cost_velocity_gradient(&y.q, &v);
+        State::new(v, -p.q - jv_lam + ell_v)
     }
 
-    /// The Hamiltonian `H̃(q, λ, p_q, p_λ) = −p_λ·p_q + λ·f(q, −p_λ) + ½ λᵀ b(q) λ`
-    /// (`= p·ẏ − L`; conserved when f, ρ, g do not depend on time, otherwise
+    /// The Hamiltonian `H̃(q, λ, p_q, p_λ) = −p_λ·p_q + λ·f(q, −p_λ) + ½ λᵀ b(q) λ − ℓ(q, −p_λ)`
+    /// (`= p·ẏ − L`; conserved when f, ρ, g, ℓ do not depend on time, otherwise
     /// `dH̃/dt = −∂L/∂t`: take it from [`Self::at_time`]).
     fn hamiltonian(&self, y: &State<D>, p: &State<D>) -> Result<f64, ModelError> {
-        let f = self.drift(&y.q, &(-p.lam));
-        let c = self.running_cost(&y.q, &y.lam)?;
-        Ok(-p.lam.dot(&p.q) + y.lam.dot(&f) + c)
+        let v = -p.lam;
+        let f = self.drift(&y.q, &v);
+        let c = self.control_cost(&y.q, &y.lam)?;
+        Ok(-p.lam.dot(&p.q) + y.lam.dot(&f) + c - self.state_cost(&y.q, &v))
     }
 
     /// The Euler–Lagrange equations of L solved for `ÿ` (the PMP necessary conditions):
     ///
     /// ```text
     /// q̈ = f + b λ
-    /// λ̈ = (∂f/∂q)ᵀλ + ∇_q c − s_q̇q q̇ − s_q̇q̇ q̈ − (∂f/∂q̇)ᵀ λ̇,   s = λ·f, c = ½ λᵀbλ
+    /// λ̈ = (∂f/∂q)ᵀλ + ∇_q c − s_q̇q q̇ − s_q̇q̇ q̈ − (∂f/∂q̇)ᵀ λ̇ − ℓ_q + ℓ_q̇q q̇ + ℓ_q̇q̇ q̈,
+    ///     s = λ·f, c = ½ λᵀbλ
     /// ```
     fn euler_lagrange(&self, y: &State<D>, ydot: &State<D>) -> Result<State<D>, ModelError> {
         let (v, mu) = (&ydot.q, &ydot.lam);
         let drift = self.drift_jet(&y.q, v, &y.lam);
         let control = self.control_jet(&y.q, &y.lam)?;
         let qdd = drift.f + control.b_lam;
-        let ldd = drift.jq.tr_mul(&y.lam) + control.grad
+        let mut ldd = drift.jq.tr_mul(&y.lam) + control.grad
             - drift.hqv.tr_mul(v)
             - drift.hvv * qdd
             - drift.jv.tr_mul(mu);
+        if Self::RUNNING_COST {
+            // d/dt ∂ℓ/∂q̇ − ∂ℓ/∂q, from the q-row d/dt ∂L/∂q̇ = ∂L/∂q.
+            let ell = self.running_cost_jet(&y.q, v);
+            ldd += ell.hess[0][1].tr_mul(v) + ell.hess[1][1] * qdd - ell.grad[0];
+        }
         Ok(State::new(qdd, ldd))
     }
 
@@ -296,10 +350,16 @@ impl<S: System<D, M>, const D: usize, const M: usize> System<D, M> for AtTime<'_
     const NAME: &'static str = S::NAME;
     const SYMMETRIES: &'static [&'static str] = S::SYMMETRIES;
     const TERMINAL_CONSTRAINTS: usize = S::TERMINAL_CONSTRAINTS;
+    const RUNNING_COST: bool = S::RUNNING_COST;
 
     #[inline]
     fn drift(&self, q: &Vector<D>, v: &Vector<D>) -> Vector<D> {
         self.model.drift_at(self.t, q, v)
+    }
+
+    #[inline]
+    fn running_cost_jet(&self, q: &Vector<D>, v: &Vector<D>) -> CostJet<D> {
+        self.model.running_cost_jet_at(self.t, q, v)
     }
 
     #[inline]
@@ -333,7 +393,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> System<D, M> for AtTime<'_
     }
 
     #[inline]
-    fn terminal_jet(&self, q: &Vector<D>, v: &Vector<D>) -> TerminalJet<D> {
+    fn terminal_jet(&self, q: &Vector<D>, v: &Vector<D>) -> CostJet<D> {
         self.model.terminal_jet(q, v)
     }
 

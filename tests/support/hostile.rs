@@ -276,6 +276,7 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         _ => Guess::Interpolate,
     };
     let mut solve = problem
+        .solver()
         .initial_guess(guess)
         .max_iterations(30)
         .inertia_control(rng.below(4) == 0);
@@ -388,7 +389,7 @@ fn continuation_case(rng: &mut Rng) -> Option<bool> {
                 return Problem::new(&model, -1.0, 10).solve();
             }
             match previous {
-                Some(p) => problem.initial_guess(Guess::Solution(p)).solve(),
+                Some(p) => problem.solver().initial_guess(Guess::Solution(p)).solve(),
                 None => problem.solve(),
             }
         },

@@ -52,14 +52,14 @@ fn main() {
     for n in [100, 1000] {
         let problem = transfer.polar_problem(&model, n);
         let t = timing::median(21, || drop(black_box(problem.solve())));
-        let mut ws = problem.workspace();
+        let mut ws = FullDiscretisation::new(&problem);
         let (hand, t_in) = timing::medians_interleaved(
             21,
             || {
                 let s = polar_handwritten_solve::solve(1.0, transfer.horizon(), 2.0, n);
                 black_box(s.nodes[n][1]);
             },
-            || drop(black_box(problem.solve_in(&mut ws))),
+            || drop(black_box(problem.solver().solve_in(&mut ws))),
         );
         println!(
             "  full, N = {n:<5} hand {:.3} ms, solve {:.3} ms ({:.2}×), solve_in {:.3} ms ({:.2}×)",
@@ -71,7 +71,7 @@ fn main() {
         );
     }
     let problem = transfer.polar_problem(&model, 1000);
-    let t = timing::median(11, || drop(black_box(problem.solve_single_shooting())));
+    let t = timing::median(11, || drop(black_box(problem.solver().solve_single_shooting())));
     println!("  single shooting, N = 1000     {:>9.3} ms", t * 1e3);
     let t = timing::median(11, || {
         drop(black_box(problem.solver().solve_multiple_shooting(10)))
@@ -83,8 +83,8 @@ fn main() {
         (Scheme::Gauss4, 24),
     ] {
         let problem = transfer.polar_problem(&model, n).scheme(scheme);
-        let mut ws = problem.workspace();
-        let t = timing::median(51, || drop(black_box(problem.solve_in(&mut ws))));
+        let mut ws = FullDiscretisation::new(&problem);
+        let t = timing::median(51, || drop(black_box(problem.solver().solve_in(&mut ws))));
         println!("  full, {scheme}, N = {n:<3}        {:>9.3} ms", t * 1e3);
     }
     receding_horizon();

@@ -16,19 +16,21 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::thread;
 
 use crate::certificate::Extremal;
-use crate::engine::NewtonOptions;
 use crate::error::SolveError;
-use crate::full::Workspace;
+use crate::full::FullDiscretisation;
 use crate::guess::Guess;
-use crate::problem::Problem;
 use crate::solution::Solution;
 use crate::system::System;
+
+use super::workspace::sealed::Driven;
+use super::{Solver, Workspace};
 
 /// The outcome of one job of a batch.
 pub type BatchResult<const D: usize, const M: usize> = Result<Solution<D, M>, SolveError>;
 
-/// How a batch of problems is solved: the number of worker threads, the length of the
-/// warm-start chains and the Newton settings of every solve.
+/// How a batch of solves runs: the number of worker threads and the length of the warm-start
+/// chains. Each job gives a [`Problem`](crate::Problem) (solved with the defaults) or a
+/// [`Solver`] with its own settings.
 ///
 /// ```
 /// use ocp::models::DoubleIntegrator;
@@ -54,47 +56,29 @@ pub type BatchResult<const D: usize, const M: usize> = Result<Solution<D, M>, So
 pub struct Batch {
     threads: usize,
     chain: usize,
-    options: NewtonOptions,
     stack_size: Option<usize>,
-    fallbacks: bool,
 }
 
 impl Batch {
     /// A batch on `threads` worker threads (0: [`thread::available_parallelism`]); the jobs
-    /// are independent (chains of length 1) and solved with the default Newton settings.
+    /// are independent (chains of length 1).
     pub fn new(threads: usize) -> Self {
         Self {
             threads,
             chain: 1,
-            options: NewtonOptions::default(),
             stack_size: None,
-            fallbacks: true,
         }
     }
 
     /// Consecutive runs of `length` jobs form a chain (the last one may be shorter): one
     /// worker solves a chain in order, and every job after the first starts from the latest
-    /// converged solution of its chain ([`Guess::Solution`]), or from the default guess
-    /// ([`Guess::Interpolate`], with the fallbacks of [`crate::Solve::solve`]) if that solve
-    /// fails or no job of the chain has converged yet; when both fail, the job's result is
-    /// the error from the default guess. Chains are
+    /// converged solution of its chain ([`Guess::Solution`]), or from the job's own guess
+    /// (with the fallbacks of [`Solver::solve`] if it has them) if that solve fails or no job
+    /// of the chain has converged yet; when both fail, the job's result is the error from the
+    /// job's own guess. Chains are
     /// distributed over the threads. `length` 0 or 1: independent jobs.
     pub fn chains(mut self, length: usize) -> Self {
         self.chain = length.max(1);
-        self
-    }
-
-    /// The Newton settings of every solve.
-    pub fn options(mut self, options: NewtonOptions) -> Self {
-        self.options = options;
-        self
-    }
-
-    /// Whether a cold start that fails (or ends at a saddle) gets the fallbacks of
-    /// [`crate::Solve::solve`] (default `true`). A sweep whose hard cells would rather stay
-    /// empty than cost several solves each turns them off.
-    pub fn fallbacks(mut self, fallbacks: bool) -> Self {
-        self.fallbacks = fallbacks;
         self
     }
 
@@ -115,10 +99,10 @@ impl Batch {
         threads.min(jobs.div_ceil(self.chain)).max(1)
     }
 
-    /// Solves the problem `problem(&job)` of every job, by Newton on the full discretisation,
-    /// and returns the outcomes in the order of `jobs`. Each worker keeps one
-    /// [`Workspace`] and reuses it while the grid (steps, multipliers, stage storage) stays
-    /// the same.
+    /// Solves the problem `problem(&job)` of every job (a [`Problem`](crate::Problem) or a
+    /// configured [`Solver`]), by Newton on the full discretisation as [`Solver::solve`]
+    /// does, and returns the outcomes in the order of `jobs`. Each worker keeps one
+    /// [`FullDiscretisation`] and reuses it while it [fits](Workspace::fits) the jobs.
     ///
     /// The closure runs on the worker threads, so it and the jobs are shared between them
     /// (`Sync`; a model the problems borrow must be `Sync`). The problems may borrow what
@@ -126,7 +110,7 @@ impl Batch {
     /// items of `&[T]`). If the closure or a model function panics, the panic reaches the
     /// caller once the other workers have stopped (they finish the chain they are on and take
     /// no new one); the results of the other jobs are lost with it.
-    pub fn solve<'a, J, S, F, const D: usize, const M: usize>(
+    pub fn solve<'a, J, S, P, F, const D: usize, const M: usize>(
         &self,
         jobs: impl IntoIterator<Item = J>,
         problem: F,
@@ -134,7 +118,8 @@ impl Batch {
     where
         J: Sync,
         S: System<D, M> + 'a,
-        F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
+        P: Into<Solver<'a, S, D, M>>,
+        F: Fn(&J) -> P + Sync,
     {
         let jobs: Vec<J> = jobs.into_iter().collect();
         let chains: Vec<&[J]> = jobs.chunks(self.chain).collect();
@@ -145,7 +130,7 @@ impl Batch {
     }
 
     /// Solves every chain on the pool; returns `(chain index, its results)` in any order.
-    fn run_chains<'a, J, S, F, const D: usize, const M: usize>(
+    fn run_chains<'a, J, S, P, F, const D: usize, const M: usize>(
         &self,
         chains: &[&[J]],
         problem: &F,
@@ -153,13 +138,14 @@ impl Batch {
     where
         J: Sync,
         S: System<D, M> + 'a,
-        F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
+        P: Into<Solver<'a, S, D, M>>,
+        F: Fn(&J) -> P + Sync,
     {
         let workers = self.workers(chains.iter().map(|c| c.len()).sum());
         self.pool(
             chains,
             workers,
-            |workspace: &mut Option<Reusable<D>>, chain| {
+            |workspace: &mut Option<FullDiscretisation<D>>, chain| {
                 self.solve_chain(chain, problem, workspace)
             },
         )
@@ -215,26 +201,25 @@ impl Batch {
         })
     }
 
-    /// Multi-start: solves `problem` from every guess (with the fallbacks of
-    /// [`crate::Solve::solve`] unless turned off) on the pool and sorts what they reach into distinct extremals
-    /// (costs equal to 10⁻⁸ relative, the same certificate); the best is the certified minimum
-    /// of least cost (or, without one, the solution of least cost). Deterministic: the
-    /// outcome does not depend on the number of threads.
-    pub fn multi_start<S, const D: usize, const M: usize>(
+    /// Multi-start: solves the problem of `solver()` (a [`Problem`](crate::Problem) or a
+    /// configured [`Solver`]) from every guess, as [`Solver::solve`] does (with its
+    /// fallbacks unless the solver turns them off), on the pool, and sorts what they reach
+    /// into distinct extremals (costs equal to 10⁻⁸ relative, the same certificate); the best
+    /// is the certified minimum of least cost (or, without one, the solution of least cost).
+    /// Deterministic: the outcome does not depend on the number of threads.
+    pub fn multi_start<'a, S, P, F, const D: usize, const M: usize>(
         &self,
-        problem: &Problem<'_, S, D, M>,
-        guesses: &[Guess<'_, D, M>],
+        solver: F,
+        guesses: &[Guess<'a, D, M>],
     ) -> MultiStart<D, M>
     where
-        S: System<D, M> + Sync,
+        S: System<D, M> + 'a,
+        P: Into<Solver<'a, S, D, M>>,
+        F: Fn() -> P + Sync,
     {
         let workers = self.workers(guesses.len()).min(guesses.len()).max(1);
         let mut done = self.pool(guesses, workers, |_: &mut (), guess| {
-            problem
-                .options(self.options)
-                .initial_guess(guess.clone())
-                .fallbacks(self.fallbacks)
-                .solve()
+            solver().into().initial_guess(guess.clone()).solve()
         });
         done.sort_unstable_by_key(|(index, _)| *index);
         MultiStart::from_outcomes(done.into_iter().map(|(_, r)| r))
@@ -250,33 +235,35 @@ impl Batch {
     }
 
     /// The jobs of one chain, in order, each warm-started from the latest converged solution
-    /// before it and solved again from the default guess if that fails.
-    fn solve_chain<'a, J, S, F, const D: usize, const M: usize>(
+    /// before it and solved again from its own guess if that fails.
+    fn solve_chain<'a, J, S, P, F, const D: usize, const M: usize>(
         &self,
         chain: &[J],
         problem: &F,
-        workspace: &mut Option<Reusable<D>>,
+        workspace: &mut Option<FullDiscretisation<D>>,
     ) -> Vec<BatchResult<D, M>>
     where
         S: System<D, M> + 'a,
-        F: Fn(&J) -> Problem<'a, S, D, M>,
+        P: Into<Solver<'a, S, D, M>>,
+        F: Fn(&J) -> P,
     {
         let mut results: Vec<BatchResult<D, M>> = Vec::with_capacity(chain.len());
         let mut latest: Option<usize> = None;
         for job in chain {
-            let problem = problem(job);
+            let mut solver: Solver<'a, S, D, M> = problem(job).into();
             let previous = latest.and_then(|i| results[i].as_ref().ok());
-            let warm = previous.map(|sol| self.solve_one(problem, Guess::Solution(sol), workspace));
+            let warm = previous.map(|sol| {
+                let inertia_control = solver.options.inertia_control;
+                solve_reusing(
+                    &mut solver.attempt(Guess::Solution(sol), inertia_control),
+                    workspace,
+                )
+            });
             let result = match warm {
                 Some(Ok(sol)) => Ok(sol),
                 _ => {
-                    // From the default guess with the fallbacks of `Solve::solve` after it.
-                    let first = self.solve_one(problem, Guess::Interpolate, workspace);
-                    if self.fallbacks {
-                        problem.options(self.options).fall_back(first)
-                    } else {
-                        first
-                    }
+                    let first = solve_reusing(&mut solver, workspace);
+                    solver.fall_back(first)
                 }
             };
             if result.is_ok() {
@@ -286,53 +273,26 @@ impl Batch {
         }
         results
     }
-
-    /// One solve from `guess` in the worker's workspace, made anew only when the problem
-    /// does not fit the one it holds.
-    fn solve_one<S: System<D, M>, const D: usize, const M: usize>(
-        &self,
-        problem: Problem<'_, S, D, M>,
-        guess: Guess<'_, D, M>,
-        workspace: &mut Option<Reusable<D>>,
-    ) -> BatchResult<D, M> {
-        let mut solve = problem.options(self.options).initial_guess(guess);
-        // An invalid problem is reported before a workspace is made for it.
-        solve.validate()?;
-        let ws = Reusable::fitting(workspace, &problem);
-        let report = solve.solve_in(ws)?;
-        let (trajectory, history) = ws.trajectory();
-        Solution::new(&problem, trajectory, &report, history)
-    }
 }
 
-/// Solves every job on `threads` worker threads (0: all available) and returns the outcomes
-/// in the order of `jobs`: [`Batch::solve`] of `Batch::new(threads)`, independent jobs with
-/// the default settings.
-///
-/// ```
-/// use ocp::models::{OrbitPolar, OrbitTransfer};
-///
-/// // The polar transfer to three target radii at the Hohmann time, on two threads.
-/// let model = OrbitPolar { mu: 1.0 };
-/// let radii = [1.5, 2.0, 2.5];
-/// let results = ocp::solve_batch(radii, 2, |&r_target| {
-///     OrbitTransfer { r_target, revolutions: 0.5 }.polar_problem(&model, 60)
-/// });
-/// assert_eq!(results.len(), 3);
-/// let costs: Vec<f64> = results.iter().map(|r| r.as_ref().map_or(f64::NAN, |s| s.cost())).collect();
-/// assert!(costs[0] < costs[1] && costs[1] < costs[2]);
-/// ```
-pub fn solve_batch<'a, J, S, F, const D: usize, const M: usize>(
-    jobs: impl IntoIterator<Item = J>,
-    threads: usize,
-    problem: F,
-) -> Vec<BatchResult<D, M>>
-where
-    J: Sync,
-    S: System<D, M> + 'a,
-    F: Fn(&J) -> Problem<'a, S, D, M> + Sync,
-{
-    Batch::new(threads).solve(jobs, problem)
+/// One solve from the solver's guess (no fallbacks) in the worker's workspace, made anew
+/// only when the problem does not fit the one it holds.
+fn solve_reusing<S: System<D, M>, const D: usize, const M: usize>(
+    solver: &mut Solver<'_, S, D, M>,
+    workspace: &mut Option<FullDiscretisation<D>>,
+) -> BatchResult<D, M> {
+    // An invalid problem is reported before a workspace is made for it.
+    solver.validate()?;
+    let problem = solver.problem;
+    if workspace
+        .as_ref()
+        .is_some_and(|ws| ws.fits(&problem).is_err())
+    {
+        *workspace = None;
+    }
+    let ws = workspace.get_or_insert_with(|| FullDiscretisation::new(&problem));
+    let report = solver.solve_in(ws)?;
+    ws.solution(&problem, &report)
 }
 
 /// What a multi-start found ([`Batch::multi_start`]).
@@ -393,37 +353,6 @@ impl<const D: usize, const M: usize> MultiStart<D, M> {
         }
         found.extremals.sort_by(|a, b| a.cost.total_cmp(&b.cost));
         found
-    }
-}
-
-/// A worker's workspace with what it was made for beyond its grid.
-struct Reusable<const D: usize> {
-    workspace: Workspace<D>,
-    /// Whether it has the stage storage of the schemes with interior points.
-    interior: bool,
-}
-
-impl<const D: usize> Reusable<D> {
-    /// The workspace in `slot` if it fits `problem` (same steps, multipliers and kind of
-    /// scheme), else a new one for it, kept in `slot` for the jobs after it.
-    fn fitting<'w, S: System<D, M>, const M: usize>(
-        slot: &'w mut Option<Self>,
-        problem: &Problem<'_, S, D, M>,
-    ) -> &'w mut Workspace<D> {
-        let interior = problem.scheme.interior_points() > 0;
-        let fits = slot.as_ref().is_some_and(|r| {
-            r.workspace.steps() == problem.steps()
-                && r.workspace.multipliers() == problem.multipliers()
-                && r.interior == interior
-        });
-        if !fits {
-            *slot = None;
-        }
-        let reusable = slot.get_or_insert_with(|| Self {
-            workspace: problem.workspace(),
-            interior,
-        });
-        &mut reusable.workspace
     }
 }
 

@@ -15,17 +15,18 @@
 //!      these fallbacks), then on each finer grid warm-started from the last
 //!      (`Guess::Solution` resamples), up to `N`.
 //!
-//! A warm start ([`Guess::Solution`], [`Guess::Owned`], [`Guess::Current`]) gets no fallbacks: a failure there
-//! is information (a continuation shortens its step on it).
+//! A warm start ([`Guess::Solution`], [`Guess::Owned`]) gets no fallbacks: a failure there is
+//! information (a continuation shortens its step on it).
 //!
 //! A solve that converged to a certified saddle keeps it unless an attempt finds a certified
 //! minimum of no greater cost.
 
 use crate::error::SolveError;
 use crate::guess::Guess;
-use crate::problem::Solve;
 use crate::solution::Solution;
 use crate::system::System;
+
+use super::Solver;
 
 /// How a solution was reached.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -98,28 +99,13 @@ impl<const D: usize, const M: usize> Outcome<D, M> {
     }
 }
 
-impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
-    /// Solves the discrete optimality system by Newton's method on the full discretisation.
-    ///
-    /// With [`Solve::fallbacks`] on (the default), a start that fails or ends at a certified
-    /// saddle is followed by the attempts of [`crate::Start`]; [`Solution::start`] says which
-    /// one gave the answer, [`Solution::failed_iterations`] what the others cost.
-    ///
-    /// # Errors
-    /// Any [`SolveError`]: an invalid problem, no convergence, a singular Jacobian, a model
-    /// evaluation that fails on an iterate (the error of the first attempt when every
-    /// fallback fails too).
-    pub fn solve(&mut self) -> Result<Solution<D, M>, SolveError> {
-        let first = self.solve_from_guess();
-        self.fall_back(first)
-    }
-
-    /// The fallbacks of [`Solve::solve`] after its first attempt ended in `first`.
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
+    /// The fallbacks of [`Solver::solve`] after its first attempt ended in `first`.
     pub(crate) fn fall_back(
         &mut self,
         first: Result<Solution<D, M>, SolveError>,
     ) -> Result<Solution<D, M>, SolveError> {
-        let warm = self.guess.solution().is_some() || matches!(self.guess, Guess::Current);
+        let warm = self.guess.solution().is_some();
         if !self.fallbacks || warm || matches!(first, Err(SolveError::InvalidProblem { .. })) {
             return first;
         }
@@ -175,14 +161,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solve<'a, S, D, M> {
 
     /// A solve of the same problem with the same settings from `guess` (inertia-controlled
     /// or not), reporting to the same observer, without fallbacks.
-    fn attempt<'b>(
+    pub(super) fn attempt<'b>(
         &'b mut self,
         guess: Guess<'b, D, M>,
         inertia_control: bool,
-    ) -> Solve<'b, S, D, M> {
+    ) -> Solver<'b, S, D, M> {
         let mut options = self.options;
         options.inertia_control = inertia_control;
-        Solve {
+        Solver {
             problem: self.problem,
             guess,
             options,

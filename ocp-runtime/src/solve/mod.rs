@@ -1,0 +1,251 @@
+//! Every way to solve a [`Problem`]: the [`Solver`] (where Newton starts, its settings, the
+//! observer, the fallbacks), the entry points of the three drivers, the [`Workspace`]s that
+//! let repeated solves run without allocating, and [`Batch`]es of solves on worker threads.
+//!
+//! ```text
+//! problem.solve()                                   full discretisation, defaults, fallbacks
+//! problem.solver().initial_guess(g).tolerance(t)    a configured solve …
+//!     .solve()                                      … on the full discretisation
+//!     .solve_single_shooting()                      … by single shooting
+//!     .solve_multiple_shooting(K)                   … by multiple shooting on K segments
+//!     .solve_in(&mut workspace)                     … any driver, in a caller's workspace
+//!     .warm_start_in(&mut workspace)                … from what the workspace holds
+//! ```
+
+#[cfg(feature = "std")]
+mod batch;
+#[cfg(feature = "alloc")]
+mod fallback;
+pub(crate) mod workspace;
+
+#[cfg(feature = "std")]
+pub use batch::{Batch, BatchResult, ExtremalFound, MultiStart};
+#[cfg(feature = "alloc")]
+pub use fallback::Start;
+pub use workspace::{Layout, Workspace};
+
+use crate::engine::{IterationReport, NewtonOptions, Observer, SolveReport};
+use crate::error::SolveError;
+use crate::guess::Guess;
+use crate::problem::Problem;
+use crate::system::System;
+#[cfg(feature = "alloc")]
+use crate::{full::FullDiscretisation, multiple_shooting::MultipleShooting};
+#[cfg(feature = "alloc")]
+use crate::{single_shooting::SingleShooting, solution::Solution};
+
+/// One solve of a [`Problem`]: where Newton starts, its settings, an observer and whether
+/// the fallbacks may run. Made by [`Problem::solver`]; every option of a solve is set here,
+/// and every driver is reached from here.
+///
+/// ```
+/// use ocp::models::DoubleIntegrator;
+/// use ocp::{Final, Guess, Problem};
+///
+/// // q̈ = u from rest at 0 to rest at 1 in T = 1: u = 6 − 12t, J = 6.
+/// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+/// let problem = Problem::new(&model, 1.0, 100)
+///     .initial([0.0], [0.0])
+///     .final_conditions(Final::fixed([1.0], [0.0]));
+/// let full = problem.solver().initial_guess(Guess::InverseDynamics).tolerance(1e-11).solve()?;
+/// let shooting = problem.solver().solve_single_shooting()?;
+/// assert!((full.cost() - shooting.cost()).abs() < 1e-9);
+/// # Ok::<(), ocp::SolveError>(())
+/// ```
+pub struct Solver<'a, S, const D: usize, const M: usize> {
+    pub(crate) problem: Problem<'a, S, D, M>,
+    pub(crate) guess: Guess<'a, D, M>,
+    pub(crate) options: NewtonOptions,
+    pub(crate) observer: Option<Observer<'a>>,
+    /// Whether [`Solver::solve`] may try other starts after the default guess fails.
+    pub(crate) fallbacks: bool,
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> From<Problem<'a, S, D, M>>
+    for Solver<'a, S, D, M>
+{
+    fn from(problem: Problem<'a, S, D, M>) -> Self {
+        Self::new(problem)
+    }
+}
+
+impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
+    /// A solve of `problem` from [`Guess::Interpolate`] with the default [`NewtonOptions`]
+    /// and the fallbacks on.
+    pub fn new(problem: Problem<'a, S, D, M>) -> Self {
+        Self {
+            problem,
+            guess: Guess::Interpolate,
+            options: NewtonOptions::default(),
+            observer: None,
+            fallbacks: true,
+        }
+    }
+
+    /// The problem being solved.
+    pub fn problem(&self) -> &Problem<'a, S, D, M> {
+        &self.problem
+    }
+
+    /// Where Newton starts.
+    pub fn initial_guess(mut self, guess: Guess<'a, D, M>) -> Self {
+        self.guess = guess;
+        self
+    }
+
+    /// All Newton settings at once.
+    pub fn options(mut self, options: NewtonOptions) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// Convergence tolerance on `‖F‖∞` ([`NewtonOptions::tolerance`]).
+    pub fn tolerance(mut self, tolerance: f64) -> Self {
+        self.options.tolerance = tolerance;
+        self
+    }
+
+    /// Iteration limit ([`NewtonOptions::max_iterations`]).
+    pub fn max_iterations(mut self, max_iterations: usize) -> Self {
+        self.options.max_iterations = max_iterations;
+        self
+    }
+
+    /// Inertia-controlled Newton steps ([`NewtonOptions::inertia_control`]; the full
+    /// discretisation only: a shooting solve with it on is an invalid problem).
+    pub fn inertia_control(mut self, on: bool) -> Self {
+        self.options.inertia_control = on;
+        self
+    }
+
+    /// Whether [`Solver::solve`] may try other starts when Newton from the default guess
+    /// ([`Guess::Interpolate`]) fails or ends at a saddle (default `true`; see `Start`).
+    /// `false` is plain Newton from the guess.
+    pub fn fallbacks(mut self, fallbacks: bool) -> Self {
+        self.fallbacks = fallbacks;
+        self
+    }
+
+    /// Calls `observer` after every Newton iteration.
+    pub fn on_iteration(mut self, observer: &'a mut (dyn FnMut(&IterationReport) + Send)) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    /// Checks the problem, the settings and the guess before any work.
+    ///
+    /// # Errors
+    /// [`SolveError::InvalidProblem`] saying what is wrong.
+    pub fn validate(&self) -> Result<(), SolveError> {
+        self.problem.validate()?;
+        let invalid = |reason: &'static str| SolveError::InvalidProblem { reason };
+        self.options.check().map_err(invalid)?;
+        self.guess.check(self.problem.steps).map_err(invalid)
+    }
+
+    /// Solves in `workspace` (of any driver: [`FullDiscretisation`], [`SingleShooting`],
+    /// [`MultipleShooting`]) from the solve's guess, without allocating; the trajectory stays
+    /// in the workspace. No fallbacks and no certificate: this is the loop of repeated solves.
+    ///
+    /// # Errors
+    /// As [`Solver::solve`], and a workspace made for another grid, scheme or number of
+    /// terminal multipliers ([`Workspace::fits`]).
+    pub fn solve_in<W: Workspace<D>>(
+        &mut self,
+        workspace: &mut W,
+    ) -> Result<SolveReport, SolveError> {
+        self.ready(workspace)?;
+        workspace.start_from(&self.problem, &self.guess);
+        self.run_in(workspace)
+    }
+
+    /// [`Solver::solve_in`] from what `workspace` holds (the last solve in it, moved along by
+    /// e.g. [`FullDiscretisation::shift_left`]) instead of the guess: the warm start of a
+    /// receding-horizon loop. A workspace that holds no iterate yet starts from the guess.
+    ///
+    /// # Errors
+    /// As [`Solver::solve_in`].
+    pub fn warm_start_in<W: Workspace<D>>(
+        &mut self,
+        workspace: &mut W,
+    ) -> Result<SolveReport, SolveError> {
+        self.ready(workspace)?;
+        if !workspace.holds_iterate() {
+            workspace.start_from(&self.problem, &self.guess);
+        }
+        self.run_in(workspace)
+    }
+
+    /// Validates the solve and checks that `workspace` fits it.
+    fn ready<W: Workspace<D>>(&self, workspace: &W) -> Result<(), SolveError> {
+        self.validate()?;
+        if self.options.inertia_control && !workspace.has_inertia_control() {
+            return Err(SolveError::InvalidProblem {
+                reason: "inertia-controlled steps are an option of the full discretisation only",
+            });
+        }
+        workspace.fits(&self.problem)
+    }
+
+    fn run_in<W: Workspace<D>>(&mut self, workspace: &mut W) -> Result<SolveReport, SolveError> {
+        let observer = self.observer.as_deref_mut();
+        workspace.run(&self.problem, &self.options, observer)
+    }
+}
+
+#[cfg(feature = "alloc")]
+impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
+    /// Solves the discrete optimality system by Newton's method on the full discretisation.
+    ///
+    /// With [`Solver::fallbacks`] on (the default), a start that fails or ends at a certified
+    /// saddle is followed by the attempts of [`Start`]; [`Solution::start`] says which one
+    /// gave the answer, [`Solution::failed_iterations`] what the others cost.
+    ///
+    /// # Errors
+    /// Any [`SolveError`]: an invalid problem, no convergence, a singular Jacobian, a model
+    /// evaluation that fails on an iterate (the error of the first attempt when every
+    /// fallback fails too).
+    pub fn solve(&mut self) -> Result<Solution<D, M>, SolveError> {
+        let first = self.solve_from_guess();
+        self.fall_back(first)
+    }
+
+    /// Solves the problem by single shooting: Newton on `(λ_0, p_{q,0}, ν)` through the
+    /// discrete flow (no fallbacks).
+    ///
+    /// # Errors
+    /// As [`Solver::solve`], and a failing implicit step of the flow.
+    pub fn solve_single_shooting(&mut self) -> Result<Solution<D, M>, SolveError> {
+        self.validate()?;
+        self.solve_with(SingleShooting::new(&self.problem))
+    }
+
+    /// Solves the problem by multiple shooting on `segments` segments (clamped to `1 ..= N`;
+    /// no fallbacks).
+    ///
+    /// # Errors
+    /// As [`Solver::solve`], and a failing implicit step of the flow.
+    pub fn solve_multiple_shooting(
+        &mut self,
+        segments: usize,
+    ) -> Result<Solution<D, M>, SolveError> {
+        self.validate()?;
+        self.solve_with(MultipleShooting::new(&self.problem, segments))
+    }
+
+    /// Newton on the full discretisation from the solve's guess alone (no fallbacks).
+    pub(crate) fn solve_from_guess(&mut self) -> Result<Solution<D, M>, SolveError> {
+        // Validated before the workspace is allocated for the problem's grid.
+        self.validate()?;
+        self.solve_with(FullDiscretisation::new(&self.problem))
+    }
+
+    /// Solves in a new workspace and makes the [`Solution`] of what it holds.
+    fn solve_with<W: Workspace<D>>(
+        &mut self,
+        mut workspace: W,
+    ) -> Result<Solution<D, M>, SolveError> {
+        let report = self.solve_in(&mut workspace)?;
+        workspace.solution(&self.problem, &report)
+    }
+}
