@@ -719,12 +719,13 @@ impl<'a> Expander<'a> {
         let t_dual2 = self.time_arg(anchor, &dual2);
         let metric_dual = self.metric_dual(n);
         let timed = anchor.time.is_some() || self.model.metric.iter().any(|g| g.time.is_some());
-        let (name, t) = self.timed("control_jet", timed);
+        let (name, t) = self.timed("control_jet_within", timed);
         let ret = quote!(::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError>);
+        let controls_ty = quote!(#krate::Controls<#m>);
         let autonomous = self.at_time_zero(
-            ("control_jet", timed),
-            quote!(q: &#vec_d, lam: &#vec_d),
-            quote!(q, lam),
+            ("control_jet_within", timed),
+            quote!(q: &#vec_d, lam: &#vec_d, controls: &#controls_ty),
+            quote!(q, lam, controls),
             ret,
         );
         quote! {
@@ -734,11 +735,12 @@ impl<'a> Expander<'a> {
                 #t
                 q: &#vec_d,
                 lam: &#vec_d,
+                controls: &#controls_ty,
             ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
                 const SEEDS: #p::Seeds<#d> = #seeds;
                 let qd = #p::seed_dual2_with::<#d, #n>(q, &SEEDS.q);
                 let a = #anchor_dual2(self, #t_dual2 qd);
-                #p::control_jet::<#d, #m, #n>(&a, #metric_dual, lam, &SEEDS.q)
+                #p::control_jet::<#d, #m, #n>(&a, #metric_dual, lam, &SEEDS.q, controls)
             }
 
             #autonomous

@@ -38,10 +38,11 @@ pub fn model(model: &Model, dims: Dims, errors: &Errors) -> TokenStream {
             }
             fn anchor(&self, _: &#vec_d) -> #p::SMatrix<#f64_, #d, #m> { ::core::unreachable!() }
             fn metric(&self, _: &#vec_d) -> #p::SMatrix<#f64_, #m, #m> { ::core::unreachable!() }
-            fn control_jet(
+            fn control_jet_within(
                 &self,
                 _: &#vec_d,
                 _: &#vec_d,
+                _: &#krate::Controls<#m>,
             ) -> ::core::result::Result<#p::ControlJet<#d, #m>, #krate::ModelError> {
                 ::core::unreachable!()
             }

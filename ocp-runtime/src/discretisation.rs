@@ -35,6 +35,7 @@
 
 use nalgebra::SVector;
 
+use crate::controls::Controls;
 use crate::dense::{Square, factor_in_place, substitute_columns, substitute_in_place};
 use crate::error::ModelError;
 #[cfg(feature = "alloc")]
@@ -348,6 +349,8 @@ pub struct Discretisation<'a, S, const D: usize, const M: usize> {
     scheme: Scheme,
     h: f64,
     t0: f64,
+    /// The admissible controls every step is evaluated with.
+    controls: Controls<M>,
 }
 
 // Manual impls: `S` itself need not be `Clone`.
@@ -359,14 +362,26 @@ impl<S, const D: usize, const M: usize> Clone for Discretisation<'_, S, D, M> {
 impl<S, const D: usize, const M: usize> Copy for Discretisation<'_, S, D, M> {}
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, D, M> {
-    /// `model` discretised by `scheme` with step `h`, the step starting at `t0 = 0`.
+    /// `model` discretised by `scheme` with step `h`, the step starting at `t0 = 0`, with the
+    /// model's admissible controls.
     pub fn new(model: &'a S, scheme: Scheme, h: f64) -> Self {
         Self {
             model,
             scheme,
             h,
             t0: 0.0,
+            controls: model.admissible_controls(),
         }
+    }
+
+    /// The same discretisation with the admissible controls `controls` (a problem's).
+    pub fn with_controls(self, controls: Controls<M>) -> Self {
+        Self { controls, ..self }
+    }
+
+    /// The admissible controls of the steps.
+    pub fn controls(&self) -> &Controls<M> {
+        &self.controls
     }
 
     /// The same discretisation with its step starting at `t0` (the start of a grid
@@ -385,9 +400,15 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         self.starting_at(self.t0 + k as f64 * self.h)
     }
 
-    /// The model at the time `t0 + c h` of the point `c ∈ [0, 1]` of the step.
-    pub fn model_at(&self, c: f64) -> AtTime<'a, S> {
-        self.model.at_time(self.t0 + c * self.h)
+    /// The model at the time `t0 + c h` of the point `c ∈ [0, 1]` of the step, with the
+    /// discretisation's admissible controls.
+    pub fn model_at(&self, c: f64) -> AtTime<'a, S, M> {
+        self.model_at_time(self.t0 + c * self.h)
+    }
+
+    /// The model at the absolute time `t`, with the discretisation's admissible controls.
+    pub fn model_at_time(&self, t: f64) -> AtTime<'a, S, M> {
+        self.model.at_time(t).with_controls(self.controls)
     }
 
     /// The model.

@@ -21,6 +21,17 @@ pub enum ModelError {
         /// Column of the offending entry.
         col: usize,
     },
+    /// Bounded controls need a metric of the bound's shape: diagonal for a box of controls,
+    /// `γI` for a bound of `|u|` (where the minimiser over the bounds has a closed form).
+    #[error("bounded controls need a {needed} metric g(q) (entry ({row}, {col}) breaks it)")]
+    MetricNotOfTheBoundsShape {
+        /// `"diagonal"` or `"scalar (γI)"`.
+        needed: &'static str,
+        /// Row of the offending entry.
+        row: usize,
+        /// Column of the offending entry.
+        col: usize,
+    },
     /// The interior stage equations `∂A/∂Y_j = 0` of a higher-order step have no solution
     /// near the guess: their Jacobian is singular, or Newton on them did not converge.
     #[error("the interior stage equations of a step did not converge")]

@@ -7,6 +7,7 @@
 //! Lagrangian `L = −λ̇·q̇ − s − c` has gradient and Hessian entirely in terms of
 //! `f, ∂f/∂q, ∂f/∂q̇, ∇²s, ∇c, ∇²c, b, ∂(bλ)/∂q` (see [`LagrangianJet::new`]).
 
+use crate::controls::Controls;
 use crate::error::ModelError;
 use crate::scalar::Scalar;
 use crate::scalar::{Dual2SVec64, DualSVec64};
@@ -32,23 +33,28 @@ pub struct DriftJet<const D: usize> {
     pub hvv: Matrix<D>,
 }
 
-/// The control terms at `(q, λ)`: `b = ρ g⁻¹ ρᵀ`, the running cost `c = ½ λᵀ b λ`, the
-/// control law `u = g⁻¹ ρᵀ λ`, with the q-derivatives the Euler–Lagrange equations need.
+/// The control terms at `(q, λ)` for the admissible controls `U`: the conjugate
+/// `c*(q, ρᵀλ)` of the control cost on `U` (the term the control leaves in L), the optimal
+/// control `u = ∇_σ c*`, with the derivatives the Euler–Lagrange equations need. Without
+/// bounds `c* = ½ λᵀ b λ`, `b = ρ g⁻¹ ρᵀ`, `u = g⁻¹ ρᵀ λ`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlJet<const D: usize, const M: usize> {
-    /// `c = ½ λᵀ b(q) λ = ½ uᵀ g u`.
+    /// The control cost at the optimum, `c(u) = ½ uᵀ g u` (`= σ·u − c*`, Fenchel–Young).
     pub cost: f64,
-    /// `∇_q c`.
+    /// `c*(q, ρᵀλ)` (`= ½ λᵀ b λ = cost` without bounds).
+    pub conjugate: f64,
+    /// `∇_q c*`.
     pub grad: Vector<D>,
-    /// `∇²_q c`.
+    /// `∇²_q c*`.
     pub hess: Matrix<D>,
-    /// `b(q) = ρ(q) g(q)⁻¹ ρ(q)ᵀ`.
+    /// `∇²_λ c* = ρ ∇²_σ c* ρᵀ` (`b(q) = ρ g⁻¹ ρᵀ` without bounds; only the unsaturated
+    /// directions on a bound).
     pub b: Matrix<D>,
-    /// `b(q) λ`.
+    /// `∇_λ c* = ρ u` (`b λ` without bounds).
     pub b_lam: Vector<D>,
-    /// `∂(b λ)/∂q` (row i = component i of bλ).
+    /// `∂(ρ u)/∂q` (row i = component i of ρu).
     pub d_b_lam: Matrix<D>,
-    /// `u = g(q)⁻¹ ρ(q)ᵀ λ`.
+    /// The optimal control `u = ∇_σ c*` (`g⁻¹ ρᵀ λ` without bounds).
     pub u: SVector<f64, M>,
 }
 
@@ -204,16 +210,17 @@ impl<const D: usize> LagrangianBlocks<D> {
     }
 }
 
-/// `L = −λ̇·q̇ − λ·f − c` from `f = f(q, q̇)` and the running cost `c = ½ λᵀbλ`: the one place
-/// the value of the new Lagrangian is written.
+/// `L = −λ̇·q̇ − λ·f − c*` from `f = f(q, q̇)` and the conjugate of the control cost
+/// `c* = ½ λᵀbλ` (without bounds): the one place the value of the new Lagrangian is written
+/// (the running state cost ℓ is added to it where the model has one).
 #[inline]
 pub(crate) fn lagrangian_value<const D: usize>(
     y: &State<D>,
     ydot: &State<D>,
     f: &Vector<D>,
-    cost: f64,
+    conjugate: f64,
 ) -> f64 {
-    -ydot.lam.dot(&ydot.q) - y.lam.dot(f) - cost
+    -ydot.lam.dot(&ydot.q) - y.lam.dot(f) - conjugate
 }
 
 /// `(L, L_y, L_ẏ)` from `f`, `(∂f/∂q)ᵀλ`, `(∂f/∂q̇)ᵀλ` and the control terms:
@@ -230,7 +237,7 @@ pub(crate) fn lagrangian_gradient<const D: usize, const M: usize>(
     jv_lam: &Vector<D>,
     control: &ControlJet<D, M>,
 ) -> (f64, State<D>, State<D>) {
-    let value = lagrangian_value(y, ydot, f, control.cost);
+    let value = lagrangian_value(y, ydot, f, control.conjugate);
     let ly = State::new(-jq_lam - control.grad, -f - control.b_lam);
     let lw = State::new(-ydot.lam - jv_lam, -ydot.q);
     (value, ly, lw)
@@ -475,20 +482,30 @@ fn check_symmetric<S: Scalar, const M: usize>(g: &[[S; M]; M]) -> Result<(), Mod
 }
 
 /// Builds the [`ControlJet`] from `ρ(q)` and `g(q)` evaluated on `Dual2SVec64<N>`, `q`
-/// seeded in the variables `q_vars` (`metric = None` means `g = I`):
-/// `w = ρᵀλ`, `z = g⁻¹ w = u`, `c = ½ w·z`, `bλ = ρ z`, `b = ρ g⁻¹ ρᵀ`.
+/// seeded in the variables `q_vars` (`metric = None` means `g = I`), for the admissible
+/// controls `controls`: `σ = ρᵀλ`, then `u`, `c*` by [`Controls`]' closed forms, `ρu`, and
+/// `∇²_λ c* = ρ ∇²_σ c* ρᵀ`.
 #[inline]
 pub fn control_jet<const D: usize, const M: usize, const N: usize>(
     anchor: &[[Dual2SVec64<N>; M]; D],
     metric: Option<&[[Dual2SVec64<N>; M]; M]>,
     lam: &Vector<D>,
     q_vars: &[Option<usize>; D],
+    controls: &Controls<M>,
 ) -> Result<ControlJet<D, M>, ModelError> {
     let mut w = [Dual2SVec64::<N>::from_re(0.0); M];
     for (a, wa) in w.iter_mut().enumerate() {
         for i in 0..D {
             *wa += anchor[i][a] * lam[i];
         }
+    }
+    let bounded = match controls {
+        Controls::Unbounded => None,
+        Controls::Box { lower, upper } => Some(box_conjugate(&w, metric, lower, upper)?),
+        Controls::Ball { radius } => Some(ball_conjugate(&w, metric, *radius)?),
+    };
+    if let Some(bounded) = bounded {
+        return Ok(bounded.jet(anchor, &w, q_vars));
     }
     let z = match metric {
         Some(g) => {
@@ -528,6 +545,7 @@ pub fn control_jet<const D: usize, const M: usize, const N: usize>(
     };
     Ok(ControlJet {
         cost: c.re,
+        conjugate: c.re,
         grad: spread(&gradient2(&c), q_vars),
         hess: spread_block(&hessian2(&c), (q_vars, q_vars)),
         b: rho * ginv_rhot,
@@ -556,6 +574,150 @@ pub fn cost_jet_with<const D: usize, const N: usize>(
             [hessian(&seeds.v, &seeds.q), hessian(&seeds.v, &seeds.v)],
         ],
     }
+}
+
+/// The control of a bounded set with its conjugate (both on duals in q) and the Hessian of
+/// the conjugate in σ (real).
+struct Bounded<const M: usize, const N: usize> {
+    u: [Dual2SVec64<N>; M],
+    conjugate: Dual2SVec64<N>,
+    hess_sigma: SMatrix<f64, M, M>,
+}
+
+impl<const M: usize, const N: usize> Bounded<M, N> {
+    /// The control jet: `c(u) = σ·u − c*`, `ρu` and its q-derivatives on the duals,
+    /// `∇²_λ c* = ρ ∇²_σ c* ρᵀ`.
+    fn jet<const D: usize>(
+        &self,
+        anchor: &[[Dual2SVec64<N>; M]; D],
+        w: &[Dual2SVec64<N>; M],
+        q_vars: &[Option<usize>; D],
+    ) -> ControlJet<D, M> {
+        let rho_u: [Dual2SVec64<N>; D] = core::array::from_fn(|i| {
+            let mut s = Dual2SVec64::<N>::from_re(0.0);
+            for a in 0..M {
+                s += anchor[i][a] * self.u[a];
+            }
+            s
+        });
+        let rho = SMatrix::<f64, D, M>::from_fn(|i, a| anchor[i][a].re);
+        let sigma_u: f64 = (0..M).map(|a| w[a].re * self.u[a].re).sum();
+        let c = &self.conjugate;
+        ControlJet {
+            cost: sigma_u - c.re,
+            conjugate: c.re,
+            grad: spread(&gradient2(c), q_vars),
+            hess: spread_block(&hessian2(c), (q_vars, q_vars)),
+            b: rho * self.hess_sigma * rho.transpose(),
+            b_lam: Vector::from_fn(|i, _| rho_u[i].re),
+            d_b_lam: Matrix::from_fn(|i, j| q_vars[j].map_or(0.0, |k| gradient2(&rho_u[i])[k])),
+            u: SVector::from_fn(|a, _| self.u[a].re),
+        }
+    }
+}
+
+/// The diagonal of the metric (1 without one), checked to be the whole metric.
+fn metric_diagonal<const M: usize, const N: usize>(
+    metric: Option<&[[Dual2SVec64<N>; M]; M]>,
+    needed: &'static str,
+) -> Result<[Dual2SVec64<N>; M], ModelError> {
+    let Some(g) = metric else {
+        return Ok([Dual2SVec64::<N>::from_re(1.0); M]);
+    };
+    let scale = (0..M).map(|a| g[a][a].re.abs()).fold(0.0, f64::max);
+    for row in 0..M {
+        for col in 0..M {
+            if row != col && g[row][col].re.abs() > 1e-14 * scale {
+                return Err(ModelError::MetricNotOfTheBoundsShape { needed, row, col });
+            }
+        }
+        let d = g[row][row].re;
+        if !(d.is_finite() && d > 1e-14 * scale) {
+            return Err(ModelError::MetricNotPositiveDefinite {
+                pivot: row,
+                value: d,
+            });
+        }
+    }
+    Ok(core::array::from_fn(|a| g[a][a]))
+}
+
+/// The box `lower ≤ u ≤ upper` with `g = diag(g_a)`: per component
+/// `u_a = clamp(σ_a/g_a, lower_a, upper_a)`, `c*_a = σ_a u_a − ½ g_a u_a²`, and
+/// `∂²c*_a/∂σ_a² = 1/g_a` where `u_a` is inside its bounds, 0 where it saturates (the
+/// one-sided derivative of a semismooth Newton method: a control exactly at its bound counts
+/// as saturated).
+fn box_conjugate<const M: usize, const N: usize>(
+    w: &[Dual2SVec64<N>; M],
+    metric: Option<&[[Dual2SVec64<N>; M]; M]>,
+    lower: &[f64; M],
+    upper: &[f64; M],
+) -> Result<Bounded<M, N>, ModelError> {
+    let g = metric_diagonal(metric, "diagonal")?;
+    let mut hess_sigma = SMatrix::<f64, M, M>::zeros();
+    let mut conjugate = Dual2SVec64::<N>::from_re(0.0);
+    let u: [Dual2SVec64<N>; M] = core::array::from_fn(|a| {
+        let free = w[a] / g[a];
+        let ua = if free.re <= lower[a] {
+            Dual2SVec64::<N>::from_re(lower[a])
+        } else if free.re >= upper[a] {
+            Dual2SVec64::<N>::from_re(upper[a])
+        } else {
+            hess_sigma[(a, a)] = 1.0 / g[a].re;
+            free
+        };
+        conjugate += w[a] * ua - g[a] * ua * ua * 0.5;
+        ua
+    });
+    Ok(Bounded {
+        u,
+        conjugate,
+        hess_sigma,
+    })
+}
+
+/// The ball `|u| ≤ radius` with `g = γI`: `u = σ/γ` and `c* = |σ|²/(2γ)` inside, else
+/// `u = radius σ/|σ|`, `c* = radius |σ| − ½ γ radius²` and
+/// `∇²_σ c* = (radius/|σ|)(I − σσᵀ/|σ|²)`.
+fn ball_conjugate<const M: usize, const N: usize>(
+    w: &[Dual2SVec64<N>; M],
+    metric: Option<&[[Dual2SVec64<N>; M]; M]>,
+    radius: f64,
+) -> Result<Bounded<M, N>, ModelError> {
+    let g = metric_diagonal(metric, "scalar (γI)")?;
+    for a in 1..M {
+        if (g[a].re - g[0].re).abs() > 1e-14 * g[0].re {
+            return Err(ModelError::MetricNotOfTheBoundsShape {
+                needed: "scalar (γI)",
+                row: a,
+                col: a,
+            });
+        }
+    }
+    let gamma = g[0];
+    let norm_re = w.iter().map(|x| x.re * x.re).sum::<f64>().sqrt();
+    if norm_re <= gamma.re * radius {
+        let mut conjugate = Dual2SVec64::<N>::from_re(0.0);
+        for x in w {
+            conjugate += *x * *x;
+        }
+        return Ok(Bounded {
+            u: core::array::from_fn(|a| w[a] / gamma),
+            conjugate: conjugate / (gamma * 2.0),
+            hess_sigma: SMatrix::identity() / gamma.re,
+        });
+    }
+    let mut square = Dual2SVec64::<N>::from_re(0.0);
+    for x in w {
+        square += *x * *x;
+    }
+    let norm = crate::scalar::Elementary::sqrt(&square);
+    let unit = SVector::<f64, M>::from_fn(|a, _| w[a].re / norm_re);
+    Ok(Bounded {
+        u: core::array::from_fn(|a| w[a] * radius / norm),
+        conjugate: norm * radius - gamma * (0.5 * radius * radius),
+        hess_sigma: (SMatrix::identity() - unit * unit.transpose()) * (radius / norm_re),
+    })
 }
 
 /// Unpacks `φ(q, q̇)` evaluated on `Dual2SVec64<N>` (N = 2d, seeds `q` then `q̇`).

@@ -13,6 +13,7 @@
 extern crate alloc;
 
 // The model and its discretisation.
+mod controls;
 mod discretisation;
 mod flow;
 mod jet;
@@ -61,6 +62,7 @@ pub use boundary::{Condition, Final, Initial};
 pub use certificate::{Certificate, Extremal};
 #[cfg(feature = "alloc")]
 pub use continuation::{ContinuationError, ContinuationOptions, Stage, continuation};
+pub use controls::Controls;
 pub use dense::Square;
 pub use discretisation::{Discretisation, StageValues, StepJet};
 pub use engine::{

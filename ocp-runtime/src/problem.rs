@@ -2,6 +2,7 @@
 //! boundary conditions. How it is solved (guess, options, observer, driver) is a [`Solver`].
 
 use crate::boundary::{Final, Initial};
+use crate::controls::Controls;
 use crate::discretisation::Discretisation;
 use crate::error::SolveError;
 use crate::scheme::Scheme;
@@ -13,8 +14,8 @@ use crate::system::System;
 /// An optimal control problem for the model `S`.
 ///
 /// ```text
-/// minimise φ(q(T), q̇(T)) + ∫₀ᵀ ½ uᵀ g(q) u dt   s.t.   q̈ = f(q, q̇) + ρ(q) u,
-///          q(0) = q0, q̇(0) = v0, final conditions at T
+/// minimise φ(q(T), q̇(T)) + ∫₀ᵀ [ℓ(t, q, q̇) + ½ uᵀ g(q) u] dt   s.t.   q̈ = f(q, q̇) + ρ(q) u,
+///          u(t) ∈ U, q(0) = q0, q̇(0) = v0, final conditions at T
 /// ```
 ///
 /// A `Problem` is a plain description (`Copy`, and `Send` when the model is `Sync`); the
@@ -30,6 +31,8 @@ pub struct Problem<'a, S, const D: usize, const M: usize> {
     /// not a silent `q(0) = q̇(0) = 0`).
     initial_given: bool,
     pub(crate) fin: Final<D>,
+    /// The problem's own bounds on the controls (within the model's).
+    controls: Controls<M>,
 }
 
 impl<S, const D: usize, const M: usize> Clone for Problem<'_, S, D, M> {
@@ -53,6 +56,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             initial: Initial::new([0.0; D], [0.0; D]),
             initial_given: false,
             fin: Final::free(),
+            controls: Controls::Unbounded,
         }
     }
 
@@ -73,6 +77,43 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     pub fn final_conditions(mut self, fin: Final<D>) -> Self {
         self.fin = fin;
         self
+    }
+
+    /// Bounds the controls component by component, `lower_i ≤ u_i ≤ upper_i` (within the
+    /// model's own bounds, if it has any; ±∞ leaves a side open). The model's metric must be
+    /// diagonal. A sweep over the bounds solves one model type: nothing is recompiled.
+    ///
+    /// ```
+    /// use ocp::models::DoubleIntegrator;
+    /// use ocp::{Final, Problem};
+    ///
+    /// // Rest to rest over a unit distance in T = 2.5 with |u| ≤ 1: the unbounded optimum
+    /// // u = 6/T² − 12t/T³ starts at 0.96, so the bound is inactive: J = 6/T³.
+    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+    /// let sol = Problem::new(&model, 2.5, 200)
+    ///     .initial([0.0], [0.0])
+    ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .control_bounds([-1.0], [1.0])
+    ///     .solve()?;
+    /// assert!((sol.cost() - 6.0 / 2.5f64.powi(3)).abs() < 1e-4);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
+    pub fn control_bounds(mut self, lower: [f64; M], upper: [f64; M]) -> Self {
+        self.controls = Controls::Box { lower, upper };
+        self
+    }
+
+    /// Bounds the magnitude of the control, `|u| ≤ radius` (a thrust bound; within the model's
+    /// own bound, if it has one). The model's metric must be `γI`.
+    pub fn control_norm_bound(mut self, radius: f64) -> Self {
+        self.controls = Controls::Ball { radius };
+        self
+    }
+
+    /// The admissible controls: the model's, within the problem's bounds.
+    pub fn admissible_controls(&self) -> Controls<M> {
+        let model = self.model.admissible_controls();
+        model.intersect(&self.controls).unwrap_or(self.controls)
     }
 
     /// The model.
@@ -105,9 +146,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         &self.fin
     }
 
-    /// The model discretised by the problem's scheme and step.
+    /// The model discretised by the problem's scheme and step, with its admissible controls.
     pub fn discretisation(&self) -> Discretisation<'a, S, D, M> {
         Discretisation::new(self.model, self.scheme, self.step())
+            .with_controls(self.admissible_controls())
     }
 
     /// Number of terminal multipliers ν the final conditions bring in.
@@ -143,7 +185,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         if S::TERMINAL_CONSTRAINTS > 2 * D {
             return invalid("a terminal manifold has at most 2d constraints");
         }
-        Ok(())
+        let model = self.model.admissible_controls();
+        model.check().or_else(invalid)?;
+        self.controls.check().or_else(invalid)?;
+        let reason = |reason| SolveError::InvalidProblem { reason };
+        let admissible = model.intersect(&self.controls).map_err(reason)?;
+        admissible
+            .check()
+            .map_err(|_| reason("the problem's control bounds leave no admissible control"))
     }
 
     /// A solve of this problem to configure: guess, settings, observer, driver.

@@ -165,9 +165,9 @@ fn node_outputs<S: System<D, M>, const D: usize, const M: usize>(
     disc: &Discretisation<'_, S, D, M>,
     (states, momenta): (&[State<D>], &[State<D>]),
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), (usize, ModelError)> {
-    let (sys, h) = (disc.model(), disc.step_size());
+    let h = disc.step_size();
     let hamiltonian = (states.iter().zip(momenta).enumerate())
-        .map(|(k, (y, p))| (sys.at_time(k as f64 * h).hamiltonian(y, p)).map_err(|e| (k, e)))
+        .map(|(k, (y, p))| (disc.model_at_time(k as f64 * h).hamiltonian(y, p)).map_err(|e| (k, e)))
         .collect::<Result<Vec<f64>, _>>()?;
     let momentum_maps = (0..S::SYMMETRIES.len())
         .map(|i| {

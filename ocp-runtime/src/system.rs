@@ -1,6 +1,7 @@
 //! The model trait: what `#[ocp_system]` generates for a control system, and the continuous
 //! objects of the new Lagrangian that follow from it.
 
+use crate::controls::Controls;
 use crate::error::ModelError;
 use crate::jet::{self, ControlJet, CostJet, DriftJet, LagrangianBlocks, LagrangianJet};
 use crate::state::{Matrix, State, Vector};
@@ -54,9 +55,28 @@ pub trait System<const D: usize, const M: usize> {
     /// The metric `g(q)` of the running cost (identity unless the model declares one).
     fn metric(&self, q: &Vector<D>) -> SMatrix<f64, M, M>;
 
-    /// `b`, `u`, `c = ½ λᵀbλ` and their `q`-derivatives; an error if `g(q)` is not symmetric
-    /// positive definite.
-    fn control_jet(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<ControlJet<D, M>, ModelError>;
+    /// The control terms for the admissible controls `controls` ([`ControlJet`]: `u`, the
+    /// conjugate `c*` of the control cost, `∇_λ c*`, `∇²_λ c*` and their `q`-derivatives);
+    /// an error if `g(q)` is not symmetric positive definite, or not of the bounds' shape.
+    fn control_jet_within(
+        &self,
+        q: &Vector<D>,
+        lam: &Vector<D>,
+        controls: &Controls<M>,
+    ) -> Result<ControlJet<D, M>, ModelError>;
+
+    /// The admissible controls the model declares (unbounded unless it declares bounds; a
+    /// problem may tighten them).
+    #[inline]
+    fn admissible_controls(&self) -> Controls<M> {
+        Controls::Unbounded
+    }
+
+    /// [`Self::control_jet_within`] the model's admissible controls.
+    #[inline]
+    fn control_jet(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<ControlJet<D, M>, ModelError> {
+        self.control_jet_within(q, lam, &self.admissible_controls())
+    }
 
     /// The terminal cost `φ(q, q̇)` with gradient and Hessian (`φ ≡ 0` unless declared).
     fn terminal_jet(&self, q: &Vector<D>, v: &Vector<D>) -> CostJet<D>;
@@ -144,27 +164,32 @@ pub trait System<const D: usize, const M: usize> {
         self.metric(q)
     }
 
-    /// [`Self::control_jet`] at time `t` (derivatives in `q` only).
+    /// [`Self::control_jet_within`] at time `t` (derivatives in `q` only).
     #[inline]
-    fn control_jet_at(
+    fn control_jet_within_at(
         &self,
         t: f64,
         q: &Vector<D>,
         lam: &Vector<D>,
+        controls: &Controls<M>,
     ) -> Result<ControlJet<D, M>, ModelError> {
         let _ = t;
-        self.control_jet(q, lam)
+        self.control_jet_within(q, lam, controls)
     }
 
     /// The model with its time frozen at `t`: an autonomous [`System`] whose methods (the
     /// Lagrangian `L(t, y, ẏ)`, its jets, the Legendre maps, `H̃`, …) are those of this model
     /// at time `t`. For an autonomous model it is the model itself.
     #[inline]
-    fn at_time(&self, t: f64) -> AtTime<'_, Self>
+    fn at_time(&self, t: f64) -> AtTime<'_, Self, M>
     where
         Self: Sized,
     {
-        AtTime { model: self, t }
+        AtTime {
+            model: self,
+            t,
+            controls: self.admissible_controls(),
+        }
     }
 
     // ------------------------------------------------------------------------------------
@@ -180,7 +205,7 @@ pub trait System<const D: usize, const M: usize> {
         Ok(self.control_jet(q, lam)?.u)
     }
 
-    /// The control cost `½ uᵀ g(q) u = ½ λᵀ b(q) λ` at `u = g⁻¹ρᵀλ`.
+    /// The control cost `½ uᵀ g(q) u` at the optimal control (`= ½ λᵀ b(q) λ` without bounds).
     fn control_cost(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<f64, ModelError> {
         Ok(self.control_jet(q, lam)?.cost)
     }
@@ -213,7 +238,7 @@ pub trait System<const D: usize, const M: usize> {
     /// The new Lagrangian `L(y, ẏ) = −λ̇·q̇ − λ·f(q, q̇) − ½ λᵀ b(q) λ + ℓ(q, q̇)`.
     fn lagrangian(&self, y: &State<D>, ydot: &State<D>) -> Result<f64, ModelError> {
         let f = self.drift(&y.q, &ydot.q);
-        let c = self.control_cost(&y.q, &y.lam)?;
+        let c = self.control_jet(&y.q, &y.lam)?.conjugate;
         Ok(jet::lagrangian_value(y, ydot, &f, c) + self.state_cost(&y.q, &ydot.q))
     }
 
@@ -271,7 +296,7 @@ pub trait System<const D: usize, const M: usize> {
     fn hamiltonian(&self, y: &State<D>, p: &State<D>) -> Result<f64, ModelError> {
         let v = -p.lam;
         let f = self.drift(&y.q, &v);
-        let c = self.control_cost(&y.q, &y.lam)?;
+        let c = self.control_jet(&y.q, &y.lam)?.conjugate;
         Ok(-p.lam.dot(&p.q) + y.lam.dot(&f) + c - self.state_cost(&y.q, &v))
     }
 
@@ -321,20 +346,27 @@ pub trait System<const D: usize, const M: usize> {
 /// `f(t, ·)`, `ρ(t, ·)`, `g(t, ·)`, through which the solvers evaluate the new Lagrangian
 /// `L(t, y, ẏ)` at the absolute time of each quadrature node.
 #[derive(Debug)]
-pub struct AtTime<'a, S> {
+pub struct AtTime<'a, S, const M: usize> {
     model: &'a S,
     t: f64,
+    controls: Controls<M>,
 }
 
 // Manual impls: `S` itself need not be `Clone`.
-impl<S> Clone for AtTime<'_, S> {
+impl<S, const M: usize> Clone for AtTime<'_, S, M> {
     fn clone(&self) -> Self {
         *self
     }
 }
-impl<S> Copy for AtTime<'_, S> {}
+impl<S, const M: usize> Copy for AtTime<'_, S, M> {}
 
-impl<'a, S> AtTime<'a, S> {
+impl<'a, S, const M: usize> AtTime<'a, S, M> {
+    /// The same model with the admissible controls `controls` (a problem's, which may be
+    /// tighter than the model's).
+    pub fn with_controls(self, controls: Controls<M>) -> Self {
+        Self { controls, ..self }
+    }
+
     /// The model.
     pub fn model(&self) -> &'a S {
         self.model
@@ -346,7 +378,7 @@ impl<'a, S> AtTime<'a, S> {
     }
 }
 
-impl<S: System<D, M>, const D: usize, const M: usize> System<D, M> for AtTime<'_, S> {
+impl<S: System<D, M>, const D: usize, const M: usize> System<D, M> for AtTime<'_, S, M> {
     const NAME: &'static str = S::NAME;
     const SYMMETRIES: &'static [&'static str] = S::SYMMETRIES;
     const TERMINAL_CONSTRAINTS: usize = S::TERMINAL_CONSTRAINTS;
@@ -388,8 +420,18 @@ impl<S: System<D, M>, const D: usize, const M: usize> System<D, M> for AtTime<'_
     }
 
     #[inline]
-    fn control_jet(&self, q: &Vector<D>, lam: &Vector<D>) -> Result<ControlJet<D, M>, ModelError> {
-        self.model.control_jet_at(self.t, q, lam)
+    fn admissible_controls(&self) -> Controls<M> {
+        self.controls
+    }
+
+    #[inline]
+    fn control_jet_within(
+        &self,
+        q: &Vector<D>,
+        lam: &Vector<D>,
+        controls: &Controls<M>,
+    ) -> Result<ControlJet<D, M>, ModelError> {
+        self.model.control_jet_within_at(self.t, q, lam, controls)
     }
 
     #[inline]

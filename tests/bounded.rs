@@ -1,0 +1,112 @@
+//! Bounded controls through the convex conjugate of the control cost (MATH.md §13): the
+//! saturated rest-to-rest manoeuvre of the double integrator in closed form, box and ball
+//! agreeing in one dimension, the drivers, and invalid bounds as typed errors.
+
+use ocp::models::DoubleIntegrator;
+use ocp::prelude::*;
+
+fn integrator() -> DoubleIntegrator<1> {
+    DoubleIntegrator {
+        weight: 0.0,
+        q_target: [0.0],
+        v_target: [0.0],
+    }
+}
+
+/// `q̈ = u`, rest at 0 to rest at 1 in `T`, `|u| ≤ ū` with `ū < 6/T²` (the unbounded peak):
+/// `λ = k(T/2 − t)` (λ̈ = 0), `u = clamp(λ, −ū, ū)`, saturated for `|T/2 − t| ≥ a`. The
+/// position condition `ū (T²/4 − a²/3) = 1` gives `a`, and `J = ū² (T/2 − 2a/3)`.
+fn saturated_exact(t: f64, u_max: f64) -> (f64, f64) {
+    let a = (3.0 * (t * t / 4.0 - 1.0 / u_max)).sqrt();
+    assert!(
+        a > 0.0 && a < t / 2.0,
+        "the bound must be active and not everywhere"
+    );
+    (u_max * u_max * (t / 2.0 - 2.0 * a / 3.0), a)
+}
+
+fn problem(
+    model: &DoubleIntegrator<1>,
+    steps: usize,
+    scheme: Scheme,
+) -> Problem<'_, DoubleIntegrator<1>, 1, 1> {
+    Problem::new(model, 2.0, steps)
+        .scheme(scheme)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]))
+}
+
+#[test]
+fn the_saturated_manoeuvre_converges_to_its_closed_form() {
+    let model = integrator();
+    let (exact, a) = saturated_exact(2.0, 1.2);
+    eprintln!("J* = {exact}, saturated for |T/2 − t| ≥ {a}");
+    for scheme in Scheme::ALL {
+        let mut errors = Vec::new();
+        for n in [20, 40, 80, 160] {
+            let sol = problem(&model, n, scheme)
+                .control_bounds([-1.2], [1.2])
+                .solve()
+                .unwrap();
+            assert!(
+                sol.controls.iter().all(|u| u[0].abs() <= 1.2 + 1e-12),
+                "{scheme}"
+            );
+            errors.push((sol.cost() - exact).abs());
+        }
+        eprintln!("{scheme}: errors {errors:?}");
+        assert!(
+            errors[3] < 1e-3 * exact && errors[3] < errors[0],
+            "{scheme}: {errors:?}"
+        );
+    }
+}
+
+#[test]
+fn an_inactive_bound_changes_nothing_and_box_and_ball_agree_in_one_dimension() {
+    let model = integrator();
+    let free = problem(&model, 50, Scheme::Gauss2).solve().unwrap();
+    let loose = problem(&model, 50, Scheme::Gauss2)
+        .control_bounds([-10.0], [10.0])
+        .solve()
+        .unwrap();
+    assert!((free.cost() - loose.cost()).abs() <= 1e-14 * free.cost());
+    let boxed = problem(&model, 50, Scheme::Gauss2)
+        .control_bounds([-1.2], [1.2])
+        .solve()
+        .unwrap();
+    let ball = problem(&model, 50, Scheme::Gauss2)
+        .control_norm_bound(1.2)
+        .solve()
+        .unwrap();
+    assert!((boxed.cost() - ball.cost()).abs() <= 1e-12 * boxed.cost());
+    assert!(boxed.cost() > free.cost());
+}
+
+#[test]
+fn the_drivers_agree_on_a_saturated_solution() {
+    let model = integrator();
+    let p = problem(&model, 40, Scheme::Midpoint).control_bounds([-1.2], [1.2]);
+    let full = p.solve().unwrap();
+    let single = p.solver().solve_single_shooting().unwrap();
+    let multiple = p.solver().solve_multiple_shooting(4).unwrap();
+    for other in [&single, &multiple] {
+        assert!((other.cost() - full.cost()).abs() <= 1e-10 * full.cost());
+    }
+}
+
+#[test]
+fn invalid_bounds_are_typed_errors() {
+    let model = integrator();
+    let cases = [
+        problem(&model, 20, Scheme::Midpoint).control_bounds([1.0], [-1.0]),
+        problem(&model, 20, Scheme::Midpoint).control_bounds([f64::NAN], [1.0]),
+        problem(&model, 20, Scheme::Midpoint).control_bounds([0.5], [0.5]),
+        problem(&model, 20, Scheme::Midpoint).control_norm_bound(0.0),
+        problem(&model, 20, Scheme::Midpoint).control_norm_bound(-1.0),
+        problem(&model, 20, Scheme::Midpoint).control_norm_bound(f64::NAN),
+    ];
+    for p in cases {
+        assert!(matches!(p.solve(), Err(SolveError::InvalidProblem { .. })));
+    }
+}
