@@ -110,3 +110,88 @@ fn invalid_bounds_are_typed_errors() {
         assert!(matches!(p.solve(), Err(SolveError::InvalidProblem { .. })));
     }
 }
+
+#[test]
+fn the_replayed_saturated_control_stays_on_its_bound_and_lands_at_the_end() {
+    let model = integrator();
+    let mut misses = Vec::new();
+    for n in [40, 80, 160] {
+        let sol = problem(&model, n, Scheme::Gauss2)
+            .control_bounds([-1.2], [1.2])
+            .solve()
+            .unwrap();
+        for i in 0..=1000 {
+            let u = sol.u_at(2.0 * f64::from(i) / 1000.0)[0];
+            assert!(u.abs() <= 1.2, "u_at stays within the bound: {u}");
+        }
+        // Saturated at the start (|T/2 − t| ≥ a ≈ 0.707): u = +1.2 on [0, 0.29].
+        assert_eq!(sol.u_at(0.1)[0], 1.2);
+        let (dq, dv) = sol.replay(&model, 20_000).unwrap();
+        misses.push(dq.max(dv));
+    }
+    eprintln!("replay misses {misses:?}");
+    assert!(misses[2] < misses[0] && misses[2] < 1e-4, "{misses:?}");
+}
+
+/// `q̈ = u` with the model's own bound `|u| ≤ u_max` (a field).
+pub struct LimitedIntegrator {
+    pub u_max: f64,
+}
+
+#[ocp_system]
+impl LimitedIntegrator {
+    fn drift<S: Scalar>(&self, _q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [S::zero()]
+    }
+    fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn control_bounds(&self) -> [[f64; 2]; 1] {
+        [[-self.u_max, self.u_max]]
+    }
+}
+
+#[test]
+fn a_model_declares_its_bounds_and_a_problem_tightens_them() {
+    let model = LimitedIntegrator { u_max: 1.2 };
+    let plain = integrator();
+    let problem = |m| limited(m);
+    let declared = problem(&model).solve().unwrap();
+    let asked = problem_of(&plain)
+        .control_bounds([-1.2], [1.2])
+        .solve()
+        .unwrap();
+    assert!((declared.cost() - asked.cost()).abs() <= 1e-14 * asked.cost());
+    // A sweep over the bound on one model type: tighter bounds cost more, and a looser one
+    // than the model's is the model's.
+    let mut last = declared.cost();
+    for u_max in [1.15, 1.1, 1.05] {
+        let sol = problem(&model)
+            .control_bounds([-u_max], [u_max])
+            .solve()
+            .unwrap();
+        assert!(sol.cost() > last, "{u_max}");
+        let exact = saturated_exact(2.0, u_max).0;
+        eprintln!("u_max {u_max}: J {} exact {exact}", sol.cost());
+        assert!((sol.cost() - exact).abs() < 1e-3 * exact);
+        last = sol.cost();
+    }
+    let looser = problem(&model)
+        .control_bounds([-5.0], [5.0])
+        .solve()
+        .unwrap();
+    assert!((looser.cost() - declared.cost()).abs() <= 1e-14 * declared.cost());
+    // Bounds outside the model's leave nothing admissible.
+    let disjoint = problem(&model).control_bounds([2.0], [3.0]).solve();
+    assert!(matches!(disjoint, Err(SolveError::InvalidProblem { .. })));
+}
+
+fn limited(model: &LimitedIntegrator) -> Problem<'_, LimitedIntegrator, 1, 1> {
+    Problem::new(model, 2.0, 80)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]))
+}
+
+fn problem_of(model: &DoubleIntegrator<1>) -> Problem<'_, DoubleIntegrator<1>, 1, 1> {
+    problem(model, 80, Scheme::Midpoint)
+}

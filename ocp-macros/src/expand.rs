@@ -22,7 +22,7 @@ use syn::spanned::Spanned as _;
 use syn::{Attribute, FnArg, Ident, ImplItem, ImplItemFn, Pat, PatIdent, Type};
 
 use crate::errors::Errors;
-use crate::ir::{Dims, Model, ModelFn, Reads, Shape};
+use crate::ir::{ControlSetKind, Dims, Model, ModelFn, Reads, Shape};
 use crate::rewrite::{self, Functions, Kind};
 use crate::{fallback, parse, validate};
 
@@ -370,6 +370,7 @@ impl<'a> Expander<'a> {
             self.control_jet(anchor),
             self.terminal_jet(),
             self.running_cost_jet(),
+            self.admissible_controls(),
             self.terminal_constraint_jet(),
             self.symmetry_generator(),
         ];
@@ -812,6 +813,34 @@ impl<'a> Expander<'a> {
             }
 
             #autonomous
+        }
+    }
+
+    /// `admissible_controls` from the model's `control_bounds` (a box) or
+    /// `control_norm_bound` (a ball); nothing (the trait's unbounded set) without either.
+    fn admissible_controls(&self) -> TokenStream {
+        let Some(set) = &self.model.control_set else {
+            return TokenStream::new();
+        };
+        let Self { krate, m, f64_, .. } = self;
+        let ident = &set.ident;
+        let body = match set.kind {
+            ControlSetKind::Box { .. } => quote! {
+                let bounds: [[#f64_; 2]; #m] = Self::#ident(self);
+                #krate::Controls::Box {
+                    lower: ::core::array::from_fn(|a| bounds[a][0]),
+                    upper: ::core::array::from_fn(|a| bounds[a][1]),
+                }
+            },
+            ControlSetKind::Ball => quote! {
+                #krate::Controls::Ball { radius: Self::#ident(self) }
+            },
+        };
+        quote! {
+            #[inline]
+            fn admissible_controls(&self) -> #krate::Controls<#m> {
+                #body
+            }
         }
     }
 

@@ -147,6 +147,22 @@ impl Reads {
     }
 }
 
+/// How the model bounds its controls: a plain function of the parameters, kept as an
+/// inherent method, that the `System` implementation reads.
+pub struct ControlSet {
+    pub ident: Ident,
+    pub kind: ControlSetKind,
+}
+
+/// The kind of bound, with what the validator checks.
+pub enum ControlSetKind {
+    /// `fn control_bounds(&self) -> [[f64; 2]; m]`: `[lower, upper]` per control; the span of
+    /// `m` as written.
+    Box { rows: usize, rows_span: Span },
+    /// `fn control_norm_bound(&self) -> f64`: `|u| ≤` its value.
+    Ball,
+}
+
 /// The parsed model.
 pub struct Model {
     /// The path of the `ocp` crate in generated code (`::ocp` unless the attribute says
@@ -160,6 +176,9 @@ pub struct Model {
     pub terminal: Option<ModelFn>,
     /// The running state cost ℓ(t, q, q̇).
     pub running_cost: Option<ModelFn>,
+    /// The admissible controls the model declares (`control_bounds` or
+    /// `control_norm_bound`), if any.
+    pub control_set: Option<ControlSet>,
     pub terminal_constraint: Option<ModelFn>,
     pub symmetries: Vec<ModelFn>,
     /// `#[helper]` functions (generic over a scalar parameter, if named here).

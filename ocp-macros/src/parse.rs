@@ -6,7 +6,7 @@ use syn::parse::Parser;
 use syn::{Expr, FnArg, GenericParam, ImplItem, ImplItemFn, Item, Lit, ReturnType, Type};
 
 use crate::errors::Errors;
-use crate::ir::{Model, ModelFn, Role, Shape, Spanned};
+use crate::ir::{ControlSet, ControlSetKind, Model, ModelFn, Role, Shape, Spanned};
 use crate::reads;
 
 /// Parses the attribute arguments and the item. Returns `None` when the item is not an
@@ -48,6 +48,7 @@ pub fn model(args: TokenStream, input: TokenStream, errors: &mut Errors) -> Opti
         metric: None,
         terminal: None,
         running_cost: None,
+        control_set: None,
         terminal_constraint: None,
         symmetries: Vec::new(),
         helpers: Vec::new(),
@@ -151,6 +152,10 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
         model.helpers.push((f, scalar));
         return;
     }
+    if symmetry.is_none() && CONTROL_SETS.iter().any(|(n, _)| *n == name) {
+        control_set(f, model, errors);
+        return;
+    }
     let role = match (symmetry, named) {
         (Some(s), Some(role)) => {
             model.declared.push(role);
@@ -187,6 +192,139 @@ fn function(mut f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
     store(parsed, model, errors);
 }
 
+/// The functions that declare the admissible controls, with their signatures.
+const CONTROL_SETS: [(&str, &str); 2] = [
+    (
+        "control_bounds",
+        "fn control_bounds(&self) -> [[f64; 2]; m]",
+    ),
+    ("control_norm_bound", "fn control_norm_bound(&self) -> f64"),
+];
+
+/// A declaration of the admissible controls: a plain function of the parameters (no scalar
+/// parameter, no arguments), kept as it is in the inherent impl. Literal bounds are checked
+/// here: `lower < upper`, a positive norm bound.
+fn control_set(f: ImplItemFn, model: &mut Model, errors: &mut Errors) {
+    let name = f.sig.ident.to_string();
+    let signature = CONTROL_SETS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map_or("", |(_, s)| *s);
+    let plain = f.sig.generics.params.is_empty()
+        && f.sig.inputs.len() == 1
+        && matches!(f.sig.inputs.first(), Some(FnArg::Receiver(r)) if r.reference.is_some() && r.mutability.is_none());
+    if !plain {
+        errors.error(
+            &f.sig,
+            format!("`{name}` is a plain function of the model's parameters: `{signature}`"),
+        );
+        return;
+    }
+    let kind = match (name.as_str(), &f.sig.output) {
+        ("control_bounds", ReturnType::Type(_, ty)) => {
+            bounds_rows(ty).map(|(rows, rows_span)| ControlSetKind::Box { rows, rows_span })
+        }
+        ("control_norm_bound", ReturnType::Type(_, ty)) if is_f64(ty) => Some(ControlSetKind::Ball),
+        _ => None,
+    };
+    let Some(kind) = kind else {
+        errors.error(&f.sig, format!("expected `{signature}`"));
+        return;
+    };
+    literal_bounds(&f, &kind, errors);
+    if let Some(other) = &model.control_set {
+        errors.error(
+            &f.sig.ident,
+            format!(
+                "the model already bounds its controls with `{}`: declare one admissible set \
+                 (a box or a bound of |u|)",
+                other.ident
+            ),
+        );
+        return;
+    }
+    model.control_set = Some(ControlSet {
+        ident: f.sig.ident.clone(),
+        kind,
+    });
+    model.others.push(ImplItem::Fn(f));
+}
+
+fn is_f64(ty: &Type) -> bool {
+    matches!(ty, Type::Path(p) if p.qself.is_none() && p.path.is_ident("f64"))
+}
+
+/// `m` and its span from `[[f64; 2]; m]`.
+fn bounds_rows(ty: &Type) -> Option<(usize, proc_macro2::Span)> {
+    use syn::spanned::Spanned as _;
+    let Type::Array(outer) = ty else { return None };
+    let Type::Array(inner) = &*outer.elem else {
+        return None;
+    };
+    let len = |e: &syn::Expr| match e {
+        syn::Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Int(i),
+            ..
+        }) => i.base10_parse::<usize>().ok(),
+        _ => None,
+    };
+    (is_f64(&inner.elem) && len(&inner.len) == Some(2))
+        .then(|| len(&outer.len).map(|m| (m, outer.len.span())))
+        .flatten()
+}
+
+/// The value of a literal number, with a leading minus (`None` for anything else).
+fn literal_value(e: &syn::Expr) -> Option<f64> {
+    match e {
+        syn::Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Float(x),
+            ..
+        }) => x.base10_parse().ok(),
+        syn::Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Int(x),
+            ..
+        }) => x.base10_parse().ok(),
+        syn::Expr::Unary(syn::ExprUnary {
+            op: syn::UnOp::Neg(_),
+            expr,
+            ..
+        }) => literal_value(expr).map(|x: f64| -x),
+        syn::Expr::Paren(p) => literal_value(&p.expr),
+        _ => None,
+    }
+}
+
+/// Checks the bounds a body gives as literals: every `[lower, upper]` with `lower < upper`, a
+/// norm bound positive. Bounds read from fields are checked when a problem is solved.
+fn literal_bounds(f: &ImplItemFn, kind: &ControlSetKind, errors: &mut Errors) {
+    let Some(syn::Stmt::Expr(body, None)) = f.block.stmts.last() else {
+        return;
+    };
+    match (kind, body) {
+        // Literals are never NaN: `<=` and `>=` say "not positive", "not ordered".
+        (ControlSetKind::Ball, value) if literal_value(value).is_some_and(|r| r <= 0.0) => {
+            errors.error(value, "the bound of |u| must be positive");
+        }
+        (ControlSetKind::Box { .. }, syn::Expr::Array(rows)) => {
+            for row in &rows.elems {
+                let syn::Expr::Array(pair) = row else {
+                    continue;
+                };
+                let values: Vec<Option<f64>> = pair.elems.iter().map(literal_value).collect();
+                if let [Some(lower), Some(upper)] = values[..] {
+                    if lower >= upper {
+                        errors.error(
+                            row,
+                            "a control bound is `[lower, upper]` with lower < upper",
+                        );
+                    }
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
 /// Puts a parsed model function in its slot of the model, unless the slot is taken (or a
 /// symmetry of that name exists).
 fn store(parsed: ModelFn, model: &mut Model, errors: &mut Errors) {
@@ -220,7 +358,8 @@ fn unknown_function(name: &str) -> (String, Option<Role>) {
         .map(|(n, r)| (*n, *r, edit_distance(name, n)))
         .min_by_key(|(_, _, d)| *d)
         .filter(|(n, _, d)| *d <= (n.len() / 3).max(2));
-    let known = "`drift`, `anchor`, `metric`, `terminal`, `running_cost`, `terminal_constraint`";
+    let known = "`drift`, `anchor`, `metric`, `terminal`, `running_cost`, `terminal_constraint`, \
+                 `control_bounds`, `control_norm_bound`";
     match closest {
         Some((n, role, _)) => (
             format!("unknown model function `{name}`; did you mean `{n}`?"),

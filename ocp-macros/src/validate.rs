@@ -3,7 +3,7 @@
 //! the fallback can emit a stub of the right size.
 
 use crate::errors::Errors;
-use crate::ir::{Dims, Model, ModelFn, Role, Shape, Spanned};
+use crate::ir::{ControlSet, ControlSetKind, Dims, Model, ModelFn, Role, Shape, Spanned};
 
 /// The largest number of degrees of freedom. A solve keeps fixed-size derivative blocks on the
 /// stack (dual numbers with a Hessian in 2d variables, 4d × 4d Jacobians). Measured on a
@@ -38,6 +38,22 @@ pub fn model(model: &Model, errors: &mut Errors) -> Dims {
     }
     if let Some(f) = &model.running_cost {
         scalar_cost(f, "the running cost ℓ(q, v)", &d, errors);
+    }
+    if let Some(ControlSet {
+        kind: ControlSetKind::Box { rows, rows_span },
+        ..
+    }) = &model.control_set
+    {
+        if *rows != controls {
+            errors.push(syn::Error::new(
+                *rows_span,
+                format!(
+                    "the control bounds have one `[lower, upper]` per control: expected \
+                     `[[f64; 2]; {controls}]` (m = {controls} from {}), found {rows} rows",
+                    m.source
+                ),
+            ));
+        }
     }
     let constraints = model
         .terminal_constraint

@@ -5,6 +5,8 @@
 //! For the three sets here the minimiser is in closed form: `u = g⁻¹σ` without bounds, a
 //! clamp per component on a box (diagonal `g`), a radial projection on a ball (`g = γI`).
 
+use nalgebra::SVector;
+
 /// The set `U` the control takes its values in.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Controls<const M: usize> {
@@ -34,6 +36,26 @@ impl<const M: usize> Controls<M> {
         Controls::Box {
             lower: bound.map(|b| -b),
             upper: bound,
+        }
+    }
+
+    /// The control `u` of `U` nearest to the unbounded optimum `free = g⁻¹σ` in the metric:
+    /// the clamp per component on a box (diagonal g), the radial projection on a ball
+    /// (`g = γI`) — the optimal control of the closed forms above.
+    pub fn project(&self, free: SVector<f64, M>) -> SVector<f64, M> {
+        match self {
+            Controls::Unbounded => free,
+            Controls::Box { lower, upper } => {
+                SVector::from_fn(|a, _| free[a].clamp(lower[a], upper[a]))
+            }
+            Controls::Ball { radius } => {
+                let norm = free.norm();
+                if norm > *radius {
+                    free * (*radius / norm)
+                } else {
+                    free
+                }
+            }
         }
     }
 

@@ -7,6 +7,7 @@ use std::io::{self, Write};
 use nalgebra::SVector;
 
 use crate::certificate::{Certificate, Scratch, certify};
+use crate::controls::Controls;
 use crate::discretisation::{Discretisation, StageValues};
 use crate::engine::{History, SolveReport, Termination};
 use crate::error::{ModelError, SolveError};
@@ -84,8 +85,10 @@ pub struct Solution<const D: usize, const M: usize> {
     pub failed_iterations: usize,
     /// Interior control points of every step (empty for the two-point schemes).
     stages: Vec<StageValues<D>>,
-    /// Controls at the `s + 1` control points of every step (dense output).
+    /// The unbounded optimum `g⁻¹ρᵀλ` at the `s + 1` control points of every step (dense
+    /// output, projected on the admissible controls).
     knot_controls: Vec<SVector<f64, M>>,
+    admissible_controls: Controls<M>,
 }
 
 /// The interior stages of every step at their stationary values: the solver's, or solved
@@ -150,7 +153,12 @@ impl<const M: usize> StepOutputs<M> {
                 .iter()
                 .zip(knots)
             {
-                let u = (at_step.model_at(c).control(&y.q, &y.lam)).map_err(|e| (k, e))?;
+                // The unbounded optimum g⁻¹ρᵀλ, projected on U where it is interpolated.
+                let free =
+                    at_step
+                        .model_at(c)
+                        .control_jet_within(&y.q, &y.lam, &Controls::Unbounded);
+                let u = free.map_err(|e| (k, e))?.u;
                 out.knot_controls.push(u);
             }
         }
@@ -246,6 +254,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             failed_iterations: 0,
             stages,
             knot_controls,
+            admissible_controls: *disc.controls(),
         })
     }
 
@@ -332,17 +341,25 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         self.polynomial_at(t).0.lam
     }
 
-    /// `u(t)`: the polynomial of degree `s` through the controls `g⁻¹ρᵀλ` at the step's
-    /// control points (the same order as [`Self::q_at`]); zero without steps.
+    /// `u(t)`: the polynomial of degree `s` through the unbounded optimum `g⁻¹ρᵀλ` at the
+    /// step's control points (the same order as [`Self::q_at`]), projected on the admissible
+    /// controls (clamped to a box, shortened to a ball: a saturated arc stays on its bound and
+    /// a switch falls inside its step); zero without steps.
     pub fn u_at(&self, t: f64) -> SVector<f64, M> {
         let Some((k, tau)) = self.locate(t) else {
             return SVector::zeros();
         };
         let knots = self.scheme.degree() + 1;
         let (value, _) = self.scheme.basis_at(tau);
-        (self.knot_controls.iter().skip(k * knots).take(knots))
+        let free = (self.knot_controls.iter().skip(k * knots).take(knots))
             .zip(value)
-            .fold(SVector::zeros(), |u, (uj, l)| u + l * uj)
+            .fold(SVector::zeros(), |u, (uj, l)| u + l * uj);
+        self.admissible_controls.project(free)
+    }
+
+    /// The admissible controls the solution was computed with.
+    pub fn admissible_controls(&self) -> &Controls<M> {
+        &self.admissible_controls
     }
 
     /// Number of steps `N` (0 for a solution without nodes).
