@@ -195,3 +195,62 @@ fn limited(model: &LimitedIntegrator) -> Problem<'_, LimitedIntegrator, 1, 1> {
 fn problem_of(model: &DoubleIntegrator<1>) -> Problem<'_, DoubleIntegrator<1>, 1, 1> {
     problem(model, 80, Scheme::Midpoint)
 }
+
+/// The polar transfer r = 1 → 2 at the Hohmann time with the thrust bounded to 0.6 of the
+/// unbounded optimum's peak: u = +ū on [0, t₁] and [t₂, T], unsaturated between
+/// (`scripts/reference/bounded_transfer.py`: three-phase collocation with the switching times
+/// as unknowns, degree up to 11; refinements agree to 6e-13).
+const BOUNDED_TRANSFER_J: f64 = 0.050_921_649_417_4;
+const BOUNDED_TRANSFER_U_MAX: f64 = 0.158_391;
+const BOUNDED_TRANSFER_SWITCHES: [f64; 2] = [1.347_697_375_7, 4.424_175_444_9];
+
+#[test]
+fn the_bounded_orbit_transfer_matches_the_direct_reference() {
+    let transfer = ocp::models::OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    let u_max = BOUNDED_TRANSFER_U_MAX;
+    for (scheme, grids) in [
+        (Scheme::Midpoint, [200, 400, 800, 1600]),
+        (Scheme::Gauss2, [50, 100, 200, 400]),
+        (Scheme::Gauss3, [50, 100, 200, 400]),
+    ] {
+        let (mut errors, mut costs) = (Vec::new(), Vec::new());
+        for n in grids {
+            let sol = transfer
+                .polar_problem(&model, n)
+                .scheme(scheme)
+                .control_bounds([-u_max], [u_max])
+                .solve()
+                .unwrap();
+            errors.push((sol.cost() - BOUNDED_TRANSFER_J).abs() / BOUNDED_TRANSFER_J);
+            costs.push(sol.cost());
+            // The saturated arcs, located to the grid: saturated a step away from the
+            // switches on the outside, unsaturated a step away on the inside.
+            let h = sol.horizon / n as f64;
+            let [t1, t2] = BOUNDED_TRANSFER_SWITCHES;
+            for (t, u) in sol.control_times.iter().zip(&sol.controls) {
+                let saturated = (u[0] - u_max).abs() <= 1e-12;
+                if *t < t1 - h || *t > t2 + h {
+                    assert!(saturated, "{scheme} N = {n}: u({t}) = {} < ū", u[0]);
+                } else if *t > t1 + h && *t < t2 - h {
+                    assert!(!saturated && u[0].abs() < u_max, "{scheme} N = {n}: u({t})");
+                }
+            }
+        }
+        eprintln!("{scheme}: relative J errors {errors:?}");
+        // Order 2 through the switches for midpoint (clean: Richardson applies), about 3 for
+        // gauss2; gauss3 is erratic (where the switches fall inside their steps).
+        let last = errors[3];
+        match scheme {
+            Scheme::Midpoint => {
+                let richardson = (4.0 * costs[3] - costs[2]) / 3.0;
+                let error = (richardson - BOUNDED_TRANSFER_J).abs() / BOUNDED_TRANSFER_J;
+                assert!(error <= 1e-7, "midpoint Richardson: {error:e}");
+            }
+            _ => assert!(last <= 1e-7, "{scheme}: {last:e}"),
+        }
+    }
+}

@@ -227,3 +227,70 @@ fn discrete_noether_stays_exact_with_an_invariant_running_cost() {
         );
     }
 }
+
+/// `q̈ = u` tracking `r(t) = sin 2t` with `ℓ = ½·10·(q − r)²`, from rest over T = 3.
+pub struct Tracking {
+    pub weight: f64,
+}
+
+#[ocp_system]
+impl Tracking {
+    fn drift<S: Scalar>(&self, _q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [S::zero()]
+    }
+    fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn running_cost<S: Scalar>(&self, t: S, q: [S; 1], _v: [S; 1]) -> S {
+        let e = q[0] - (2.0 * t).sin();
+        0.5 * self.weight * e * e
+    }
+}
+
+/// The exact tracking costs (`scripts/reference/tracking.py`: the matrix exponential of the
+/// linear Hamiltonian system augmented with the reference's exosystem, at 40 digits), with
+/// the final state free and fixed to `(0.5, 0)`.
+const TRACKING_J_FREE: f64 = 4.136_010_025_782_974;
+const TRACKING_J_FIXED: f64 = 10.556_468_044_904_06;
+
+#[test]
+fn time_dependent_tracking_converges_to_the_exact_cost_at_every_scheme_order() {
+    let model = Tracking { weight: 10.0 };
+    for (fin, exact) in [
+        (Final::free(), TRACKING_J_FREE),
+        (Final::fixed([0.5], [0.0]), TRACKING_J_FIXED),
+    ] {
+        for scheme in Scheme::ALL {
+            let order = scheme.order();
+            let ns = match order {
+                2 => [200, 400, 800, 1600],
+                4 => [20, 40, 80, 160],
+                6 => [10, 14, 20, 28],
+                _ => [8, 10, 12, 16],
+            };
+            let costs: Vec<f64> = ns
+                .iter()
+                .map(|&n| {
+                    let problem = Problem::new(&model, 3.0, n)
+                        .scheme(scheme)
+                        .initial([0.0], [0.0])
+                        .final_conditions(fin);
+                    problem.solve().unwrap().cost()
+                })
+                .collect();
+            let errors: Vec<f64> = costs.iter().map(|j| (j - exact).abs()).collect();
+            let fitted = fitted_order(&ns, &errors);
+            eprintln!("tracking {scheme}: errors {errors:?} order {fitted:.2}");
+            assert!(
+                (fitted - f64::from(order)).abs() < 0.35,
+                "{scheme}: order {fitted:.2}"
+            );
+            let r = (ns[3] as f64 / ns[2] as f64).powi(order as i32);
+            let extrapolated = (r * costs[3] - costs[2]) / (r - 1.0);
+            assert!(
+                (extrapolated - exact).abs() <= 1e-10 * exact,
+                "{scheme}: Richardson {extrapolated} against {exact}"
+            );
+        }
+    }
+}
