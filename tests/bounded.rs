@@ -254,3 +254,46 @@ fn the_bounded_orbit_transfer_matches_the_direct_reference() {
         }
     }
 }
+
+#[test]
+fn the_barrier_box_tends_to_the_box_as_its_weight_vanishes() {
+    let model = integrator();
+    let (exact, _) = saturated_exact(2.0, 1.2);
+    let boxed = problem(&model, 200, Scheme::Gauss2)
+        .control_bounds([-1.2], [1.2])
+        .solve()
+        .unwrap();
+    let mut previous: Option<Solution<1, 1>> = None;
+    let mut gaps = Vec::new();
+    for weight in [1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6] {
+        let p = problem(&model, 200, Scheme::Gauss2).controls(ocp::Controls::BarrierBox {
+            lower: [-1.2],
+            upper: [1.2],
+            weight,
+        });
+        let sol = match &previous {
+            Some(prev) => p.solver().initial_guess(Guess::Solution(prev)).solve(),
+            None => p.solve(),
+        }
+        .unwrap();
+        // Strictly inside the box, and costlier than it (the barrier is positive there).
+        assert!(sol.controls.iter().all(|u| u[0].abs() < 1.2));
+        gaps.push(sol.cost() - boxed.cost());
+        previous = Some(sol);
+    }
+    eprintln!("J(ε) − J_box: {gaps:?}");
+    assert!(
+        gaps.windows(2).all(|w| w[1] < w[0] && w[1] > 0.0),
+        "{gaps:?}"
+    );
+    assert!(gaps[5] < 1e-4 && (boxed.cost() - exact).abs() < 1e-6);
+    // The exact box from the end of the path: the box's own solution.
+    let last = previous.unwrap();
+    let finish = problem(&model, 200, Scheme::Gauss2)
+        .control_bounds([-1.2], [1.2])
+        .solver()
+        .initial_guess(Guess::Solution(&last))
+        .solve()
+        .unwrap();
+    assert!((finish.cost() - boxed.cost()).abs() <= 1e-13 * boxed.cost());
+}

@@ -28,6 +28,19 @@ pub enum Controls<const M: usize> {
         /// The largest `|u|`.
         radius: f64,
     },
+    /// The box `lower < u < upper` (finite, a diagonal metric) reached through a logarithmic
+    /// barrier: the control cost `½ g_i u_i² − weight · g_i w_i² ln(1 − x_i²)` with
+    /// `u_i = c_i + w_i x_i` (centre c, half-width w). Its conjugate is smooth, the control
+    /// strictly inside the box, and it tends to the box's as `weight → 0`: a smooth path to
+    /// a saturated solution for a continuation in the weight.
+    BarrierBox {
+        /// Lower bounds.
+        lower: [f64; M],
+        /// Upper bounds.
+        upper: [f64; M],
+        /// The barrier's weight `ε > 0` (relative to the control cost at the box's edge).
+        weight: f64,
+    },
 }
 
 impl<const M: usize> Controls<M> {
@@ -48,6 +61,14 @@ impl<const M: usize> Controls<M> {
             Controls::Box { lower, upper } => {
                 SVector::from_fn(|a, _| free[a].clamp(lower[a], upper[a]))
             }
+            Controls::BarrierBox {
+                lower,
+                upper,
+                weight,
+            } => SVector::from_fn(|a, _| {
+                let (c, w) = (0.5 * (lower[a] + upper[a]), 0.5 * (upper[a] - lower[a]));
+                c + w * barrier_point((free[a] - c) / w, *weight)
+            }),
             Controls::Ball { radius } => {
                 let norm = free.norm();
                 if norm > *radius {
@@ -89,6 +110,21 @@ impl<const M: usize> Controls<M> {
                     Err("the bound of |u| must be finite and positive")
                 }
             }
+            Controls::BarrierBox {
+                lower,
+                upper,
+                weight,
+            } => {
+                let finite = lower.iter().chain(upper).all(|b| b.is_finite());
+                let ordered = lower.iter().zip(upper).all(|(l, u)| l < u);
+                if !(finite && ordered) {
+                    Err("a barrier box needs finite bounds with lower < upper")
+                } else if !(weight.is_finite() && *weight > 0.0) {
+                    Err("the weight of a barrier must be finite and positive")
+                } else {
+                    Ok(())
+                }
+            }
         }
     }
 
@@ -116,7 +152,43 @@ impl<const M: usize> Controls<M> {
             (Controls::Ball { radius: r1 }, Controls::Ball { radius: r2 }) => Ok(Controls::Ball {
                 radius: r1.min(*r2),
             }),
-            _ => Err("a box of controls and a bound of |u| cannot be combined"),
+            _ => Err(
+                "these bounds cannot be combined (a box with a bound of |u|, or a barrier \
+                      box with other bounds)",
+            ),
         }
     }
+}
+
+/// The point `x ∈ (−1, 1)` of the barrier box in normalised coordinates for the normalised
+/// unbounded optimum `z = (g⁻¹σ − c)/w`: the root of `x + ε β'(x) = z`, `β = −ln(1 − x²)`
+/// (increasing in x from −∞ to ∞: Newton inside a bracket that bisection keeps).
+pub(crate) fn barrier_point(z: f64, weight: f64) -> f64 {
+    let (mut lo, mut hi) = (-1.0_f64, 1.0_f64);
+    let mut x = z.clamp(-0.5, 0.5);
+    for _ in 0..200 {
+        let d = 1.0 - x * x;
+        let f = x + 2.0 * weight * x / d - z;
+        if f == 0.0 {
+            return x;
+        }
+        if f > 0.0 {
+            hi = x;
+        } else {
+            lo = x;
+        }
+        let slope = 1.0 + 2.0 * weight * (1.0 + x * x) / (d * d);
+        let mut next = x - f / slope;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - x).abs() <= 4.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE)
+            || next == lo
+            || next == hi
+        {
+            return next;
+        }
+        x = next;
+    }
+    x
 }

@@ -7,7 +7,7 @@
 //! Lagrangian `L = −λ̇·q̇ − s − c` has gradient and Hessian entirely in terms of
 //! `f, ∂f/∂q, ∂f/∂q̇, ∇²s, ∇c, ∇²c, b, ∂(bλ)/∂q` (see [`LagrangianJet::new`]).
 
-use crate::controls::Controls;
+use crate::controls::{Controls, barrier_point};
 use crate::error::ModelError;
 use crate::scalar::Scalar;
 use crate::scalar::{Dual2SVec64, DualSVec64};
@@ -503,6 +503,11 @@ pub fn control_jet<const D: usize, const M: usize, const N: usize>(
         Controls::Unbounded => None,
         Controls::Box { lower, upper } => Some(box_conjugate(&w, metric, lower, upper)?),
         Controls::Ball { radius } => Some(ball_conjugate(&w, metric, *radius)?),
+        Controls::BarrierBox {
+            lower,
+            upper,
+            weight,
+        } => Some(barrier_conjugate(&w, metric, (lower, upper), *weight)?),
     };
     if let Some(bounded) = bounded {
         return Ok(bounded.jet(anchor, &w, q_vars));
@@ -667,6 +672,44 @@ fn box_conjugate<const M: usize, const N: usize>(
             free
         };
         conjugate += w[a] * ua - g[a] * ua * ua * 0.5;
+        ua
+    });
+    Ok(Bounded {
+        u,
+        conjugate,
+        hess_sigma,
+    })
+}
+
+/// The box with a logarithmic barrier of weight ε ([`Controls::BarrierBox`]), `g = diag(g_a)`:
+/// per component, with `u = c + w x`, the minimiser solves `x + ε β'(x) = z`,
+/// `z = (σ/g − c)/w`, `β = −ln(1 − x²)`; `c* = σu − ½gu² − ε g w² β(x)` and
+/// `∂²c*/∂σ² = 1/(g (1 + ε β''(x)))`. The root is found on the real parts; two Newton steps
+/// on the duals from it give its first and second derivatives in q exactly.
+fn barrier_conjugate<const M: usize, const N: usize>(
+    w: &[Dual2SVec64<N>; M],
+    metric: Option<&[[Dual2SVec64<N>; M]; M]>,
+    (lower, upper): (&[f64; M], &[f64; M]),
+    weight: f64,
+) -> Result<Bounded<M, N>, ModelError> {
+    let g = metric_diagonal(metric, "diagonal")?;
+    let mut hess_sigma = SMatrix::<f64, M, M>::zeros();
+    let mut conjugate = Dual2SVec64::<N>::from_re(0.0);
+    let u: [Dual2SVec64<N>; M] = core::array::from_fn(|a| {
+        let (centre, half) = (0.5 * (lower[a] + upper[a]), 0.5 * (upper[a] - lower[a]));
+        let z = (w[a] / g[a] - centre) / half;
+        let mut x = Dual2SVec64::<N>::from_re(barrier_point(z.re, weight));
+        for _ in 0..2 {
+            let d = -(x * x) + 1.0;
+            let residual = x + x * (2.0 * weight) / d - z;
+            let slope = (x * x + 1.0) * (2.0 * weight) / (d * d) + 1.0;
+            x -= residual / slope;
+        }
+        let d = 1.0 - x.re * x.re;
+        hess_sigma[(a, a)] = 1.0 / (g[a].re * (1.0 + 2.0 * weight * (1.0 + x.re * x.re) / (d * d)));
+        let ua = x * half + centre;
+        let barrier = -crate::scalar::Elementary::ln(&(-(x * x) + 1.0));
+        conjugate += w[a] * ua - g[a] * ua * ua * 0.5 - g[a] * barrier * (weight * half * half);
         ua
     });
     Ok(Bounded {

@@ -110,6 +110,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         self
     }
 
+    /// Bounds the controls by any admissible set ([`Controls`]; within the model's own set):
+    /// [`Self::control_bounds`] and [`Self::control_norm_bound`] are its common cases, and
+    /// [`Controls::BarrierBox`] the box reached through a barrier.
+    pub fn controls(mut self, controls: Controls<M>) -> Self {
+        self.controls = controls;
+        self
+    }
+
     /// The admissible controls: the model's, within the problem's bounds.
     pub fn admissible_controls(&self) -> Controls<M> {
         let model = self.model.admissible_controls();
