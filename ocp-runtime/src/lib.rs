@@ -78,7 +78,7 @@ pub use inertia::Inertia;
 pub use jet::{ControlJet, CostJet, DriftJet, LagrangianJet};
 #[cfg(feature = "alloc")]
 pub use multiple_shooting::MultipleShooting;
-pub use problem::Problem;
+pub use problem::{FreeTime, Problem};
 pub use scalar::{Elementary, IntoScalar, Scalar};
 pub use scheme::{Scheme, UnknownScheme};
 pub use simulate::{simulate, simulate_midpoint};

@@ -33,6 +33,21 @@ pub struct Problem<'a, S, const D: usize, const M: usize> {
     pub(crate) fin: Final<D>,
     /// The problem's own bounds on the controls (within the model's).
     controls: Controls<M>,
+    /// A free final time (the horizon is then its first guess).
+    pub(crate) free_time: Option<FreeTime>,
+}
+
+/// A free final time: the cost gains `weight · T` and `T` is an unknown in `[min, max]`
+/// (MATH.md §14); [`Problem::free_final_time`] makes one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FreeTime {
+    /// The weight `w > 0` of the time in the cost (`w = 1` and a small control cost on a box
+    /// of controls is minimum time).
+    pub weight: f64,
+    /// The smallest admissible `T` (`> 0` is kept whatever it says).
+    pub min: f64,
+    /// The largest admissible `T`.
+    pub max: f64,
 }
 
 impl<S, const D: usize, const M: usize> Clone for Problem<'_, S, D, M> {
@@ -57,6 +72,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             initial_given: false,
             fin: Final::free(),
             controls: Controls::Unbounded,
+            free_time: None,
         }
     }
 
@@ -115,6 +131,59 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     /// [`Controls::BarrierBox`] the box reached through a barrier.
     pub fn controls(mut self, controls: Controls<M>) -> Self {
         self.controls = controls;
+        self
+    }
+
+    /// Leaves the final time free: the cost gains `weight · T` and `T` is found with the
+    /// trajectory, from the problem's horizon as the first guess (MATH.md §14: the `T` whose
+    /// mean discrete energy `−∂L_d/∂h` is `weight`). Solved by [`Solver::solve`] on the full
+    /// discretisation, for autonomous models.
+    ///
+    /// ```
+    /// use ocp::models::DoubleIntegrator;
+    /// use ocp::{Final, Problem};
+    ///
+    /// // Rest to rest over a unit distance, J = ∫ ½u² + T: T* = 18^¼.
+    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+    /// let sol = Problem::new(&model, 1.0, 200)
+    ///     .initial([0.0], [0.0])
+    ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .free_final_time(1.0)
+    ///     .solve()?;
+    /// assert!((sol.horizon - 18f64.powf(0.25)).abs() < 1e-4);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
+    pub fn free_final_time(mut self, weight: f64) -> Self {
+        self.free_time = Some(FreeTime {
+            weight,
+            min: 0.0,
+            max: f64::INFINITY,
+        });
+        self
+    }
+
+    /// Bounds of a free final time, `min ≤ T ≤ max` (after [`Self::free_final_time`]).
+    pub fn final_time_bounds(mut self, min: f64, max: f64) -> Self {
+        if let Some(free) = &mut self.free_time {
+            (free.min, free.max) = (min, max);
+        }
+        self
+    }
+
+    /// The free final time, if the problem has one.
+    pub fn free_time(&self) -> Option<&FreeTime> {
+        self.free_time.as_ref()
+    }
+
+    /// The same problem with its horizon fixed (the stages of a free final time).
+    pub(crate) fn with_fixed_horizon(mut self) -> Self {
+        self.free_time = None;
+        self
+    }
+
+    /// The same problem on the horizon `horizon` (a stage of a free final time).
+    pub(crate) fn with_horizon(mut self, horizon: f64) -> Self {
+        self.horizon = horizon;
         self
     }
 
@@ -196,6 +265,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         let model = self.model.admissible_controls();
         model.check().or_else(invalid)?;
         self.controls.check().or_else(invalid)?;
+        if let Some(free) = &self.free_time {
+            free.check(self.horizon, S::TIME_DEPENDENT)
+                .or_else(invalid)?;
+        }
         let reason = |reason| SolveError::InvalidProblem { reason };
         let admissible = model.intersect(&self.controls).map_err(reason)?;
         admissible
@@ -230,5 +303,22 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     #[cfg(feature = "alloc")]
     pub fn solve(&self) -> Result<Solution<D, M>, SolveError> {
         self.solver().solve()
+    }
+}
+
+impl FreeTime {
+    /// What is wrong with the free final time for a first guess `horizon`, if anything.
+    fn check(&self, horizon: f64, time_dependent: bool) -> Result<(), &'static str> {
+        if !(self.weight.is_finite() && self.weight > 0.0) {
+            Err("the weight of a free final time must be finite and positive")
+        } else if !(self.min >= 0.0 && self.min < self.max) || self.max.is_nan() {
+            Err("the bounds of a free final time need 0 ≤ min < max")
+        } else if !(horizon >= self.min && horizon <= self.max) {
+            Err("the horizon (the first guess of a free final time) must lie within its bounds")
+        } else if time_dependent {
+            Err("a free final time needs an autonomous model (f, ρ, g and ℓ without t)")
+        } else {
+            Ok(())
+        }
     }
 }

@@ -60,6 +60,11 @@ pub struct Solution<const D: usize, const M: usize> {
     pub running_cost: f64,
     /// Terminal cost `φ(q_N, v_N)`.
     pub terminal_cost: f64,
+    /// The cost of the time `w·T` of a free final time (0 on a fixed horizon).
+    pub time_cost: f64,
+    /// Fixed-horizon solves of a free final time (0 on a fixed horizon): the search for the
+    /// `T` whose mean discrete energy is the weight `w`.
+    pub final_time_solves: usize,
     /// Hamiltonian `H̃(t_k, y_k, p_k)` at every node (at the node's time for a time-dependent
     /// model, where it is not conserved: `dH̃/dt = −∂L/∂t`).
     pub hamiltonian: Vec<f64>,
@@ -241,6 +246,8 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             multipliers: nu.to_vec(),
             running_cost,
             terminal_cost,
+            time_cost: 0.0,
+            final_time_solves: 0,
             hamiltonian,
             momentum_maps,
             symmetry_names: S::SYMMETRIES,
@@ -280,6 +287,12 @@ impl<const D: usize, const M: usize> Solution<D, M> {
                 State::zeros(),
             );
         };
+        self.step_polynomial(k, tau)
+    }
+
+    /// `y` and `ẏ` at the fraction `τ ∈ [0, 1]` of step `k < N` on its polynomial (both ends
+    /// of a step on its own polynomial).
+    pub(crate) fn step_polynomial(&self, k: usize, tau: f64) -> (State<D>, State<D>) {
         let stages = self.stages.get(k).copied().unwrap_or_default();
         let points = stages.points(self.scheme, &self.states[k], &self.states[k + 1]);
         let (value, slope) = self.scheme.basis_at(tau);
@@ -369,7 +382,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
 
     /// The discrete cost `J_d = φ(q_N, v_N) + Σ_k h Σ_i w_i ½ λᵀ b(q) λ`.
     pub fn cost(&self) -> f64 {
-        self.running_cost + self.terminal_cost
+        self.running_cost + self.terminal_cost + self.time_cost
     }
 
     /// Newton iterations.

@@ -16,6 +16,8 @@
 mod batch;
 #[cfg(feature = "alloc")]
 mod fallback;
+#[cfg(feature = "alloc")]
+mod free_time;
 pub(crate) mod workspace;
 
 #[cfg(feature = "std")]
@@ -179,6 +181,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
     /// Validates the solve and checks that `workspace` fits it.
     fn ready<W: Workspace<D>>(&self, workspace: &W) -> Result<(), SolveError> {
         self.validate()?;
+        if self.problem.free_time.is_some() {
+            return Err(SolveError::InvalidProblem {
+                reason: "a free final time is solved by solve() (on the full discretisation)",
+            });
+        }
         if self.options.inertia_control && !workspace.has_inertia_control() {
             return Err(SolveError::InvalidProblem {
                 reason: "inertia-controlled steps are an option of the full discretisation only",
@@ -206,6 +213,10 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
     /// evaluation that fails on an iterate (the error of the first attempt when every
     /// fallback fails too).
     pub fn solve(&mut self) -> Result<Solution<D, M>, SolveError> {
+        if let Some(free) = self.problem.free_time {
+            self.validate()?;
+            return self.solve_free_time(free);
+        }
         let first = self.solve_from_guess();
         self.fall_back(first)
     }

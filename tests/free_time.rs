@@ -1,0 +1,115 @@
+//! A free final time (MATH.md §14), `J = ∫ ½u² + w T` rest to rest over a unit distance with
+//! the double integrator: `J(T) = 6/T³ + wT`, so `T* = (18/w)^{1/4}` and `J* = 6/T*³ + wT*`.
+//! Both to 1e-10 by Richardson, for every scheme family and two weights; the mean discrete
+//! energy at the answer is `w`; invalid free times are typed errors.
+
+use ocp::models::DoubleIntegrator;
+use ocp::prelude::*;
+
+fn integrator() -> DoubleIntegrator<1> {
+    DoubleIntegrator {
+        weight: 0.0,
+        q_target: [0.0],
+        v_target: [0.0],
+    }
+}
+
+fn problem(
+    model: &DoubleIntegrator<1>,
+    steps: usize,
+    scheme: Scheme,
+    w: f64,
+) -> Problem<'_, DoubleIntegrator<1>, 1, 1> {
+    Problem::new(model, 1.0, steps)
+        .scheme(scheme)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]))
+        .free_final_time(w)
+}
+
+#[test]
+fn the_free_time_of_the_double_integrator_is_18_over_w_to_the_quarter() {
+    let model = integrator();
+    for w in [1.0_f64, 0.05] {
+        let t_exact = (18.0 / w).powf(0.25);
+        let j_exact = 6.0 / t_exact.powi(3) + w * t_exact;
+        for scheme in [
+            Scheme::Midpoint,
+            Scheme::Trapezoidal,
+            Scheme::Gauss2,
+            Scheme::Lobatto3,
+            Scheme::Gauss3,
+            Scheme::Gauss4,
+        ] {
+            let order = scheme.order() as i32;
+            let grids = if order == 2 { [200, 400] } else { [10, 20] };
+            let sols: Vec<Solution<1, 1>> = grids
+                .iter()
+                .map(|&n| problem(&model, n, scheme, w).solve().unwrap())
+                .collect();
+            let r = 2f64.powi(order);
+            let richardson = |a: f64, b: f64| (r * b - a) / (r - 1.0);
+            let t = richardson(sols[0].horizon, sols[1].horizon);
+            let j = richardson(sols[0].cost(), sols[1].cost());
+            eprintln!(
+                "w {w} {scheme}: T {:?} J {:?} solves {:?}",
+                sols.iter().map(|s| s.horizon - t_exact).collect::<Vec<_>>(),
+                sols.iter().map(|s| s.cost() - j_exact).collect::<Vec<_>>(),
+                sols.iter().map(|s| s.final_time_solves).collect::<Vec<_>>()
+            );
+            assert!(
+                (t - t_exact).abs() <= 1e-10 * t_exact,
+                "{scheme} w {w}: T {t} vs {t_exact}"
+            );
+            assert!(
+                (j - j_exact).abs() <= 1e-10 * j_exact,
+                "{scheme} w {w}: J {j} vs {j_exact}"
+            );
+            for sol in &sols {
+                assert!((sol.time_cost - w * sol.horizon).abs() <= 1e-15 * sol.time_cost);
+                assert!(sol.final_time_solves >= 2 && sol.final_time_solves <= 12);
+                assert!(sol.certificate().is_minimum());
+            }
+        }
+    }
+}
+
+#[test]
+fn invalid_free_times_are_typed_errors() {
+    let model = integrator();
+    let base = || problem(&model, 20, Scheme::Midpoint, 1.0);
+    let cases = [
+        problem(&model, 20, Scheme::Midpoint, 0.0),
+        problem(&model, 20, Scheme::Midpoint, -1.0),
+        problem(&model, 20, Scheme::Midpoint, f64::NAN),
+        base().final_time_bounds(2.0, 3.0),
+        base().final_time_bounds(3.0, 2.0),
+        base().final_time_bounds(-1.0, 2.0),
+        base().final_time_bounds(0.5, f64::NAN),
+    ];
+    for p in cases {
+        assert!(
+            matches!(p.solve(), Err(SolveError::InvalidProblem { .. })),
+            "{:?}",
+            p.free_time()
+        );
+    }
+    // A free time is solved by `solve()`: a workspace solve says so.
+    let p = base();
+    let mut ws = FullDiscretisation::new(&p);
+    assert!(matches!(
+        p.solver().solve_in(&mut ws),
+        Err(SolveError::InvalidProblem { .. })
+    ));
+}
+
+#[test]
+fn bounds_of_the_final_time_hold() {
+    let model = integrator();
+    // T* = 18^{1/4} ≈ 2.06 lies outside [0.5, 1.5]: the answer is on the bound.
+    let sol = problem(&model, 100, Scheme::Gauss2, 1.0)
+        .final_time_bounds(0.5, 1.5)
+        .solve()
+        .unwrap();
+    assert!((sol.horizon - 1.5).abs() < 1e-12, "{}", sol.horizon);
+}
