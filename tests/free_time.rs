@@ -113,3 +113,61 @@ fn bounds_of_the_final_time_hold() {
         .unwrap();
     assert!((sol.horizon - 1.5).abs() < 1e-12, "{}", sol.horizon);
 }
+
+/// `q̈ = u` with the control cost `ε·½u²` (the metric is the field `eps`).
+pub struct CheapControl {
+    pub eps: f64,
+}
+
+#[ocp_system]
+impl CheapControl {
+    fn drift<S: Scalar>(&self, _q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [S::zero()]
+    }
+    fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn metric<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::from(self.eps)]]
+    }
+}
+
+/// Minimum time as the limit of `J = T + ε ∫ ½u²` on the box `|u| ≤ 1`: rest to rest over a
+/// unit distance the answer is bang–bang in `T = 2`. Each ε from the default guess and the
+/// horizon of the last as the first guess of T (the costate of the last, scaled by its ε,
+/// would saturate every control and leave Newton no direction).
+#[test]
+fn minimum_time_is_the_limit_of_a_vanishing_control_cost() {
+    let mut previous: Option<Solution<1, 1>> = None;
+    let mut horizons = Vec::new();
+    for eps in [1.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7] {
+        let model = CheapControl { eps };
+        let p = Problem::new(&model, previous.as_ref().map_or(1.0, |s| s.horizon), 100)
+            .initial([0.0], [0.0])
+            .final_conditions(Final::fixed([1.0], [0.0]))
+            .control_bounds([-1.0], [1.0])
+            .free_final_time(1.0);
+        let sol = p.solve().unwrap();
+        eprintln!(
+            "ε {eps}: T {} J {} solves {}",
+            sol.horizon,
+            sol.cost(),
+            sol.final_time_solves
+        );
+        horizons.push(sol.horizon);
+        previous = Some(sol);
+    }
+    assert!(horizons.windows(2).all(|w| w[1] < w[0]), "{horizons:?}");
+    let last = previous.unwrap();
+    assert!((last.horizon - 2.0).abs() <= 1e-6, "T = {}", last.horizon);
+    // Bang–bang: +1 on the first half, −1 on the second, away from the switch.
+    for (t, u) in last.control_times.iter().zip(&last.controls) {
+        if (t - 1.0).abs() > 0.05 {
+            assert!(
+                (u[0] - if *t < 1.0 { 1.0 } else { -1.0 }).abs() < 1e-9,
+                "u({t}) = {}",
+                u[0]
+            );
+        }
+    }
+}

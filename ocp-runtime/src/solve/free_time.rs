@@ -67,13 +67,22 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             observer: self.observer.as_deref_mut().map(|o| o as _),
             fallbacks: self.fallbacks,
         };
-        let sol = first.solve()?;
-        let gap = w - mean_energy(&fixed, &sol)?;
-        let mut current = Point {
-            horizon: fixed.horizon,
-            gap,
-            sol,
+        // A first horizon too short for bounded controls has no solution: longer ones are
+        // tried (doubling, within the bounds) before the error is returned.
+        let mut horizon = fixed.horizon;
+        let sol = loop {
+            first.problem = fixed.with_horizon(horizon);
+            match first.solve() {
+                Ok(sol) => break sol,
+                Err(e @ SolveError::InvalidProblem { .. }) => return Err(e),
+                Err(e) if 2.0 * horizon > free.max => return Err(e),
+                Err(e) if horizon >= 16.0 * fixed.horizon => return Err(e),
+                Err(_) => horizon *= 2.0,
+            }
         };
+        let fixed = fixed.with_horizon(horizon);
+        let gap = w - mean_energy(&fixed, &sol)?;
+        let mut current = Point { horizon, gap, sol };
         // A first step exact where Ē ∝ T⁻⁴ (rest-to-rest manoeuvres of a double integrator),
         // within a factor 2 otherwise.
         let energy = w - gap;
@@ -83,13 +92,15 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             2.0
         };
         let mut next = clamp(current.horizon * factor.clamp(0.25, 4.0), &free);
-        // Two horizons where g has opposite signs, once the search has seen them.
+        // Two horizons where g has opposite signs, once the search has seen them, and the
+        // nearest horizon where a solve failed (too short for bounded controls, typically).
         let mut bracket: Option<[(f64, f64); 2]> = None;
+        let mut failed: Option<f64> = None;
         for solves in 2..=MAX_SOLVES {
             if current.gap.abs() <= 1e-12 * w || next == current.horizon {
                 return Ok(finish(current, w, solves - 1));
             }
-            let point = self.stage(fixed, &current, next, w)?;
+            let point = self.stage(fixed, &current, next, (w, &mut failed))?;
             let new = (point.horizon, point.gap);
             bracket = match bracket {
                 Some([a, b]) if a.1.signum() == new.1.signum() => Some([new, b]),
@@ -115,6 +126,14 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
                 None => 2.0 * point.horizon,
             };
             next = clamp(next, &free);
+            if let Some(f) = failed {
+                // Not past (or onto) a horizon that failed: halfway to it at most.
+                if (next - point.horizon) * (f - point.horizon) > 0.0
+                    && (next - point.horizon).abs() >= 0.5 * (f - point.horizon).abs()
+                {
+                    next = point.horizon + 0.5 * (f - point.horizon);
+                }
+            }
             // The secant converges superlinearly: a step this small is the error of T (and J,
             // stationary in T, moves by its square).
             if (next - point.horizon).abs() <= 1e-11 * point.horizon {
@@ -129,17 +148,20 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
         })
     }
 
-    /// The fixed-horizon solve at `horizon`, warm-started from `from`; towards `from` by
-    /// halves while it fails.
+    /// The fixed-horizon solve at `horizon`, warm-started from `from`; a quarter of the way
+    /// there while it fails (up to 12 times: within 6e-8 of the step), recording in `failed`
+    /// the nearest horizon that failed.
     fn stage(
         &mut self,
         fixed: Problem<'_, S, D, M>,
         from: &Point<D, M>,
-        mut horizon: f64,
-        weight: f64,
+        horizon: f64,
+        (weight, failed): (f64, &mut Option<f64>),
     ) -> Result<Point<D, M>, SolveError> {
         let mut last = None;
-        for _ in 0..8 {
+        let mut step = horizon - from.horizon;
+        for _ in 0..12 {
+            let horizon = from.horizon + step;
             let problem = fixed.with_horizon(horizon);
             let mut stage = self.attempt(Guess::Solution(&from.sol), self.options.inertia_control);
             stage.problem = problem;
@@ -148,9 +170,12 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
                     let gap = weight - mean_energy(&problem, &sol)?;
                     return Ok(Point { horizon, gap, sol });
                 }
-                Err(e) => last = Some(e),
+                Err(e) => {
+                    last = Some(e);
+                    *failed = Some(horizon);
+                }
             }
-            horizon = 0.5 * (horizon + from.horizon);
+            step *= 0.25;
         }
         Err(last.unwrap_or(SolveError::InvalidProblem {
             reason: "the free final time found no horizon to solve on",
