@@ -35,6 +35,20 @@ use crate::error::{Iterate, SolveError};
 pub(crate) const FLOOR_FACTOR: f64 = 64.0;
 /// The same for a step that no longer decreases the residual.
 pub(crate) const STAGNATION_FACTOR: f64 = 16.0 * FLOOR_FACTOR;
+/// The largest round-off floor of a shooting row, as a multiple of its integration floor
+/// `ε √N (1 + ‖end‖∞)`. The floor `Σ_j |∂F_i/∂x_j||x_j|` of a shooting row grows with the
+/// sensitivity of the end to the start, exponentially in the horizon where the extremals
+/// diverge (a tracking cost over many time constants: 10²¹ over T = 50); past this cap a row
+/// that no step can reduce further is not met, and the solve ends `NotConverged` instead of
+/// returning an end that misses its conditions (the full discretisation has no such growth).
+pub(crate) const SHOOTING_FLOOR_CAP: f64 = 1e3;
+
+/// `floor` limited to [`SHOOTING_FLOOR_CAP`] times the integration floor `base`.
+#[inline]
+pub(crate) fn shooting_floor(floor: f64, base: f64) -> f64 {
+    floor.min(SHOOTING_FLOOR_CAP * base)
+}
+
 /// Consecutive line searches without any decrease after which a solve gives up.
 const FAILED_SEARCHES: usize = 3;
 /// Residual-history entries a solve keeps (later iterations are counted, not stored).

@@ -312,12 +312,16 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             .starts
             .iter()
             .fold(1.0_f64, |m, (y, p)| m.max(1.0 + y.amax().max(p.amax())));
-        ws.floor.fill(libm::sqrt(ws.steps as f64) * scale);
+        let base = libm::sqrt(ws.steps as f64) * scale;
+        ws.floor.fill(base);
         let (band, floor, point) = (&mut ws.band, &mut ws.floor, &ws.current);
         Self::entries(point, &fin, |i, j, v| {
             band.add(i, j, v);
             floor[i] += (v * Self::unknown(point, j)).abs();
         });
+        for f in &mut ws.floor {
+            *f = engine::shooting_floor(*f, base);
+        }
         if let Err(e) = ws.band.factor() {
             // Row → segment → its first node.
             let seg = (e.row / (4 * D)).min(ws.segments() - 1);

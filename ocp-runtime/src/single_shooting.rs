@@ -206,6 +206,10 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
                 floor[r / D][r % D] += (v * u[c]).abs();
             }
         }
+        let base = libm::sqrt(self.steps as f64) * end_scale;
+        for f in floor.as_flattened_mut() {
+            *f = engine::shooting_floor(*f, base);
+        }
         (jac, floor)
     }
 

@@ -7,11 +7,28 @@ use std::time::{Duration, Instant};
 
 use ocp::models::{DoubleIntegrator, OrbitCartesian, OrbitPolar};
 use ocp::{
-    ContinuationOptions, Discretisation, Final, Flow, Guess, Problem, Scheme, Solution, State,
-    System, Vector, continuation,
+    ContinuationOptions, Discretisation, Final, Flow, Guess, Problem, Scalar, Scheme, Solution,
+    State, System, Vector, continuation,
 };
 
 /// A small deterministic generator (64-bit LCG, high bits).
+/// `q̈ = u` tracking `sin t` with a running cost of the state that takes the time.
+pub struct Tracking;
+
+#[ocp::ocp_system]
+impl Tracking {
+    fn drift<S: Scalar>(&self, _q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [S::zero()]
+    }
+    fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn running_cost<S: Scalar>(&self, t: S, q: [S; 1], v: [S; 1]) -> S {
+        let e = q[0] - t.sin();
+        0.5 * e * e + 0.1 * v[0] * v[0]
+    }
+}
+
 pub struct Rng(u64);
 
 impl Rng {
@@ -114,7 +131,10 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
     let mut slots = Vec::with_capacity(n);
     for k in 0..n {
         let mut stages = sol.stage_values().get(k).copied().unwrap_or_default();
-        match disc.slot_derivatives_from(&y[k], &y[k + 1], &mut stages) {
+        match disc
+            .at_step(k)
+            .slot_derivatives_from(&y[k], &y[k + 1], &mut stages)
+        {
             Ok(d) => slots.push(d),
             Err(_) => return f64::INFINITY,
         }
@@ -246,13 +266,36 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
     } else {
         final_conditions(rng, 2.0)
     };
-    let problem = Problem::new(model, horizon(rng), grid(rng, long))
+    let fixed = Problem::new(model, horizon(rng), grid(rng, long))
         .scheme(Scheme::ALL[rng.below(Scheme::ALL.len())])
         .initial(
             core::array::from_fn(|_| 1.0 + rng.value(0.2)),
             core::array::from_fn(|_| rng.value(1.0)),
         )
         .final_conditions(fin);
+    // The admissible controls (none, a box, a ball, a barrier box) and a free final time, with
+    // hostile values among them (NaN, reversed or empty intervals, non-positive radii and
+    // weights, bounds of T that exclude the horizon).
+    let fixed = match rng.below(8) {
+        0 => fixed.control_bounds(
+            core::array::from_fn(|_| -rng.value(1.0).abs()),
+            core::array::from_fn(|_| rng.value(1.0)),
+        ),
+        1 => fixed.control_norm_bound(rng.value(1.0)),
+        2 => fixed.controls(ocp::Controls::BarrierBox {
+            lower: [-1.0; M],
+            upper: core::array::from_fn(|_| rng.value(1.0)),
+            weight: rng.value(0.1),
+        }),
+        _ => fixed,
+    };
+    let problem = match rng.below(6) {
+        0 => fixed.free_final_time(rng.value(1.0)),
+        1 => fixed
+            .free_final_time(1.0)
+            .final_time_bounds(rng.value(1.0).abs(), rng.value(10.0)),
+        _ => fixed,
+    };
     let n = problem.steps();
     let work = n * step_work(problem.discretisation().scheme());
     STEPS.with(|s| s.set(work));
@@ -303,11 +346,30 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         );
     }
     outcome.ok().map(|sol| {
-        let v = violation(&problem, &sol);
+        // A free final time is checked on the fixed horizon it found.
+        let at = |t: f64| {
+            let p = Problem::new(model, t, n)
+                .scheme(problem.discretisation().scheme())
+                .initial(
+                    problem.initial_state().q0.into(),
+                    problem.initial_state().v0.into(),
+                )
+                .final_conditions(*problem.final_state());
+            p.controls(problem.admissible_controls())
+        };
+        let solved = if problem.free_time().is_some() {
+            at(sol.horizon)
+        } else {
+            problem
+        };
+        let v = violation(&solved, &sol);
         if v > 1.0 && std::env::var_os("HOSTILE_VERBOSE").is_some() {
             eprintln!(
-                "violation {v:e}: T = {}, N = {n}, {:?} {:?}, J = {}, {:?}",
-                problem.horizon(),
+                "violation {v:e}: driver {driver}, {}, {:?}, {:?}, T = {}, N = {n}, {:?} {:?}, J = {}, {:?}",
+                problem.discretisation().scheme(),
+                problem.admissible_controls(),
+                problem.free_time(),
+                sol.horizon,
                 problem.initial_state(),
                 problem.final_state(),
                 sol.cost(),
@@ -410,7 +472,7 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
     let mut tally = Tally::default();
     let polar = OrbitPolar { mu: 1.0 };
     for _ in 0..cases {
-        let kind = rng.below(9);
+        let kind = rng.below(10);
         let cartesian = OrbitCartesian {
             mu: 1.0,
             r_target: [1.5, 2.0, 0.0, f64::NAN, 1e300][rng.below(5)],
@@ -435,6 +497,7 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
             5 => flow_case(&mut rng, &polar),
             6 => flow_case(&mut rng, &di2),
             7 => solve_case(&mut rng, &cartesian, long),
+            8 => solve_case(&mut rng, &Tracking, long),
             _ => continuation_case(&mut rng),
         }));
         tally.cases += 1;
