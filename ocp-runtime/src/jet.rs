@@ -738,7 +738,7 @@ fn ball_conjugate<const M: usize, const N: usize>(
         }
     }
     let gamma = g[0];
-    let norm_re = w.iter().map(|x| x.re * x.re).sum::<f64>().sqrt();
+    let norm_re = libm::sqrt(w.iter().map(|x| x.re * x.re).sum::<f64>());
     if norm_re <= gamma.re * radius {
         let mut conjugate = Dual2SVec64::<N>::from_re(0.0);
         for x in w {

@@ -176,12 +176,14 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     }
 
     /// The same problem with its horizon fixed (the stages of a free final time).
+    #[cfg(feature = "alloc")]
     pub(crate) fn with_fixed_horizon(mut self) -> Self {
         self.free_time = None;
         self
     }
 
     /// The same problem on the horizon `horizon` (a stage of a free final time).
+    #[cfg(feature = "alloc")]
     pub(crate) fn with_horizon(mut self, horizon: f64) -> Self {
         self.horizon = horizon;
         self

@@ -87,7 +87,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
         // within a factor 2 otherwise.
         let energy = w - gap;
         let factor = if energy > 0.0 {
-            (energy / w).powf(0.25)
+            libm::pow(energy / w, 0.25)
         } else {
             2.0
         };
@@ -189,9 +189,9 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
 fn secant<const D: usize, const M: usize>(a: &Point<D, M>, b: &Point<D, M>, w: f64) -> f64 {
     let (ea, eb) = (w - a.gap, w - b.gap);
     if ea > 0.0 && eb > 0.0 {
-        let (xa, xb) = (a.horizon.ln(), b.horizon.ln());
-        let (ra, rb) = ((ea / w).ln(), (eb / w).ln());
-        (xb - rb * (xb - xa) / (rb - ra)).exp()
+        let (xa, xb) = (libm::log(a.horizon), libm::log(b.horizon));
+        let (ra, rb) = (libm::log(ea / w), libm::log(eb / w));
+        libm::exp(xb - rb * (xb - xa) / (rb - ra))
     } else {
         b.horizon - b.gap * (b.horizon - a.horizon) / (b.gap - a.gap)
     }
