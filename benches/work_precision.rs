@@ -1,6 +1,9 @@
 //! Work-precision: solve time against the relative error of the optimal cost, for every scheme
-//! over a range of grids, on the polar transfer, the Cartesian transfer and the SO(3) Kepler
-//! problem. For each target error the fastest scheme and grid are marked.
+//! over a range of grids, on the polar transfer, the Cartesian transfer, the SO(3) Kepler
+//! problem, the polar transfer with its thrust bounded, and a tracking problem with a
+//! time-dependent running cost. For each target error the fastest scheme and grid are marked,
+//! and for the last two the ratio to CasADi's times on the same problems
+//! (`scripts/reference/timings.py`, measured on this machine; stored below).
 //!
 //! `cargo bench --bench work_precision` prints the table and writes
 //! `target/work_precision/{results.json,work_precision.svg}`.
@@ -14,6 +17,43 @@ use ocp::models::{Kepler3, OrbitTransfer};
 use ocp::prelude::*;
 
 const TARGETS: [f64; 3] = [1e-6, 1e-8, 1e-10];
+
+/// `q̈ = u` tracking `sin 2t` with `ℓ = ½·10·(q − sin 2t)²`, from rest over T = 3, final state
+/// free: J* = 4.1360100257829738 (exact, `scripts/reference/tracking.py`).
+pub struct Tracking;
+
+#[ocp_system]
+impl Tracking {
+    fn drift<S: Scalar>(&self, _q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [S::zero()]
+    }
+    fn anchor<S: Scalar>(&self, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+    fn running_cost<S: Scalar>(&self, t: S, q: [S; 1], _v: [S; 1]) -> S {
+        let e = q[0] - (2.0 * t).sin();
+        5.0 * e * e
+    }
+}
+
+const TRACKING_J: f64 = 4.136_010_025_782_974;
+/// The bounded transfer (`|u| ≤ 0.158391`, `scripts/reference/bounded_transfer.py`).
+const BOUNDED_J: f64 = 0.050_921_649_417_4;
+const BOUNDED_U_MAX: f64 = 0.158_391;
+
+/// CasADi's times to a relative J error (ms: IPOPT, fatrop), degree-3 Legendre collocation on
+/// uniform grids, the smallest listed grid that reaches the target
+/// (`scripts/reference/timings.py`; `None`: not reached up to N = 320, the bounded transfer
+/// stalling near 1e-7 with the switches inside intervals).
+/// `(IPOPT, fatrop)` milliseconds.
+type IpoptFatrop = Option<(f64, f64)>;
+
+const CASADI_MS: [(&str, f64, IpoptFatrop); 4] = [
+    ("bounded transfer", 1e-6, Some((108.0, 75.0))),
+    ("bounded transfer", 1e-8, None),
+    ("tracking", 1e-6, Some((1.5, 0.44))),
+    ("tracking", 1e-8, Some((2.2, 0.74))),
+];
 
 /// One measured point: a scheme on a grid.
 struct Point {
@@ -70,6 +110,23 @@ fn outcome<const D: usize, const M: usize>(
     sol.map_or((f64::NAN, 0), |s| (s.cost(), s.iterations()))
 }
 
+/// `; CasADi + IPOPT a×, + fatrop b×` for a problem and target with stored CasADi times.
+fn casadi_ratio(name: &str, target: f64, seconds: f64) -> String {
+    let ms = seconds * 1e3;
+    match CASADI_MS
+        .iter()
+        .find(|(p, t, _)| *p == name && *t == target)
+    {
+        Some((_, _, Some((ipopt, fatrop)))) => format!(
+            "; {:.1}× faster than CasADi + IPOPT, {:.1}× than + fatrop",
+            ipopt / ms,
+            fatrop / ms
+        ),
+        Some((_, _, None)) => "; CasADi did not reach it".into(),
+        None => String::new(),
+    }
+}
+
 /// Richardson extrapolation of an order-8 member on two grids.
 fn richardson(coarse: f64, fine: f64) -> f64 {
     fine + (fine - coarse) / (2f64.powi(8) - 1.0)
@@ -105,11 +162,12 @@ fn report(name: &str, points: &[Point], json: &mut String) {
             .min_by(|a, b| a.seconds.total_cmp(&b.seconds));
         match best {
             Some(p) => println!(
-                "  fastest to {target:.0e}: {} N = {} in {:.3} ms (error {:.1e})",
+                "  fastest to {target:.0e}: {} N = {} in {:.3} ms (error {:.1e}){}",
                 p.scheme.name(),
                 p.steps,
                 p.seconds * 1e3,
-                p.error
+                p.error,
+                casadi_ratio(name, target, p.seconds)
             ),
             None => println!("  fastest to {target:.0e}: not reached"),
         }
@@ -185,11 +243,40 @@ fn main() {
         },
     );
 
+    let bounded_problem =
+        |n, scheme| polar_problem(n, scheme).control_bounds([-BOUNDED_U_MAX], [BOUNDED_U_MAX]);
+    let bounded_points = sweep(
+        BOUNDED_J,
+        |n, s| outcome(bounded_problem(n, s).solve()),
+        |n, s| {
+            let problem = bounded_problem(n, s);
+            let mut ws = FullDiscretisation::new(&problem);
+            timing::median_of_50ms(|| drop(problem.solver().solve_in(&mut ws)))
+        },
+    );
+    let tracking_problem = |n, scheme| {
+        Problem::new(&Tracking, 3.0, n)
+            .scheme(scheme)
+            .initial([0.0], [0.0])
+            .final_conditions(Final::free())
+    };
+    let tracking_points = sweep(
+        TRACKING_J,
+        |n, s| outcome(tracking_problem(n, s).solve()),
+        |n, s| {
+            let problem = tracking_problem(n, s);
+            let mut ws = FullDiscretisation::new(&problem);
+            timing::median_of_50ms(|| drop(problem.solver().solve_in(&mut ws)))
+        },
+    );
+
     let mut json = String::new();
     let panels = [
         ("polar transfer", &polar_points),
         ("Cartesian transfer", &cartesian_points),
         ("SO(3) Kepler", &kepler_points),
+        ("bounded transfer", &bounded_points),
+        ("tracking", &tracking_points),
     ];
     for (name, points) in panels {
         report(name, points, &mut json);

@@ -171,3 +171,18 @@ fn minimum_time_is_the_limit_of_a_vanishing_control_cost() {
         }
     }
 }
+
+#[test]
+fn a_batch_solves_free_final_times_as_solve_does() {
+    let model = integrator();
+    let weights = [1.0, 0.5, 0.25, 0.1];
+    let results = ocp::Batch::new(2)
+        .chains(2)
+        .solve(&weights, |&&w| problem(&model, 40, Scheme::Gauss2, w));
+    for (w, result) in weights.iter().zip(&results) {
+        let sol = result.as_ref().unwrap();
+        let alone = problem(&model, 40, Scheme::Gauss2, *w).solve().unwrap();
+        assert!((sol.horizon - (18.0 / w).powf(0.25)).abs() < 1e-10 && sol.time_cost > 0.0);
+        assert!((sol.cost() - alone.cost()).abs() <= 1e-12 * alone.cost());
+    }
+}

@@ -276,7 +276,8 @@ impl Batch {
 }
 
 /// One solve from the solver's guess (no fallbacks) in the worker's workspace, made anew
-/// only when the problem does not fit the one it holds.
+/// only when the problem does not fit the one it holds. A free final time is a sequence of
+/// solves on other horizons, made by `Solver::solve` itself.
 fn solve_reusing<S: System<D, M>, const D: usize, const M: usize>(
     solver: &mut Solver<'_, S, D, M>,
     workspace: &mut Option<FullDiscretisation<D>>,
@@ -284,6 +285,9 @@ fn solve_reusing<S: System<D, M>, const D: usize, const M: usize>(
     // An invalid problem is reported before a workspace is made for it.
     solver.validate()?;
     let problem = solver.problem;
+    if problem.free_time.is_some() {
+        return solver.solve();
+    }
     if workspace
         .as_ref()
         .is_some_and(|ws| ws.fits(&problem).is_err())
