@@ -84,7 +84,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
         let gap = w - mean_energy(&fixed, &sol)?;
         let mut current = Point { horizon, gap, sol };
         // A first step exact where Ē ∝ T⁻⁴ (rest-to-rest manoeuvres of a double integrator),
-        // within a factor 2 otherwise.
+        // clamped to a factor 4 otherwise (doubling where the energy is not positive).
         let energy = w - gap;
         let factor = if energy > 0.0 {
             libm::pow(energy / w, 0.25)
