@@ -366,3 +366,36 @@ fn the_largest_model_solves_on_a_default_thread_stack() {
         }
     }
 }
+
+/// The node and control times end at T exactly (no node past the horizon), and the dense
+/// output at `t = NaN` is NaN, not the state at t = 0.
+#[test]
+fn times_end_at_the_horizon_and_nan_times_give_nan() {
+    let model = integrator1();
+    for (horizon, steps) in [(0.1, 3), (1.0 / 3.0, 7), (7.3, 11), (1e-3, 9)] {
+        for scheme in [Scheme::Trapezoidal, Scheme::Lobatto3, Scheme::Gauss2] {
+            let sol = Problem::new(&model, horizon, steps)
+                .scheme(scheme)
+                .initial([0.0], [0.0])
+                .final_conditions(Final::fixed([1.0], [0.0]))
+                .solve()
+                .unwrap();
+            assert_eq!(
+                *sol.times.last().unwrap(),
+                horizon,
+                "{scheme} T = {horizon}"
+            );
+            assert!(
+                sol.control_times
+                    .iter()
+                    .all(|&t| (0.0..=horizon).contains(&t))
+            );
+            if scheme != Scheme::Gauss2 {
+                // The last quadrature node of a Lobatto scheme is the end of the last step.
+                assert_eq!(*sol.control_times.last().unwrap(), horizon);
+            }
+            assert!(sol.q_at(f64::NAN)[0].is_nan() && sol.u_at(f64::NAN)[0].is_nan());
+            assert!(sol.state_at(f64::NAN).q[0].is_nan() && sol.v_at(f64::NAN)[0].is_nan());
+        }
+    }
+}

@@ -131,11 +131,11 @@ impl<const M: usize> StepOutputs<M> {
     /// Controls and running cost at the quadrature nodes of every step, and the controls at
     /// its control points (for the dense output). Errors carry the step.
     fn of<S: System<D, M>, const D: usize>(
-        disc: &Discretisation<'_, S, D, M>,
+        (disc, horizon): (&Discretisation<'_, S, D, M>, f64),
         states: &[State<D>],
         stages: &[StageValues<D>],
     ) -> Result<Self, (usize, ModelError)> {
-        let (scheme, h) = (disc.scheme(), disc.step_size());
+        let scheme = disc.scheme();
         let n = states.len().saturating_sub(1);
         let mut out = Self {
             controls: Vec::with_capacity(n * scheme.nodes().len()),
@@ -150,7 +150,9 @@ impl<const M: usize> StepOutputs<M> {
             out.running_cost += at_step
                 .step_cost_and_controls(y0, y1, &step, |c, u| {
                     out.controls.push(u);
-                    out.control_times.push((k as f64 + c) * h);
+                    // (k + c)/N · T: the last end node is T exactly.
+                    out.control_times
+                        .push(horizon * ((k as f64 + c) / n as f64));
                 })
                 .map_err(|e| (k, e))?;
             let knots = scheme.control_points().iter();
@@ -209,14 +211,14 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             stages,
             scratch,
         } = trajectory;
-        let (h, n) = (problem.step(), problem.steps);
+        let n = problem.steps;
         let at = |(node, source)| SolveError::Model {
             iteration: report.iterations,
             node,
             source,
         };
         let stages = stationary_stages(&disc, states, stages).map_err(at)?;
-        let outputs = StepOutputs::of(&disc, states, &stages).map_err(at)?;
+        let outputs = StepOutputs::of((&disc, problem.horizon), states, &stages).map_err(at)?;
         let StepOutputs {
             controls,
             control_times,
@@ -238,7 +240,10 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             model: S::NAME,
             scheme: problem.scheme,
             horizon: problem.horizon,
-            times: (0..=n).map(|k| k as f64 * h).collect(),
+            // k/N · T: t_N is T exactly.
+            times: (0..=n)
+                .map(|k| problem.horizon * (k as f64 / n as f64))
+                .collect(),
             states: states.to_vec(),
             momenta: momenta.to_vec(),
             controls,
@@ -281,6 +286,10 @@ impl<const D: usize, const M: usize> Solution<D, M> {
     /// `y(t) = Σ_j ℓ_j(τ) Y_j` and `ẏ(t)` on the step polynomial of the scheme (degree `s`:
     /// dense output accurate to `O(h^{s+1})`), clamped to `[0, T]`.
     pub fn polynomial_at(&self, t: f64) -> (State<D>, State<D>) {
+        if t.is_nan() {
+            let nan = State::new(Vector::repeat(f64::NAN), Vector::repeat(f64::NAN));
+            return (nan, nan);
+        }
         let Some((k, tau)) = self.locate(t) else {
             return (
                 self.states.first().copied().unwrap_or_else(State::zeros),
@@ -359,6 +368,9 @@ impl<const D: usize, const M: usize> Solution<D, M> {
     /// controls (clamped to a box, shortened to a ball: a saturated arc stays on its bound and
     /// a switch falls inside its step); zero without steps.
     pub fn u_at(&self, t: f64) -> SVector<f64, M> {
+        if t.is_nan() {
+            return SVector::repeat(f64::NAN);
+        }
         let Some((k, tau)) = self.locate(t) else {
             return SVector::zeros();
         };
@@ -429,7 +441,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         Some(i.iter().fold(0.0, |m, x| m.max((x - first).abs())))
     }
 
-    /// The state at time `t`, linear between nodes (clamped to `[0, T]`).
+    /// The state at time `t`, linear between nodes (clamped to `[0, T]`; NaN at `t = NaN`).
     pub fn state_at(&self, t: f64) -> State<D> {
         self.state_at_fraction(t / self.horizon)
     }
@@ -438,12 +450,14 @@ impl<const D: usize, const M: usize> Solution<D, M> {
     /// solution without nodes).
     pub fn state_at_fraction(&self, fraction: f64) -> State<D> {
         let n = self.steps();
+        if fraction.is_nan() {
+            return State::new(Vector::repeat(f64::NAN), Vector::repeat(f64::NAN));
+        }
         match self.states.as_slice() {
             [] => State::zeros(),
             [only] => *only,
             states => {
                 let s = (fraction * n as f64).clamp(0.0, n as f64);
-                let s = if s.is_nan() { 0.0 } else { s };
                 let k = (libm::floor(s) as usize).min(n - 1);
                 let w = s - k as f64;
                 (1.0 - w) * states[k] + w * states[k + 1]
