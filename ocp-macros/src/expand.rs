@@ -91,7 +91,16 @@ fn rewritten(f: &ImplItemFn, scalar: &Ident, model: &Model, table: &Functions) -
             FnArg::Receiver(_) => None,
         })
         .collect();
-    rewrite::body(&mut func.block, scalar, &model.krate, &arguments, table);
+    let returns = match &f.sig.output {
+        syn::ReturnType::Type(_, ty) => rewrite::type_kind(ty, Some(scalar)),
+        syn::ReturnType::Default => rewrite::Kind::Unknown,
+    };
+    rewrite::body(
+        &mut func.block,
+        (scalar, &model.krate),
+        &arguments,
+        (table, &returns),
+    );
     func
 }
 

@@ -10,11 +10,16 @@
 //! (integer literals, `for` loop counters over ranges, `as usize` casts, `%`, `.len()`,
 //! locals and parameters of integer type), a plain float, a scalar (the model arguments
 //! and what is indexed or computed from them, `S::…` calls, the model's own functions called
-//! through `self`), or unknown (fields, other calls). An operator is rewritten unless neither
-//! operand is a scalar and one of them is an integer: `2 * v[1]` and `i * q[i]` are rewritten
-//! (an integer next to a scalar), `2.0 * self.mu` is lifted (a float next to anything), and
-//! `i + 1` or `n - 1` are left alone. Index expressions, casts, ranges, `%`, the exponents of
-//! `powi`/`powf` and the base of `log` are never rewritten.
+//! through `self`), a parameter (a field `self.k`: the model type is not generic over a model
+//! function's `S`, so a field is never the scalar), or unknown (other calls). The rule: a value
+//! becomes a scalar exactly where a scalar is expected — as an operand next to a scalar, or in
+//! what a model function returns — and arithmetic on plain numbers and parameters stays
+//! plain. So `2 * v[1]` and `i * q[i]` are rewritten (an integer next to a scalar),
+//! `let g = self.arm / self.inertia;` is an `f64` (and `S::from(g)` works), `[[self.k]]`
+//! returned as `[[S; 1]; 1]` has its leaf lifted, `i + 1` or `n - 1` are left alone, and an
+//! operand of unknown kind next to a float is lifted (it may be a scalar from a function of
+//! the user's). Index expressions, casts, ranges, `%`, the exponents of `powi`/`powf` and the
+//! base of `log` are never rewritten.
 //!
 //! Where exactly one operand is known to be a scalar, the operation becomes a method of the
 //! other operand's `Operand` implementation (`2.0 * x` → `Operand::<S>::times(2.0, x)`): a
@@ -39,6 +44,9 @@ pub enum Kind {
     Float,
     /// The scalar type parameter `S`.
     Scalar,
+    /// A field of the model, `self.k`, or plain arithmetic on fields: a parameter, never the
+    /// scalar (the model type is not generic over a model function's `S`).
+    Parameter,
     /// `[T; n]`.
     Array(Box<Kind>),
     /// `(A, B, …)`.
@@ -133,10 +141,9 @@ pub type Functions = HashMap<String, Kind>;
 /// function's typed arguments (`(pattern, type)`) in scope.
 pub fn body(
     block: &mut Block,
-    scalar: &Ident,
-    krate: &syn::Path,
+    (scalar, krate): (&Ident, &syn::Path),
     arguments: &[(&Pat, &Type)],
-    functions: &Functions,
+    (functions, returns): (&Functions, &Kind),
 ) {
     let mut lift = Lift {
         scalar,
@@ -149,6 +156,11 @@ pub fn body(
         lift.bind(pat, type_kind(ty, Some(scalar)));
     }
     lift.block(block);
+    if holds_scalar(returns) {
+        if let Some(Stmt::Expr(tail, None)) = block.stmts.last_mut() {
+            lift.returned(tail, returns);
+        }
+    }
 }
 
 struct Lift<'a> {
@@ -305,6 +317,40 @@ impl Lift<'_> {
         let kind = declared.unwrap_or(kind);
         let pat = pat.clone();
         self.bind(&pat, kind);
+    }
+
+    /// The value a function returns, where it returns scalars (`[S; d]`, `[[S; m]; d]`, `S`):
+    /// the leaves of its array literals (through blocks, `if` and `match` arms) are lifted,
+    /// so that `[[self.k]]` or `[self.a / self.b]` are arrays of scalars. Lifting a leaf that
+    /// is already a scalar is the identity.
+    fn returned(&mut self, e: &mut Expr, expected: &Kind) {
+        match (e, expected) {
+            (Expr::Array(a), Kind::Array(inner)) => {
+                a.elems.iter_mut().for_each(|e| self.returned(e, inner))
+            }
+            (Expr::Repeat(r), Kind::Array(inner)) => self.returned(&mut r.expr, inner),
+            (Expr::Paren(p), k) => self.returned(&mut p.expr, k),
+            (Expr::Block(b), k) => self.returned_by(&mut b.block, k),
+            (Expr::If(i), k) => {
+                self.returned_by(&mut i.then_branch, k);
+                if let Some((_, other)) = &mut i.else_branch {
+                    self.returned(other, k);
+                }
+            }
+            (Expr::Match(m), k) => m
+                .arms
+                .iter_mut()
+                .for_each(|a| self.returned(&mut a.body, k)),
+            (Expr::Array(_) | Expr::Repeat(_), _) => {}
+            (e, Kind::Scalar) => self.lift(e),
+            _ => {}
+        }
+    }
+
+    fn returned_by(&mut self, block: &mut Block, expected: &Kind) {
+        if let Some(Stmt::Expr(tail, None)) = block.stmts.last_mut() {
+            self.returned(tail, expected);
+        }
     }
 
     /// Lifts the float literals of a literal, or of an array of them (`[0.0; 3]`).
@@ -525,10 +571,12 @@ impl Lift<'_> {
         }
     }
 
-    /// `t.0` of a tuple of known kinds; any other field is unknown.
+    /// `t.0` of a tuple of known kinds, and `self.k` a parameter; any other field is unknown.
     fn field(&mut self, f: &mut syn::ExprField) -> Kind {
+        let on_self = matches!(&*f.base, Expr::Path(p) if p.path.is_ident("self"));
         let base = self.expr(&mut f.base);
         match (&f.member, base) {
+            (syn::Member::Named(_), _) if on_self => Kind::Parameter,
             (syn::Member::Unnamed(i), Kind::Tuple(parts)) => parts
                 .get(i.index as usize)
                 .cloned()
@@ -660,10 +708,18 @@ impl Lift<'_> {
             return (if both_int { Kind::Int } else { Kind::Float }, None);
         }
         let scalar = l == Kind::Scalar || r == Kind::Scalar;
-        let integer = (l == Kind::Int && matches!(r, Kind::Int | Kind::Unknown))
-            || (r == Kind::Int && l == Kind::Unknown);
+        let loose = |k: &Kind| matches!(k, Kind::Unknown | Kind::Parameter);
+        let integer =
+            (l == Kind::Int && (r == Kind::Int || loose(&r))) || (r == Kind::Int && loose(&l));
         if !scalar && integer {
             return (Kind::Int, None);
+        }
+        // Arithmetic on parameters (and plain numbers) is plain arithmetic: `self.a / self.b`
+        // stays an `f64`, lifted later only where it meets a scalar or where the function
+        // returns one.
+        let plain = |k: &Kind| matches!(k, Kind::Parameter | Kind::Float);
+        if plain(&l) && plain(&r) && (l == Kind::Parameter || r == Kind::Parameter) {
+            return (Kind::Parameter, None);
         }
         if self.plain > 0 {
             let kind = if scalar {
@@ -1011,7 +1067,12 @@ mod tests {
         let args: Vec<(&Pat, &Type)> = args.iter().map(|a| (&*a.pat, &*a.ty)).collect();
         let mut functions = Functions::new();
         functions.insert("spring".to_string(), Kind::Scalar);
-        super::body(&mut block, &s, &krate, &args, &functions);
+        super::body(
+            &mut block,
+            (&s, &krate),
+            &args,
+            (&functions, &Kind::Unknown),
+        );
         block
             .to_token_stream()
             .to_string()
