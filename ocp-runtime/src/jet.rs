@@ -493,25 +493,12 @@ pub fn control_jet<const D: usize, const M: usize, const N: usize>(
     q_vars: &[Option<usize>; D],
     controls: &Controls<M>,
 ) -> Result<ControlJet<D, M>, ModelError> {
-    let mut w = [Dual2SVec64::<N>::from_re(0.0); M];
-    for (a, wa) in w.iter_mut().enumerate() {
-        for i in 0..D {
-            *wa += anchor[i][a] * lam[i];
-        }
+    if controls.is_bounded() {
+        // Out of line: the unbounded jet, the hot path of most models, stays small enough to
+        // be inlined into the generated code.
+        return bounded_control_jet(anchor, metric, lam, q_vars, controls);
     }
-    let bounded = match controls {
-        Controls::Unbounded => None,
-        Controls::Box { lower, upper } => Some(box_conjugate(&w, metric, lower, upper)?),
-        Controls::Ball { radius } => Some(ball_conjugate(&w, metric, *radius)?),
-        Controls::BarrierBox {
-            lower,
-            upper,
-            weight,
-        } => Some(barrier_conjugate(&w, metric, (lower, upper), *weight)?),
-    };
-    if let Some(bounded) = bounded {
-        return Ok(bounded.jet(anchor, &w, q_vars));
-    }
+    let w = sigma(anchor, lam);
     let z = match metric {
         Some(g) => {
             check_symmetric(g)?;
@@ -579,6 +566,44 @@ pub fn cost_jet_with<const D: usize, const N: usize>(
             [hessian(&seeds.v, &seeds.q), hessian(&seeds.v, &seeds.v)],
         ],
     }
+}
+
+/// `σ = ρᵀλ` on the duals of the anchor.
+#[inline]
+fn sigma<const D: usize, const M: usize, const N: usize>(
+    anchor: &[[Dual2SVec64<N>; M]; D],
+    lam: &Vector<D>,
+) -> [Dual2SVec64<N>; M] {
+    let mut w = [Dual2SVec64::<N>::from_re(0.0); M];
+    for (a, wa) in w.iter_mut().enumerate() {
+        for i in 0..D {
+            *wa += anchor[i][a] * lam[i];
+        }
+    }
+    w
+}
+
+/// [`control_jet`] on a bounded set: the closed forms of [`Controls`].
+#[inline(never)]
+fn bounded_control_jet<const D: usize, const M: usize, const N: usize>(
+    anchor: &[[Dual2SVec64<N>; M]; D],
+    metric: Option<&[[Dual2SVec64<N>; M]; M]>,
+    lam: &Vector<D>,
+    q_vars: &[Option<usize>; D],
+    controls: &Controls<M>,
+) -> Result<ControlJet<D, M>, ModelError> {
+    let w = sigma(anchor, lam);
+    let bounded = match controls {
+        Controls::Box { lower, upper } => box_conjugate(&w, metric, lower, upper)?,
+        Controls::Ball { radius } => ball_conjugate(&w, metric, *radius)?,
+        Controls::BarrierBox {
+            lower,
+            upper,
+            weight,
+        } => barrier_conjugate(&w, metric, (lower, upper), *weight)?,
+        Controls::Unbounded => unreachable!("an unbounded set takes the inline path"),
+    };
+    Ok(bounded.jet(anchor, &w, q_vars))
 }
 
 /// The control of a bounded set with its conjugate (both on duals in q) and the Hessian of
