@@ -16,7 +16,9 @@
 //! what a model function returns — and arithmetic on plain numbers and parameters stays
 //! plain. So `2 * v[1]` and `i * q[i]` are rewritten (an integer next to a scalar),
 //! `let g = self.arm / self.inertia;` is an `f64` (and `S::from(g)` works), `[[self.k]]`
-//! returned as `[[S; 1]; 1]` has its leaf lifted, `i + 1` or `n - 1` are left alone, and an
+//! returned as `[[S; 1]; 1]` has its leaf lifted, an elementary function of parameters
+//! (`(self.mu / self.r).sqrt()`) is taken on the scalar (`f64` has no `sqrt` without `std`),
+//! `i + 1` or `n - 1` are left alone, and an
 //! operand of unknown kind next to a float is lifted (it may be a scalar from a function of
 //! the user's). Index expressions, casts, ranges, `%`, the exponents of `powi`/`powf` and the
 //! base of `log` are never rewritten.
@@ -596,6 +598,13 @@ impl Lift<'_> {
             } else {
                 self.expr(a);
             }
+        }
+        // An elementary function of parameters is taken on the scalar: `f64` has no `sqrt`
+        // without `std`, and the value is a scalar wherever it is used.
+        let elementary = SCALAR_METHODS.contains(&name.as_str()) || name == "sin_cos";
+        if receiver == Kind::Parameter && elementary && self.plain == 0 {
+            self.lift(&mut m.receiver);
+            return self.method_kind(&name, Kind::Scalar, false, false);
         }
         let on_self = matches!(&*m.receiver, Expr::Path(p) if p.path.is_ident("self"));
         // `….sum::<S>()`, `….product::<S>()`
