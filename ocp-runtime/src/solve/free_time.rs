@@ -58,34 +58,15 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
     /// Solves a problem with a free final time: the first horizon as [`Solver::solve`] would
     /// (guess, fallbacks), then the secant search on `T`.
     pub(crate) fn solve_free_time(&mut self, free: FreeTime) -> Result<Solution<D, M>, SolveError> {
-        let fixed = self.problem.with_fixed_horizon();
         let w = free.weight;
-        let mut first = Solver {
-            problem: fixed,
-            guess: self.guess.clone(),
-            options: self.options,
-            observer: self.observer.as_deref_mut().map(|o| o as _),
-            fallbacks: self.fallbacks,
-        };
-        // A first horizon too short for bounded controls has no solution: longer ones are
-        // tried (doubling, within the bounds) before the error is returned.
-        let mut horizon = fixed.horizon;
-        let sol = loop {
-            first.problem = fixed.with_horizon(horizon);
-            match first.solve() {
-                Ok(sol) => break sol,
-                Err(e @ SolveError::InvalidProblem { .. }) => return Err(e),
-                Err(e) if 2.0 * horizon > free.max => return Err(e),
-                Err(e) if horizon >= 16.0 * fixed.horizon => return Err(e),
-                Err(_) => horizon *= 2.0,
-            }
-        };
-        let fixed = fixed.with_horizon(horizon);
-        let gap = w - mean_energy(&fixed, &sol)?;
-        let mut current = Point { horizon, gap, sol };
+        let mut current = self.first_point(&free)?;
+        let fixed = self
+            .problem
+            .with_fixed_horizon()
+            .with_horizon(current.horizon);
         // A first step exact where Ē ∝ T⁻⁴ (rest-to-rest manoeuvres of a double integrator),
         // clamped to a factor 4 otherwise (doubling where the energy is not positive).
-        let energy = w - gap;
+        let energy = w - current.gap;
         let factor = if energy > 0.0 {
             libm::pow(energy / w, 0.25)
         } else {
@@ -146,6 +127,36 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             residual: current.gap.abs(),
             last_iterate: crate::error::Iterate::new([current.horizon].into_iter()),
         })
+    }
+
+    /// The first point of the search: the problem's horizon solved as [`Solver::solve`]
+    /// would (guess, fallbacks). A first horizon too short for bounded controls has no
+    /// solution: longer ones are tried (doubling, within the bounds, up to 16 times the
+    /// first) before the error is returned.
+    fn first_point(&mut self, free: &FreeTime) -> Result<Point<D, M>, SolveError> {
+        let fixed = self.problem.with_fixed_horizon();
+        let mut first = Solver {
+            problem: fixed,
+            guess: self.guess.clone(),
+            options: self.options,
+            observer: self.observer.as_deref_mut().map(|o| o as _),
+            fallbacks: self.fallbacks,
+        };
+        let mut horizon = fixed.horizon;
+        loop {
+            first.problem = fixed.with_horizon(horizon);
+            match first.solve() {
+                Ok(sol) => {
+                    let gap = free.weight - mean_energy(&first.problem, &sol)?;
+                    return Ok(Point { horizon, gap, sol });
+                }
+                Err(e @ SolveError::InvalidProblem { .. }) => return Err(e),
+                Err(e) if 2.0 * horizon > free.max || horizon >= 16.0 * fixed.horizon => {
+                    return Err(e);
+                }
+                Err(_) => horizon *= 2.0,
+            }
+        }
     }
 
     /// The fixed-horizon solve at `horizon`, warm-started from `from`; a quarter of the way
