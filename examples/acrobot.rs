@@ -84,7 +84,7 @@ fn solve(
             guesses.len(),
             tried + 1,
             sol.cost(),
-            found.failures
+            found.failures.len()
         );
         let route = gallery::Route {
             description,

@@ -75,10 +75,12 @@ fn inverse_dynamics_gives_the_costate_of_the_path() {
 
 #[test]
 fn a_failed_default_start_falls_back_to_a_certified_minimum() {
+    // Three half-turns in a long horizon: plain Newton from the default guess wanders
+    // among the many extremals and does not converge.
     let model = Pendulum;
-    let problem = Problem::new(&model, 10.0, 200)
+    let problem = Problem::new(&model, 30.0, 200)
         .initial([0.0], [0.0])
-        .final_conditions(Final::fixed([PI], [0.0]));
+        .final_conditions(Final::fixed([3.0 * PI], [0.0]));
     let plain = problem.solver().fallbacks(false).solve();
     assert!(
         matches!(plain, Err(SolveError::NotConverged { .. })),
@@ -220,7 +222,7 @@ fn multi_start_returns_the_best_certified_minimum_whatever_the_threads() {
     assert_eq!(one.extremals, two.extremals);
     assert!(one.extremals.len() >= 2, "{:?}", one.extremals);
     let total: usize = one.extremals.iter().map(|e| e.count).sum();
-    assert_eq!(total + one.failures, guesses.len());
+    assert_eq!(total + one.failures.len(), guesses.len());
     let best = one.best.expect("a solution");
     assert!(best.certificate().is_minimum());
     // The least cost among the certified minima found, and each one reproducible alone.

@@ -42,7 +42,9 @@ fn the_free_time_of_the_double_integrator_is_18_over_w_to_the_quarter() {
             Scheme::Gauss4,
         ] {
             let order = scheme.order() as i32;
-            let grids = if order == 2 { [200, 400] } else { [10, 20] };
+            // After one Richardson step the h⁴ term remains: for the order-2 schemes it is
+            // 2e-10 of T at N = 200/400 (trapezoidal), 1e-11 at N = 400/800.
+            let grids = if order == 2 { [400, 800] } else { [10, 20] };
             let sols: Vec<Solution<1, 1>> = grids
                 .iter()
                 .map(|&n| problem(&model, n, scheme, w).solve().unwrap())
@@ -157,7 +159,12 @@ fn minimum_time_is_the_limit_of_a_vanishing_control_cost() {
         horizons.push(sol.horizon);
         previous = Some(sol);
     }
-    assert!(horizons.windows(2).all(|w| w[1] < w[0]), "{horizons:?}");
+    // T(ε) does not increase as ε decreases (the argmin of T + ε C(T) with C decreasing);
+    // below ε ≈ 1e-2 it is at the discrete minimum time within the search's 1e-10.
+    assert!(
+        horizons.windows(2).all(|w| w[1] < w[0] + 1e-10),
+        "{horizons:?}"
+    );
     let last = previous.unwrap();
     assert!((last.horizon - 2.0).abs() <= 1e-6, "T = {}", last.horizon);
     // Bang–bang: +1 on the first half, −1 on the second, away from the switch.

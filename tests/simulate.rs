@@ -57,7 +57,15 @@ fn replay_of_an_under_actuated_model() {
 fn a_simulation_needs_steps_and_a_horizon() {
     let model = OrbitPolar { mu: 1.0 };
     let start = (Vector::from([1.0, 0.0]), Vector::from([0.0, 1.0]));
-    for (t, steps) in [(1.0, 0), (0.0, 10), (f64::NAN, 10), (-1.0, 10)] {
+    let too_many = ocp::MAX_SIMULATION_STEPS + 1;
+    for (t, steps) in [
+        (1.0, 0),
+        (0.0, 10),
+        (f64::NAN, 10),
+        (-1.0, 10),
+        (1.0, too_many),
+        (1.0, usize::MAX),
+    ] {
         let out = simulate(&model, start, t, steps, |_| [0.0].into(), |_, _, _, _| {});
         assert!(
             matches!(out, Err(SolveError::InvalidProblem { .. })),
@@ -67,10 +75,7 @@ fn a_simulation_needs_steps_and_a_horizon() {
     // A velocity that overflows the state: an error with its node, not an infinite answer.
     let fast = (Vector::from([1.0, 0.0]), Vector::from([1e308, 0.0]));
     let out = simulate(&model, fast, 10.0, 100, |_| [0.0].into(), |_, _, _, _| {});
-    assert!(
-        matches!(out, Err(SolveError::NonFiniteResidual { .. })),
-        "{out:?}"
-    );
+    assert!(matches!(out, Err(SolveError::Simulation { .. })), "{out:?}");
 }
 
 #[test]
@@ -128,10 +133,7 @@ fn the_implicit_midpoint_simulation_has_order_two() {
         |_, _, _, _| {},
     );
     assert!(
-        matches!(
-            far,
-            Err(SolveError::FlowStepFailed { node: 0, .. } | SolveError::NonFiniteResidual { .. })
-        ),
+        matches!(far, Err(SolveError::Simulation { step: 0, .. })),
         "{far:?}"
     );
 }

@@ -165,6 +165,28 @@ impl BandMatrix {
         i < self.n && i >= self.base && j < self.n && j + self.kl >= i && j <= i + self.ku
     }
 
+    /// Multiplies entry `(i, j)` of rows `rows` by `row_weight[i] · column_weight[j]` (over the
+    /// band of each row), an equilibration of the rows before they are factorised.
+    pub fn weigh_rows(
+        &mut self,
+        rows: core::ops::Range<usize>,
+        row_weight: &[f64],
+        column_weight: &[f64],
+    ) {
+        for i in rows.start.max(self.base)..rows.end.min(self.n) {
+            let first = i.saturating_sub(self.kl);
+            let last = (i + self.ku).min(self.n - 1);
+            let start = self.index(i, first);
+            let row = &mut self.data[start..start + (last + 1 - first)];
+            let w = row_weight[i];
+            // One weight at a time: `w · c` alone can overflow where the weighed entry does
+            // not, and `0 · ∞` would fill the band's zeros with NaN.
+            for (a, c) in row.iter_mut().zip(&column_weight[first..=last]) {
+                *a = (*a * w) * c;
+            }
+        }
+    }
+
     /// Sets rows `rows` to zero (before assembling them entry by entry).
     pub fn clear_rows(&mut self, rows: core::ops::Range<usize>) {
         let (start, end) = (rows.start.clamp(self.base, self.n), rows.end.min(self.n));

@@ -285,7 +285,6 @@ pub(crate) enum EndUnknown {
     Nu(usize),
 }
 
-#[cfg(feature = "alloc")]
 impl<const D: usize> Final<D> {
     /// Which components of `q(T)` and `q̇(T)` are unknowns of the discrete action (free; all
     /// of them on a manifold).
@@ -298,7 +297,10 @@ impl<const D: usize> Final<D> {
             Kind::Manifold => ([true; D], [true; D]),
         }
     }
+}
 
+#[cfg(feature = "alloc")]
+impl<const D: usize> Final<D> {
     /// The Hessian of the terminal part of the discrete action,
     /// `T = Σ_{free i} λ_{N,i} w_i + φ(q_N, w) + νᵀψ(q_N, w)` at `w = v_N = −p_{λ,N}`, over
     /// the free unknowns: `f(a, b, ∂²T/∂a∂b)` for every nonzero entry, both triangles.

@@ -230,16 +230,30 @@ pub fn substitute_columns(
 pub struct BlockLu<const D: usize> {
     lu: Square<D, 2>,
     pivots: [[usize; D]; 2],
+    /// The equilibration `R J C` that was factorised (see [`equilibrate`]).
+    row_weight: [[f64; D]; 2],
+    column_weight: [[f64; D]; 2],
 }
 
 impl<const D: usize> BlockLu<D> {
-    /// Factorises `J` (partial pivoting).
+    /// Factorises `J` (equilibrated, partial pivoting).
     pub fn new(j: &Block<D>) -> Result<Self, Singular> {
         let mut lu = Square::<D, 2>::zeros();
         lu.set_block(0, 0, j);
+        let (mut row_weight, mut column_weight) = ([[1.0; D]; 2], [[1.0; D]; 2]);
+        let weights = (
+            row_weight.as_flattened_mut(),
+            column_weight.as_flattened_mut(),
+        );
+        equilibrate(lu.as_mut_slice(), 2 * D, 2 * D, weights);
         let mut pivots = [[0usize; D]; 2];
         factor_in_place(lu.as_mut_slice(), 2 * D, 2 * D, pivots.as_flattened_mut())?;
-        Ok(Self { lu, pivots })
+        Ok(Self {
+            lu,
+            pivots,
+            row_weight,
+            column_weight,
+        })
     }
 
     /// `J⁻¹ b`.
@@ -247,15 +261,16 @@ impl<const D: usize> BlockLu<D> {
         let mut b = [[0.0; D]; 2];
         b[0].copy_from_slice(rhs.q.as_slice());
         b[1].copy_from_slice(rhs.lam.as_slice());
+        let b = b.as_flattened_mut();
+        for (x, w) in b.iter_mut().zip(self.row_weight.as_flattened()) {
+            *x *= w;
+        }
         let lu = self.lu.0.as_flattened().as_flattened().as_flattened();
-        substitute_in_place(
-            lu,
-            2 * D,
-            2 * D,
-            self.pivots.as_flattened(),
-            b.as_flattened_mut(),
-        );
-        State::from_slice(b.as_flattened())
+        substitute_in_place(lu, 2 * D, 2 * D, self.pivots.as_flattened(), b);
+        for (x, c) in b.iter_mut().zip(self.column_weight.as_flattened()) {
+            *x *= c;
+        }
+        State::from_slice(b)
     }
 
     /// `J⁻¹ B` for a `2d × 2d` `B`.
@@ -273,6 +288,41 @@ impl<const D: usize> BlockLu<D> {
             }
         }
         out
+    }
+}
+
+/// The power of two at most `x` (`x` positive, normal and finite; 1 otherwise): a weight that
+/// scales without rounding.
+#[inline]
+pub(crate) fn power_of_two(x: f64) -> f64 {
+    if x.is_normal() && x > 0.0 {
+        f64::from_bits(x.to_bits() & 0xfff0_0000_0000_0000)
+    } else {
+        1.0
+    }
+}
+
+/// Equilibrates the leading `n × n` block of the row-major `a` (row stride `stride`) in
+/// place: row `i` times `rows[i] = 1 / max_j |a_ij|`, then column `j` times
+/// `columns[j] = 1 / max_i |a_ij|`, both rounded to powers of two. Solve `(R A C) y = R b`
+/// and take `x = C y`: the pivots of a factorisation of `R A C`, and its test for a singular
+/// pivot, no longer depend on the units of the rows and unknowns (the `q` and `λ` parts of a
+/// step's equations are `1/h` against `h b` apart).
+pub fn equilibrate(
+    a: &mut [f64],
+    stride: usize,
+    n: usize,
+    (rows, columns): (&mut [f64], &mut [f64]),
+) {
+    for (i, w) in rows[..n].iter_mut().enumerate() {
+        let row = &mut a[i * stride..i * stride + n];
+        *w = power_of_two(1.0 / row.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
+        row.iter_mut().for_each(|x| *x *= *w);
+    }
+    for (j, c) in columns[..n].iter_mut().enumerate() {
+        let largest = (0..n).fold(0.0_f64, |m, i| m.max(a[i * stride + j].abs()));
+        *c = power_of_two(1.0 / largest);
+        (0..n).for_each(|i| a[i * stride + j] *= *c);
     }
 }
 

@@ -46,9 +46,34 @@ use crate::shape::{StepShape, with_step_shape};
 use crate::state::{Block, Matrix, State, mix, scaled};
 use crate::system::{AtTime, System};
 
+/// The size of a stage correction `delta`: its largest entry in `q` relative to the largest
+/// `|Y_q|` of the step's points `points`, and the same in `λ` (the two parts are in other
+/// units: an absolute measure would judge the `q` stages by the size of `λ` on a short
+/// horizon, and the reverse on a long one).
+fn relative_correction<const D: usize, const N: usize>(
+    delta: &[State<D>; N],
+    points: &[State<D>; N],
+) -> f64 {
+    let largest = |of: &[State<D>], lam: bool| {
+        let part = |y: &State<D>| if lam { y.lam.amax() } else { y.q.amax() };
+        of.iter().fold(0.0_f64, |m, y| m.max(part(y)))
+    };
+    let (q, lam) = (false, true);
+    let ratio = |d: f64, s: f64| {
+        if d == 0.0 {
+            0.0
+        } else {
+            d / s.max(f64::MIN_POSITIVE)
+        }
+    };
+    ratio(largest(delta, q), largest(points, q))
+        .max(ratio(largest(delta, lam), largest(points, lam)))
+}
+
 /// Newton iterations allowed on the interior stage equations of one step.
 const STAGE_ITERATIONS: usize = 16;
-/// Stop when the stage correction is below this, relative to `1 + max |Y|`: the Hessian of
+/// Stop when the stage correction is below this, relative to the stages' size (see
+/// [`relative_correction`]): the Hessian of
 /// the last linearisation is then the one at the stationary point to round-off, so the
 /// condensed blocks (and the flow's sensitivities built from them) are exact too.
 const STAGE_TOLERANCE: f64 = 1e-14;
@@ -172,7 +197,8 @@ impl<const D: usize> StageValues<D> {
 pub(crate) struct StageUpdate<const D: usize> {
     delta: [State<D>; MAX_INTERIOR],
     response: StageResponse<D>,
-    /// `max |Δ|`: how far the stages were from their equations.
+    /// How far the stages were from their equations: `max |Δ|` relative to the stages, part
+    /// by part (see [`relative_correction`]).
     pub size: f64,
 }
 
@@ -531,7 +557,6 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         let mut points = stages.control_points::<N>(self.scheme, y0, y1);
         let (mut step, mut step_size) = ([State::zeros(); N], 0.0);
         let (mut previous, mut last_norm) = (f64::INFINITY, f64::INFINITY);
-        let scale = 1.0 + points.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
         let mut jet = ActionJet::zeros();
         for _ in 0..STAGE_ITERATIONS {
             let evaluated = self.action_jet::<N>(&points, &mut jet);
@@ -541,7 +566,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             // A correction that did not decrease ‖g_i‖ (or left the model's domain) is halved,
             // unless it was already at the round-off floor.
             let decreased = norm <= last_norm;
-            if !decreased && step_size > STAGE_FLOOR * scale {
+            if !decreased && step_size > STAGE_FLOOR {
                 step = step.map(|s| 0.5 * s);
                 step_size *= 0.5;
                 for j in 1..N - 1 {
@@ -556,13 +581,13 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             if !delta.iter().all(State::is_finite) {
                 return Err(ModelError::StageEquations);
             }
-            let size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
             for j in 1..N - 1 {
                 points[j] += delta[j];
             }
-            let stalled = size <= STAGE_FLOOR * scale && size > 0.5 * previous;
+            let size = relative_correction(&delta, &points);
+            let stalled = size <= STAGE_FLOOR && size > 0.5 * previous;
             (previous, step, step_size) = (size, delta, size);
-            if size <= STAGE_TOLERANCE * scale || stalled {
+            if size <= STAGE_TOLERANCE || stalled {
                 stages.store(self.scheme, &points);
                 return Ok(condense(&jet, &delta, &system.response(&jet)));
             }
@@ -696,7 +721,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         update.response = system.response(&action);
         *jet = condense(&action, &delta, &update.response);
         update.delta[..N - 2].copy_from_slice(&delta[1..N - 1]);
-        update.size = delta.iter().fold(0.0_f64, |m, d| m.max(d.amax()));
+        let mut moved = points;
+        for j in 1..N - 1 {
+            moved[j] += delta[j];
+        }
+        update.size = relative_correction(&delta, &moved);
         let mut rows = StepRows::ends(action.grad[0], action.grad[N - 1]);
         rows.interior[..N - 2].copy_from_slice(&action.grad[1..N - 1]);
         if floors {
@@ -874,6 +903,12 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
 struct StageSystem<const D: usize, const N: usize, const P: usize> {
     lu: Square<D, P>,
     pivots: [[usize; D]; P],
+    /// The equilibration `R H_ii C` that was factorised (powers of two, flat by row and by
+    /// column): the stage rows in `q` and in `λ` and the stage unknowns in `q` and in `λ` are
+    /// in other units, whose ratio moves with `h` (`1/h` against `h b`), and the test for a
+    /// singular pivot must not depend on them.
+    row_weight: [[f64; D]; P],
+    column_weight: [[f64; D]; P],
 }
 
 impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
@@ -886,15 +921,23 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
                 lu.set_block(a - 1, b - 1, &jet.hess[a][b]);
             }
         }
+        let (n, stride) = (Self::ORDER, P * D);
+        let (mut row_weight, mut column_weight) = ([[1.0; D]; P], [[1.0; D]; P]);
+        let a = lu.as_mut_slice();
+        let weights = (
+            row_weight.as_flattened_mut(),
+            column_weight.as_flattened_mut(),
+        );
+        crate::dense::equilibrate(a, stride, n, weights);
         let mut pivots = [[0usize; D]; P];
-        factor_in_place(
-            lu.as_mut_slice(),
-            P * D,
-            Self::ORDER,
-            pivots.as_flattened_mut(),
-        )
-        .map_err(|_| ModelError::StageEquations)?;
-        Ok(Self { lu, pivots })
+        factor_in_place(a, stride, n, pivots.as_flattened_mut())
+            .map_err(|_| ModelError::StageEquations)?;
+        Ok(Self {
+            lu,
+            pivots,
+            row_weight,
+            column_weight,
+        })
     }
 
     /// The interior response `Z_j,b = (H_ii⁻¹ H_ib)_j` to the ends `b = 0, 1` (entry `j − 1`
@@ -917,8 +960,16 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
             }
         }
         let flat = x.as_flattened_mut().as_flattened_mut().as_flattened_mut();
+        let weights = self.row_weight.as_flattened().iter();
+        for (row, w) in flat.chunks_exact_mut(4 * D).zip(weights.clone()) {
+            row.iter_mut().for_each(|x| *x *= w);
+        }
         let factors = (Self::ORDER, self.pivots.as_flattened());
         substitute_columns(self.lu.as_slice(), P * D, factors, flat, 4 * D);
+        let weights = self.column_weight.as_flattened().iter();
+        for (row, c) in flat.chunks_exact_mut(4 * D).zip(weights) {
+            row.iter_mut().for_each(|x| *x *= c);
+        }
         core::array::from_fn(|k| {
             let mut z = [Block::zeros(); 2];
             if k < N - 2 {
@@ -941,8 +992,14 @@ impl<const D: usize, const N: usize, const P: usize> StageSystem<D, N, P> {
         for j in 1..N - 1 {
             rhs(j).write_to(&mut flat[(j - 1) * 2 * D..j * 2 * D]);
         }
+        for (x, w) in flat.iter_mut().zip(self.row_weight.as_flattened()) {
+            *x *= w;
+        }
         let pivots = self.pivots.as_flattened();
         substitute_in_place(self.lu.as_slice(), P * D, Self::ORDER, pivots, flat);
+        for (x, c) in flat.iter_mut().zip(self.column_weight.as_flattened()) {
+            *x *= c;
+        }
         core::array::from_fn(|j| match j {
             j if j == 0 || j == N - 1 => State::zeros(),
             j => State::from_slice(&flat[(j - 1) * 2 * D..j * 2 * D]),

@@ -184,7 +184,8 @@ pub struct SolveReport {
 pub(crate) struct Direction {
     /// `‖Δ‖∞`.
     pub step_norm: f64,
-    /// `max_i |F_i| / (tol + ε_i)`: at most [`FLOOR_FACTOR`] when every row is at its floor.
+    /// `max_i (|F_i| − tol)⁺ / ε_i`: at most [`FLOOR_FACTOR`] when every row is within that
+    /// many floors of the tolerance.
     pub floor_ratio: f64,
     /// `max_j |Δ_j| / (tol + 10³ ε |x_j|)`: at most 1 when the correction is at round-off
     /// (∞ when the residual is not at its floor, where it is not needed).
@@ -196,18 +197,20 @@ pub(crate) struct Direction {
 
 impl Direction {
     /// From the solved correction `Δ`, the residual, the floors `Σ_j |J_ij||x_j|` of its rows
-    /// and the unknowns `x` (in the order of `Δ`).
+    /// and their scales (`None`: absolute), and the unknowns `x` with their scales (in the
+    /// order of `Δ`).
     pub(crate) fn new(
         delta: &[f64],
-        (residual, floor): (&[f64], &[f64]),
-        unknowns: impl Iterator<Item = f64>,
+        (residual, floor, scale): (&[f64], &[f64], Option<&[f64]>),
+        unknowns: impl Iterator<Item = (f64, f64)>,
         tolerance: f64,
     ) -> Result<Self, SolveError> {
         let mut direction = Self::untested(delta)?;
-        direction.floor_ratio = floor_ratio(residual, floor, tolerance);
+        direction.floor_ratio = floor_ratio(residual, floor, scale, tolerance);
         // The step only matters once the residual is at its floor.
         if direction.floor_ratio <= FLOOR_FACTOR {
-            direction.step_ratio = step_ratio(delta.iter().copied().zip(unknowns), tolerance);
+            let triples = delta.iter().zip(unknowns).map(|(d, (x, s))| (*d, x, s));
+            direction.step_ratio = step_ratio(triples, tolerance);
         }
         Ok(direction)
     }
@@ -389,6 +392,15 @@ fn newton_iteration(
     };
     state.count.linearisations += 1;
     if direction.floor_ratio <= FLOOR_FACTOR && direction.step_ratio <= 1.0 {
+        // The correction is at round-off, but taking it is still a step of iterative
+        // refinement where it lowers ‖F‖₂ (the momenta add up what is left of the residual).
+        let f0 = driver.residual_norm();
+        if matches!(driver.trial(1.0), Ok((f1, _)) if f1 < f0) {
+            driver.accept();
+            let r = driver.residual();
+            driver.history().record(r);
+            state.count.iterations += 1;
+        }
         let done = report(state.count, Termination::RoundOff, driver.history());
         return Iteration::End(Ok(done));
     }
@@ -717,30 +729,45 @@ pub(crate) fn amax(x: &[f64]) -> f64 {
     x.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
 }
 
-/// `(‖x‖₂, ‖x‖∞)`, what a trial point reports to the line search.
+/// `max_i (|F_i| − tol s_i)⁺ / (ε floor_i)` with `floor_i = Σ_j |J_ij||x_j|` and the row
+/// scales `s_i` given (`None`: every `s_i = 1`, an absolute tolerance): 0 when every row meets
+/// the tolerance, at most κ when every row is within `κ` floors of it.
 #[inline]
-pub(crate) fn norms(x: &[f64]) -> (f64, f64) {
-    (norm2(x), amax(x))
+pub(crate) fn floor_ratio(
+    residual: &[f64],
+    floor: &[f64],
+    scale: Option<&[f64]>,
+    tolerance: f64,
+) -> f64 {
+    let ratio = |m: f64, (r, f, s): (f64, f64, f64)| m.max(row_floor_ratio(r, f, s, tolerance));
+    let rows = residual.iter().zip(floor);
+    match scale {
+        Some(scale) => rows
+            .zip(scale)
+            .map(|((r, f), s)| (*r, *f, *s))
+            .fold(0.0, ratio),
+        None => rows.map(|(r, f)| (*r, *f, 1.0)).fold(0.0, ratio),
+    }
 }
 
-/// `‖x‖₂`.
+/// `(|r| − tol s)⁺ / (ε floor)` for one row: its excess over the tolerance against its
+/// round-off floor, so that `r ≤ tol s + κ ε floor` reads ratio ≤ κ whatever κ (a multiple of
+/// the floor never loosens the tolerance).
 #[inline]
-pub(crate) fn norm2(x: &[f64]) -> f64 {
-    libm::sqrt(x.iter().map(|v| v * v).sum::<f64>())
+pub(crate) fn row_floor_ratio(r: f64, floor: f64, scale: f64, tolerance: f64) -> f64 {
+    let excess = r.abs() - tolerance * scale;
+    if excess <= 0.0 {
+        0.0
+    } else {
+        excess / (f64::EPSILON * floor).max(f64::MIN_POSITIVE)
+    }
 }
 
-/// `max_i |F_i| / (tol + ε floor_i)` with `floor_i = Σ_j |J_ij||x_j|` given.
+/// `max_j |Δ_j| / (tol s_j + 10³ ε |x_j|)` over the triples `(Δ_j, x_j, s_j)` (`s_j` the
+/// scale of the unknown: 1 for an absolute tolerance).
 #[inline]
-pub(crate) fn floor_ratio(residual: &[f64], floor: &[f64], tolerance: f64) -> f64 {
-    residual.iter().zip(floor).fold(0.0_f64, |m, (r, f)| {
-        m.max(r.abs() / (tolerance + f64::EPSILON * f))
-    })
-}
-
-/// `max_j |Δ_j| / (tol + 10³ ε |x_j|)` over the pairs `(Δ_j, x_j)`.
-#[inline]
-pub(crate) fn step_ratio(pairs: impl Iterator<Item = (f64, f64)>, tolerance: f64) -> f64 {
-    pairs.fold(0.0_f64, |m, (d, x)| {
-        m.max(d.abs() / (tolerance + 1e3 * f64::EPSILON * x.abs()))
+pub(crate) fn step_ratio(triples: impl Iterator<Item = (f64, f64, f64)>, tolerance: f64) -> f64 {
+    triples.fold(0.0_f64, |m, (d, x, s)| {
+        m.max(d.abs() / (tolerance * s + 1e3 * f64::EPSILON * x.abs()))
     })
 }

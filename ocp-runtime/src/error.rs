@@ -99,6 +99,17 @@ pub enum SolveError {
         /// The cost.
         cost: f64,
     },
+    /// A simulation of the plant under a given control ([`simulate`](crate::simulate),
+    /// [`Solution::replay`](crate::Solution::replay)) failed: no Newton iteration is involved.
+    #[error("the simulation failed at step {step} (t = {time:e}): {reason}")]
+    Simulation {
+        /// The step (0-based) that failed.
+        step: usize,
+        /// Its start time.
+        time: f64,
+        /// What went wrong.
+        reason: &'static str,
+    },
     /// A model evaluation failed on the iterate, e.g. the metric `g(q)` is not positive
     /// definite there.
     #[error("model evaluation failed at node {node} (iteration {iteration}): {source}")]
@@ -171,7 +182,8 @@ impl SolveError {
             | SolveError::Model { iteration: i, .. } => *i = iteration,
             SolveError::InvalidProblem { .. }
             | SolveError::NotConverged { .. }
-            | SolveError::NonFiniteCost { .. } => {}
+            | SolveError::NonFiniteCost { .. }
+            | SolveError::Simulation { .. } => {}
         }
         self
     }
@@ -186,7 +198,8 @@ impl SolveError {
             | SolveError::Model { node: n, .. } => *n = node,
             SolveError::InvalidProblem { .. }
             | SolveError::NotConverged { .. }
-            | SolveError::NonFiniteCost { .. } => {}
+            | SolveError::NonFiniteCost { .. }
+            | SolveError::Simulation { .. } => {}
         }
         self
     }

@@ -19,7 +19,7 @@ use crate::discretisation::{Discretisation, STAGE_FLOOR, StageUpdate, StageValue
 use crate::error::SolveError;
 use crate::scheme::Scheme;
 use crate::shape::{StepShape, with_step_shape};
-use crate::state::{Block, State};
+use crate::state::{Block, State, Vector};
 use crate::system::System;
 
 /// The Jacobian `∂(y_{k+1}, p_{k+1})/∂(y_k, p_k)` of one step, `4d × 4d`, ordered
@@ -129,10 +129,12 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
     /// Solves `p = −D1 L_d(y, y1)` for `y1`; returns `y1`, the Newton iterations and the
     /// step jet at `(y, y1)`.
     ///
-    /// Converged when `|g| ≤ 8ε(1 + |p|)` for `g = p + D1 L_d`, or when a Newton correction no
-    /// longer moves `y1` and every row of `g` is within 64 times its round-off floor
-    /// `ε (Σ_j |∂g_i/∂y1_j||y1_j| + |p_i|)` — provided that floor is below `10⁻⁸(1 + |p|)`:
-    /// a step so small that `y1 − y` cannot be resolved has no meaningful solution.
+    /// Converged when `|g| ≤ 8ε |p|` for `g = p + D1 L_d`, part by part (`p_q` and `p_λ` are
+    /// in other units), or when every row of `g` is within its round-off floor
+    /// `ε (Σ_j |∂g_i/∂y1_j||y1_j| + |p_i|)` (64 times it once a Newton correction no longer
+    /// moves `y1`) — provided
+    /// that floor is below `10⁻⁸` of the momenta it balances: a step so small that `y1 − y`
+    /// cannot be resolved has no meaningful solution.
     fn implicit<K: StepShape>(
         &self,
         k: usize,
@@ -159,7 +161,6 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         }
         // Explicit predictor.
         let mut y1 = *y + h * disc.model_at(0.0).velocities(y, p);
-        let scale = 1.0 + p.amax();
         let mut iterations = 0;
         let mut stalled = false;
         // The interior stages (higher-order schemes) are solved together with y1: one
@@ -177,19 +178,23 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                 });
             }
             // Stages at their round-off floor too: the returned blocks are those of L_d.
-            let stage_size = update.size;
-            let stages_done = stage_size <= STAGE_FLOOR * (1.0 + y1.amax().max(y.amax()));
-            if stages_done
-                && (g.amax() <= 8.0 * f64::EPSILON * scale
-                    || (stalled && at_round_off(&g, &jet.jac[0][1], &y1, p, scale)))
-            {
+            let stages_done = update.size <= STAGE_FLOOR;
+            // Each row of g = p + D1 L_d against the size of its terms (p_q and p_λ are in
+            // other units, and either can be zero).
+            let floors = round_off_floors(&jet.jac[0][1], &y1, p);
+            let residual = part_relative(&g, &floors);
+            // Converged at `8ε` of the momenta, part by part; or at the round-off floor of
+            // every row (64 times it once Newton no longer moves y1), if that is meaningful.
+            let tight = part_relative(&g, &(8.0 * f64::EPSILON * part_sizes(p))) <= 1.0;
+            let at_floor = residual <= 1.0 || (stalled && residual <= 64.0);
+            if stages_done && (tight || (at_floor && meaningful(&floors, p))) {
                 return Ok((y1, iterations, jet, stages));
             }
             if iterations >= self.options.max_iterations {
                 return Err(SolveError::FlowStepFailed {
                     iteration: 0,
                     node: k,
-                    residual: g.amax() / scale,
+                    residual,
                 });
             }
             let lu = BlockLu::new(&jet.jac[0][1]).map_err(|_| SolveError::SingularJacobian {
@@ -202,7 +207,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
                 stages.apply(disc.scheme(), (&update, 1.0), (&State::zeros(), &(-delta)));
             }
             iterations += 1;
-            stalled = delta.amax() <= 4.0 * f64::EPSILON * (1.0 + y1.amax());
+            stalled = part_relative(&delta, &(4.0 * f64::EPSILON * part_sizes(&y1))) <= 1.0;
         }
     }
 
@@ -356,28 +361,52 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
     }
 }
 
-/// Whether every row of the implicit residual `g` is within 64 times its round-off floor
-/// (see [`Flow::implicit`]) and that floor is meaningful.
-fn at_round_off<const D: usize>(
-    g: &State<D>,
-    jac: &Block<D>,
-    y1: &State<D>,
-    p: &State<D>,
-    scale: f64,
-) -> bool {
-    let mut worst_floor = 0.0_f64;
-    let part = |s: &State<D>, i: usize| if i < D { s.q[i] } else { s.lam[i - D] };
+/// The round-off floor `ε (|p_i| + Σ_j |∂g_i/∂y1_j||y1_j|)` of every row of the implicit
+/// residual `g = p + D1 L_d(y, y1)` (see [`Flow::implicit`]).
+fn round_off_floors<const D: usize>(jac: &Block<D>, y1: &State<D>, p: &State<D>) -> State<D> {
+    let y1 = y1.abs();
+    let mut floors = p.abs();
     for i in 0..2 * D {
-        let mut floor = part(p, i).abs();
-        for j in 0..2 * D {
-            floor += (jac.get(i, j) * part(y1, j)).abs();
+        let row =
+            (0..2 * D).map(|j| jac.get(i, j).abs() * if j < D { y1.q[j] } else { y1.lam[j - D] });
+        let sum: f64 = row.sum();
+        if i < D {
+            floors.q[i] += sum;
+        } else {
+            floors.lam[i - D] += sum;
         }
-        let floor = f64::EPSILON * floor;
-        let gi = part(g, i);
-        if gi.abs() > 64.0 * floor {
-            return false;
-        }
-        worst_floor = worst_floor.max(floor);
     }
-    worst_floor <= 1e-8 * scale
+    f64::EPSILON * floors
+}
+
+/// `max_i |p_{q,i}|` in every `q` entry and `max_i |p_{λ,i}|` in every `λ` entry: the size
+/// of each part of the momenta (the parts are in other units).
+fn part_sizes<const D: usize>(p: &State<D>) -> State<D> {
+    State::new(Vector::repeat(p.q.amax()), Vector::repeat(p.lam.amax()))
+}
+
+/// Whether the floors of an implicit step leave its solution meaningful: at most `10⁻⁸`
+/// of the momenta `p` it balances, part by part (a step so small that `y1 − y`
+/// cannot be resolved has none).
+fn meaningful<const D: usize>(floors: &State<D>, p: &State<D>) -> bool {
+    let sizes = part_sizes(p);
+    // A part of p that is zero (a start at rest, λ = 0) asks D1 L_d to cancel: its floor
+    // measures the cancellation, not the resolution of the step.
+    let part = |floor: f64, size: f64| size == 0.0 || floor <= 1e-8 * size;
+    part(floors.q.amax(), sizes.q[0]) && part(floors.lam.amax(), sizes.lam[0])
+}
+
+/// `max_i |a_i| / s_i` over the entries of `a` and the scales `s` (a zero entry counts 0;
+/// against a zero scale, the smallest normal number).
+fn part_relative<const D: usize>(a: &State<D>, s: &State<D>) -> f64 {
+    let ratio = |a: f64, s: f64| {
+        if a == 0.0 {
+            0.0
+        } else {
+            a.abs() / s.max(f64::MIN_POSITIVE)
+        }
+    };
+    let q = a.q.iter().zip(s.q.iter()).map(|(a, s)| ratio(*a, *s));
+    let lam = a.lam.iter().zip(s.lam.iter()).map(|(a, s)| ratio(*a, *s));
+    q.chain(lam).fold(0.0, f64::max)
 }

@@ -20,7 +20,7 @@ use crate::certificate::{ActionHessian, Scratch};
 use crate::discretisation::{Discretisation, StageUpdate, StageValues, StepJet, StepRows};
 use crate::engine::{
     self, Direction, Driver, FLOOR_FACTOR, History, IterationReport, NewtonOptions,
-    STAGNATION_FACTOR, SolveReport,
+    STAGNATION_FACTOR, SolveReport, row_floor_ratio,
 };
 use crate::error::{Iterate, SolveError};
 use crate::guess::Guess;
@@ -28,10 +28,11 @@ use crate::kkt::{
     BandLu, Kkt, KktError, KktSolver, NodeJets, NodeSource, Regularisation, StoredJets,
 };
 use crate::problem::Problem;
+use crate::scales::{self, Scales};
 use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
 use crate::solve::workspace::{Layout, sealed::Driven};
-use crate::state::State;
+use crate::state::{State, Vector};
 use crate::system::System;
 
 /// The workspace of the full discretisation: everything its solves need, allocated once for
@@ -59,6 +60,11 @@ pub struct FullDiscretisation<const D: usize> {
     /// `|x|`, flat, and the round-off floor `Σ_j |J_ij||x_j|` of every node row.
     floor: Vec<f64>,
     row_floor: Vec<f64>,
+    /// The scales of the current iterate (see [`crate::scales`]): per component, of every
+    /// row of `F` and of every node unknown (the layout of `Δ`).
+    scales: Scales<D>,
+    row_scale: Vec<f64>,
+    unknown_scale: Vec<f64>,
     /// The (condensed) step jets of the last linearisation that stored them (a large grid
     /// without inertia control has the factorisation take each jet as it is made, and stores
     /// none), and the final rows of the last linearisation. Made empty with room for all the
@@ -109,6 +115,9 @@ impl<const D: usize> FullDiscretisation<D> {
             delta: vec![0.0; nodes],
             floor: vec![0.0; nodes],
             row_floor: vec![0.0; nodes],
+            scales: Scales::new(1.0),
+            row_scale: vec![0.0; rows],
+            unknown_scale: vec![0.0; nodes],
             jets: Vec::with_capacity(steps),
             fin_rows: FinalRows::empty(multipliers),
             stages: vec![StageValues::new(); steps],
@@ -216,6 +225,9 @@ pub(crate) struct FullDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     /// Whether steps are inertia-controlled, and the last primal shift `δ` (0: none).
     inertia_control: bool,
     last_shift: f64,
+    /// The diagonal of the coupling `b(q0)`: the scale of `λ` at a start with `λ = 0` (see
+    /// [`Scales::complete`]).
+    coupling: Vector<D>,
     /// A linearisation at the current iterate that no direction has used yet (made by
     /// [`Driver::start`]), with the stage floor ratio it found.
     linearised: Option<f64>,
@@ -242,6 +254,7 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             problem: *problem,
             inertia_control: false,
             last_shift: 0.0,
+            coupling: initial_coupling(problem),
             linearised: None,
             floors_made: false,
             stored: false,
@@ -250,6 +263,15 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             shape: PhantomData,
         }
     }
+}
+
+/// The diagonal of the coupling `b(q0)` at the initial state (zeros where the model cannot
+/// evaluate it).
+fn initial_coupling<S: System<D, M>, const D: usize, const M: usize>(
+    problem: &Problem<'_, S, D, M>,
+) -> Vector<D> {
+    let b = problem.model().coupling(&problem.initial.q0);
+    b.map_or(Vector::zeros(), |b| b.diagonal())
 }
 
 /// What a linearisation writes besides the residual: the condensed step jets, the stage
@@ -261,6 +283,8 @@ struct Linearisation<'l, const D: usize> {
     rhs: &'l mut [f64],
     stage_floor_ratio: f64,
     tolerance: f64,
+    /// The scales of the stage rows (those of the DEL rows at the current iterate).
+    stage_scale: State<D>,
 }
 
 /// Where a linearisation keeps its step jets: all of them (the inertia of the Hessian reads
@@ -363,9 +387,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Transcription<'a, S, D
             let (d1, d2) = (jet.d1, jet.d2);
             self.node_row(k, (x, &(-d1)), condensed, lin.rhs);
             sweep.prev.1 = d2;
-            lin.stage_floor_ratio =
-                lin.stage_floor_ratio
-                    .max(stage_floor_ratio(&rows, K::INTERIOR, lin.tolerance));
+            lin.stage_floor_ratio = lin.stage_floor_ratio.max(stage_floor_ratio(
+                &rows,
+                K::INTERIOR,
+                (&lin.stage_scale, lin.tolerance),
+            ));
         }
         Ok(())
     }
@@ -458,17 +484,74 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Transcription<'a, S, D
     }
 }
 
-/// `max_i |g_i| / (tol + ε Σ_j |∂g_i/∂Y_j||Y_j|)` over the `interior` stage rows of a step.
-fn stage_floor_ratio<const D: usize>(rows: &StepRows<D>, interior: usize, tol: f64) -> f64 {
+/// The largest [`row_floor_ratio`] over the `interior` stage rows of a step (floors
+/// `Σ_j |∂g_i/∂Y_j||Y_j|`), `s_i` the scales of DEL rows (`scale`).
+fn stage_floor_ratio<const D: usize>(
+    rows: &StepRows<D>,
+    interior: usize,
+    (scale, tol): (&State<D>, f64),
+) -> f64 {
     let mut ratio = 0.0_f64;
+    let scale = scale.q.iter().chain(scale.lam.iter());
     for (g, floor) in rows.interior[..interior].iter().zip(&rows.floors) {
         let parts = g.q.iter().chain(g.lam.iter());
         let floors = floor.q.iter().chain(floor.lam.iter());
-        for (g, f) in parts.zip(floors) {
-            ratio = ratio.max(g.abs() / (tol + f64::EPSILON * f));
+        for ((g, f), s) in parts.zip(floors).zip(scale.clone()) {
+            ratio = ratio.max(row_floor_ratio(*g, *f, *s, tol));
         }
     }
     ratio
+}
+
+/// The scales of the iterate `(x, ν)` (see [`crate::scales`]; its velocities and momenta
+/// from the differences of its nodes, `q̇ ≈ Δq/h`, `p_q ≈ −Δλ/h`, so that they are known
+/// before any evaluation), completed with the coupling `b̄`; from them the scale of every row
+/// of `F` (`row_scale`: the node rows, the final rows, the stage rows) and of every node
+/// unknown (`unknown_scale`). The `ψ` rows take their gradients from `fin_rows`, the last
+/// final rows with a Jacobian.
+fn measure_scales<const D: usize>(
+    ends: (&Initial<D>, &Final<D>, &FinalRows<D>),
+    (x, nu): (&[State<D>], &[f64]),
+    (horizon, coupling): (f64, &Vector<D>),
+    (row_scale, unknown_scale): (&mut [f64], &mut [f64]),
+) -> Scales<D> {
+    let (initial, fin, fin_rows) = ends;
+    let (n, d2) = (x.len() - 1, 2 * D);
+    let h = horizon / n as f64;
+    let mut s = Scales::new(horizon);
+    for (k, y) in x.iter().enumerate() {
+        let next = x.get(k + 1).unwrap_or(y);
+        let p = State::new((y.lam - next.lam) / h, (y.q - next.q) / h);
+        s.observe(y, &p);
+    }
+    s.observe_ends(initial, fin);
+    s.observe_multipliers(nu);
+    s.complete(coupling, n);
+    let nodes = d2 * (n + 1) + nu.len();
+    let (node_rows, stage_rows) = row_scale.split_at_mut(nodes);
+    for i in 0..D {
+        (node_rows[i], node_rows[D + i]) = (s.position(i), s.velocity[i]);
+    }
+    for row in node_rows[d2..d2 * n].chunks_exact_mut(d2) {
+        s.del_rows().write_to(row);
+    }
+    s.final_rows(fin, fin_rows, &mut node_rows[d2 * n..]);
+    for row in stage_rows.chunks_exact_mut(d2) {
+        s.del_rows().write_to(row);
+    }
+    for unknown in unknown_scale[..d2 * (n + 1)].chunks_exact_mut(d2) {
+        s.node_unknowns().write_to(unknown);
+    }
+    unknown_scale[d2 * (n + 1)..].fill(s.multiplier);
+    s
+}
+
+/// The unknowns `(x, ν)`, flat, in the order of the Newton system.
+fn unknowns<'x, const D: usize>(
+    (x, nu): (&'x [State<D>], &'x [f64]),
+) -> impl Iterator<Item = f64> + 'x {
+    let nodes = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
+    nodes.chain(nu.iter()).copied()
 }
 
 /// `|x|`, flat (the unknowns in the order of the Newton system).
@@ -586,35 +669,45 @@ fn newton_correction(
         })
 }
 
-/// Whether a residual of largest entry `residual` at `(x, ν)` is so far above the round-off
-/// floors of a matrix with largest entry `max_abs` that they cannot matter: above
-/// STAGNATION_FACTOR · (tol + ε·U) for the bound U = max|J| · (6d + k) · max|x| ≥ every floor.
-fn far_from_round_off<const D: usize>(
-    (x, nu): (&[State<D>], &[f64]),
-    (residual, max_abs): (f64, f64),
+/// Whether the residual rows `residual` (scales `row_scale`) at `(x, ν)` (scales
+/// `unknown_scale`) are so far above the round-off floors of a weighed matrix with largest
+/// entry `max_abs` (see [`BandLu`]) that the floors cannot matter: some row above
+/// STAGNATION_FACTOR · s_i (tol + ε·U) for the bound
+/// U = 4 max|Ĵ| · (6d + k) · max_j |x_j|/X_j ≥ every floor / s_i (the 4 for the weights'
+/// rounding to powers of two).
+fn far_from_round_off(
+    x: impl Iterator<Item = f64>,
+    (residual, row_scale, unknown_scale): (&[f64], &[f64], &[f64]),
+    (max_abs, row_entries): (f64, usize),
     tolerance: f64,
 ) -> bool {
-    let x_max = x.iter().fold(0.0_f64, |m, y| m.max(y.amax()));
-    let x_max = nu.iter().fold(x_max, |m, v| m.max(v.abs()));
-    let bound = max_abs * (6 * D + nu.len()) as f64 * x_max;
-    residual > STAGNATION_FACTOR * (tolerance + f64::EPSILON * bound)
+    let x_max = x
+        .zip(unknown_scale)
+        .fold(0.0_f64, |m, (x, s)| m.max(scales::relative(x, *s)));
+    let bound = 4.0 * f64::EPSILON * max_abs * row_entries as f64 * x_max;
+    let mut rows = residual.iter().zip(row_scale);
+    rows.any(|(r, s)| scales::relative(*r, *s) > STAGNATION_FACTOR * (tolerance + bound))
 }
+
+/// The scales of the rows of `F` and of the unknowns (see [`measure_scales`]).
+type RowAndUnknownScales<'s> = (&'s [f64], &'s [f64]);
 
 /// The [`Direction`] of the correction `delta` at `(x, ν)` with residual `residual`: tested
 /// against the round-off floors `row_floor` of its rows when they are given (near round-off),
-/// untested otherwise.
+/// untested otherwise; the rows and unknowns measured by their `scales`.
 fn measured_direction<const D: usize>(
     (x, nu): (&[State<D>], &[f64]),
     (residual, delta): (&[f64], &[f64]),
-    row_floor: Option<&[f64]>,
+    (row_floor, scales): (Option<&[f64]>, RowAndUnknownScales<'_>),
     tolerance: f64,
 ) -> Result<Direction, SolveError> {
     let Some(row_floor) = row_floor else {
         return Direction::untested(delta);
     };
-    let unknowns = x.iter().flat_map(|y| y.q.iter().chain(y.lam.iter()));
-    let unknowns = unknowns.chain(nu.iter()).copied();
-    Direction::new(delta, (residual, row_floor), unknowns, tolerance)
+    let (row_scale, unknown_scale) = scales;
+    let unknowns = unknowns((x, nu)).zip(unknown_scale.iter().copied());
+    let rows = (residual, row_floor, Some(&row_scale[..residual.len()]));
+    Direction::new(delta, rows, unknowns, tolerance)
 }
 
 /// The nodes of a linearisation made as the factorisation reaches them (see
@@ -687,8 +780,10 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
         // Stored jets give the floors later, when the direction needs them; streamed ones
         // only now, as the rows are written.
         let at = (&ws.x[..], &ws.nu[..]);
-        let scale = (engine::amax(&ws.residual), ws.solver.max_abs());
-        self.floors_made = streamed && (!known || !far_from_round_off(at, scale, tolerance));
+        let rows = (&ws.residual[..], &ws.row_scale[..], &ws.unknown_scale[..]);
+        let matrix = (ws.solver.max_abs(), 6 * D + ws.nu.len());
+        let far = || far_from_round_off(unknowns(at), rows, matrix, tolerance);
+        self.floors_made = streamed && (!known || !far());
         if self.floors_made {
             absolute_values(at, &mut ws.floor);
         }
@@ -706,6 +801,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
             rhs: &mut ws.delta,
             stage_floor_ratio: 0.0,
             tolerance,
+            stage_scale: ws.scales.del_rows(),
         };
         let mut sweep = Sweep::new(
             (&ws.x, &ws.nu, &ws.stages),
@@ -733,6 +829,21 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
         let factored = ws.solver.factor(&kkt, &mut source, floors);
         factored.map_err(|e| singular::<D>(e, steps))?;
         Ok(source.lin.stage_floor_ratio)
+    }
+
+    /// Measures the scales of the current iterate (whenever it changes), and weighs the
+    /// rows and columns of the next factorisation by them.
+    fn measure(&mut self) {
+        let ws = &mut *self.ws;
+        let eq = &self.equations;
+        ws.scales = measure_scales(
+            (&eq.initial, &eq.fin, &ws.fin_rows),
+            (&ws.x, &ws.nu),
+            (self.problem.horizon(), &self.coupling),
+            (&mut ws.row_scale, &mut ws.unknown_scale),
+        );
+        let nodes = ws.unknown_scale.len();
+        ws.solver.weigh(&ws.row_scale[..nodes], &ws.unknown_scale);
     }
 
     /// Factorises the Newton matrix of the stored linearisation (shifted with inertia
@@ -767,12 +878,15 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
         })
     }
 
-    /// `max |ΔY_j| / (tol + 10³ ε |Y_j|)` over the stage corrections
-    /// `ΔY_j = Δ_j − Z_j,0 δy_k − Z_j,1 δy_{k+1}` of the Newton step in `ws.delta`.
+    /// `max |ΔY_j| / (tol s_j + 10³ ε |Y_j|)` over the stage corrections
+    /// `ΔY_j = Δ_j − Z_j,0 δy_k − Z_j,1 δy_{k+1}` of the Newton step in `ws.delta`, `s_j` the
+    /// scales of node unknowns.
     fn stage_step_ratio(&self, tolerance: f64) -> f64 {
         let ws = &*self.ws;
         let scheme = self.equations.disc.scheme();
         let dy = |k: usize| State::<D>::from_slice(&ws.delta[2 * D * k..2 * D * (k + 1)]);
+        let scale = ws.scales.node_unknowns();
+        let scale = scale.q.iter().chain(scale.lam.iter());
         let mut ratio = 0.0_f64;
         for (k, update) in ws.updates.iter().enumerate() {
             let points = ws.stages[k].points(scheme, &ws.x[k], &ws.x[k + 1]);
@@ -782,8 +896,10 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
             for j in 1..=K::INTERIOR {
                 let step = after[j] - points[j];
                 let pairs = (step.q.iter().chain(step.lam.iter()))
-                    .zip(points[j].q.iter().chain(points[j].lam.iter()));
-                ratio = ratio.max(engine::step_ratio(pairs.map(|(d, y)| (*d, *y)), tolerance));
+                    .zip(points[j].q.iter().chain(points[j].lam.iter()))
+                    .zip(scale.clone());
+                let triples = pairs.map(|((d, y), s)| (*d, *y, *s));
+                ratio = ratio.max(engine::step_ratio(triples, tolerance));
             }
         }
         ratio
@@ -813,6 +929,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 
     fn start(&mut self, tolerance: f64) -> Result<(), SolveError> {
+        self.measure();
         // Two-point steps only: linearising a step with stages also solves its stage
         // equations, which moves the stages away from the starting point.
         if K::INTERIOR == 0 {
@@ -825,11 +942,11 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 
     fn residual(&self) -> f64 {
-        engine::amax(&self.ws.residual)
+        scales::relative_norms(&self.ws.residual, &self.ws.row_scale).1
     }
 
     fn residual_norm(&self) -> f64 {
-        engine::norm2(&self.ws.residual)
+        scales::relative_norms(&self.ws.residual, &self.ws.row_scale).0
     }
 
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
@@ -842,8 +959,9 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         let nodes = ws.delta.len();
         let at = (&ws.x[..], &ws.nu[..]);
         let residual = &ws.residual[..nodes];
-        let scale = (engine::amax(residual), ws.solver.max_abs());
-        let near = !far_from_round_off(at, scale, tolerance);
+        let rows = (residual, &ws.row_scale[..nodes], &ws.unknown_scale[..]);
+        let matrix = (ws.solver.max_abs(), 6 * D + ws.nu.len());
+        let near = !far_from_round_off(unknowns(at), rows, matrix, tolerance);
         if near && !self.floors_made && self.stored {
             absolute_values(at, &mut ws.floor);
             let kkt = Kkt {
@@ -861,7 +979,9 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         // Floors not made near round-off (a streamed linearisation skipped them, the last
         // matrix allowing it and this one not): the test waits for the next linearisation.
         let floors = (near && self.floors_made).then_some(&ws.row_floor[..]);
-        let mut direction = measured_direction(at, (residual, &ws.delta), floors, tolerance)?;
+        let scales = (&ws.row_scale[..], &ws.unknown_scale[..]);
+        let mut direction =
+            measured_direction(at, (residual, &ws.delta), (floors, scales), tolerance)?;
         direction.regularised = self.regularisation.is_some();
         if K::INTERIOR > 0 && direction.floor_ratio.is_finite() {
             direction.floor_ratio = direction.floor_ratio.max(stage_floor_ratio);
@@ -913,7 +1033,8 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             (&mut ws.trial_residual, &mut ws.trial_momenta),
         );
         self.equations.evaluate::<K>(&mut sweep, None)?;
-        Ok(engine::norms(&ws.trial_residual))
+        // Measured by the scales of the current iterate, as its residual is.
+        Ok(scales::relative_norms(&ws.trial_residual, &ws.row_scale))
     }
 
     fn accept(&mut self) {
@@ -926,6 +1047,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         if K::INTERIOR > 0 {
             core::mem::swap(&mut ws.stages, &mut ws.trial_stages);
         }
+        self.measure();
     }
 
     fn merit(&self, trial: bool) -> Option<(f64, f64)> {

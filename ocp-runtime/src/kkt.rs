@@ -18,6 +18,8 @@
 //! also adds up the round-off floor `Σ_j |J_ij||x_j|` of every row as it writes it. An
 //! inertia-revealing factorisation reads the same blocks.
 
+use alloc::{vec, vec::Vec};
+
 use crate::band::{BandMatrix, FactorError, NotFactored};
 use crate::boundary::FinalRows;
 use crate::dense::Square;
@@ -398,7 +400,7 @@ pub(crate) trait KktSolver {
         source: &mut J,
         floors: Option<(&[f64], &mut [f64])>,
     ) -> Result<(), KktError<J::Error>>;
-    /// Largest `|entry|` of the last matrix factorised.
+    /// Largest `|entry|` of the last matrix factorised (weighed, for a weighing solver).
     fn max_abs(&self) -> f64;
     /// Overwrites `rhs` with the solution of the factorised system.
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored>;
@@ -408,10 +410,18 @@ pub(crate) trait KktSolver {
     fn solve_forwarded(&self, delta: &mut [f64]) -> Result<(), NotFactored>;
 }
 
-/// Band LU with partial pivoting across the whole band (see [`crate::band`]).
+/// Band LU with partial pivoting across the whole band (see [`crate::band`]), of the Newton
+/// matrix weighed by the scales of its rows and unknowns: row `i` times `w_i = 1/s_i`,
+/// column `j` times `c_j = X_j` (powers of two, which scale without rounding; see
+/// [`crate::scales`]). The matrix factorised is then the same for the problem in any units, and
+/// so are its pivots and its test for a singular pivot (`|pivot| ≤ 10⁻¹⁴ max |entry|`); the
+/// solves take the right-hand side and return the correction in the model's units.
 #[derive(Clone, Debug)]
 pub(crate) struct BandLu {
     band: BandMatrix,
+    /// `w_i` and `c_j` (all 1 until [`Self::weigh`]).
+    row_weight: Vec<f64>,
+    column_weight: Vec<f64>,
 }
 
 impl BandLu {
@@ -421,6 +431,26 @@ impl BandLu {
         let w = Kkt::<D>::bandwidth(multipliers);
         Self {
             band: BandMatrix::zeros(n, w, w),
+            row_weight: vec![1.0; n],
+            column_weight: vec![1.0; n],
+        }
+    }
+
+    /// The weights of the next factorisation: `w_i = 1/s_i` for the row scales `row_scale`,
+    /// `c_j = X_j` for the unknown scales `unknown_scale`.
+    pub fn weigh(&mut self, row_scale: &[f64], unknown_scale: &[f64]) {
+        for (w, s) in self.row_weight.iter_mut().zip(row_scale) {
+            *w = crate::dense::power_of_two(1.0 / s);
+        }
+        for (c, x) in self.column_weight.iter_mut().zip(unknown_scale) {
+            *c = crate::dense::power_of_two(*x);
+        }
+    }
+
+    /// `Δ = C y` for the solution `y` of the weighed system.
+    fn unweigh(&self, y: &mut [f64]) {
+        for (y, c) in y.iter_mut().zip(&self.column_weight) {
+            *y *= c;
         }
     }
 }
@@ -438,6 +468,7 @@ impl KktSolver for BandLu {
         // of node N − 1 (the final rows reach back to node N − 1 and into ν).
         let columns = 2 * D * kkt.steps.saturating_sub(1);
         let forward = source.rhs().is_some();
+        let (row_weight, column_weight) = (&self.row_weight[..], &self.column_weight[..]);
         let mut produce = |band: &mut BandMatrix| {
             let last = if J::ALL_AT_ONCE { kkt.steps } else { next };
             let mut written = 0;
@@ -462,10 +493,12 @@ impl KktSolver for BandLu {
                     kkt.visit_node(k, jets, |part| assembly.put(part));
                 });
                 inside &= assembly.inside;
+                band.weigh_rows(rows.clone(), row_weight, column_weight);
                 if let (Ok(()), Some(rhs)) = (&failure, source.rhs()) {
                     let out = band.rhs_mut(rows.clone());
-                    for (o, f) in out.iter_mut().zip(&rhs[rows.clone()]) {
-                        *o = -f;
+                    let weights = &row_weight[rows.clone()];
+                    for ((o, f), w) in out.iter_mut().zip(&rhs[rows.clone()]).zip(weights) {
+                        *o = -f * w;
                     }
                 }
                 written = rows.end;
@@ -483,11 +516,18 @@ impl KktSolver for BandLu {
     }
 
     fn solve_in_place(&self, rhs: &mut [f64]) -> Result<(), NotFactored> {
-        self.band.solve_in_place(rhs)
+        for (r, w) in rhs.iter_mut().zip(&self.row_weight) {
+            *r *= w;
+        }
+        self.band.solve_in_place(rhs)?;
+        self.unweigh(rhs);
+        Ok(())
     }
 
     fn solve_forwarded(&self, delta: &mut [f64]) -> Result<(), NotFactored> {
-        self.band.solve_forwarded(delta)
+        self.band.solve_forwarded(delta)?;
+        self.unweigh(delta);
+        Ok(())
     }
 
     fn max_abs(&self) -> f64 {

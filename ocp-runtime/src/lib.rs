@@ -39,6 +39,7 @@ mod kkt;
 #[cfg(feature = "alloc")]
 mod multiple_shooting;
 mod problem;
+mod scales;
 mod single_shooting;
 #[cfg(feature = "alloc")]
 mod solution;
@@ -78,17 +79,17 @@ pub use inertia::Inertia;
 pub use jet::{ControlJet, CostJet, DriftJet, LagrangianJet};
 #[cfg(feature = "alloc")]
 pub use multiple_shooting::MultipleShooting;
-pub use problem::{FreeTime, Problem};
+pub use problem::{FreeTime, MAX_STEPS, Problem};
 pub use scalar::{Elementary, IntoScalar, Scalar};
 pub use scheme::{Scheme, UnknownScheme};
-pub use simulate::{simulate, simulate_midpoint};
+pub use simulate::{MAX_SIMULATION_STEPS, simulate, simulate_midpoint};
 pub use single_shooting::SingleShooting;
 #[cfg(feature = "alloc")]
 pub use solution::Solution;
 #[cfg(feature = "alloc")]
 pub use solve::Start;
 #[cfg(feature = "std")]
-pub use solve::{Batch, BatchResult, ExtremalFound, MultiStart};
+pub use solve::{Batch, BatchResult, ExtremalFound, GuessFailed, MultiStart};
 pub use solve::{Layout, Solver, Workspace};
 pub use state::{Block, Matrix, State, Vector};
 pub use system::{AtTime, System};

@@ -10,6 +10,7 @@ use alloc::{vec, vec::Vec};
 
 use crate::band::BandMatrix;
 use crate::boundary::{Final, FinalRows, Initial};
+use crate::dense;
 use crate::discretisation::StageValues;
 use crate::engine::{
     self, Direction, Driver, History, IterationReport, NewtonOptions, SolveReport,
@@ -18,10 +19,11 @@ use crate::error::{Iterate, SolveError};
 use crate::flow::{Flow, Sensitivity};
 use crate::guess::Guess;
 use crate::problem::Problem;
+use crate::scales::{self, Scales};
 use crate::shape::{StepShape, with_step_shape};
 use crate::solution::{Solution, Trajectory};
 use crate::solve::workspace::{Layout, sealed::Driven};
-use crate::state::State;
+use crate::state::{State, Vector};
 use crate::system::System;
 use core::marker::PhantomData;
 
@@ -69,6 +71,9 @@ pub struct MultipleShooting<const D: usize> {
     trial: Point<D>,
     delta: Vec<f64>,
     floor: Vec<f64>,
+    /// The scales of the current point (see [`crate::scales`]): of every row and unknown.
+    row_scale: Vec<f64>,
+    unknown_scale: Vec<f64>,
     band: BandMatrix,
     pub(crate) history: History,
     /// The trajectory `y_0 … y_N` and momenta `p_0 … p_N` of the last solve.
@@ -85,7 +90,9 @@ impl<const D: usize> MultipleShooting<D> {
         problem: &Problem<'_, S, D, M>,
         segments: usize,
     ) -> Self {
-        Self::with_layout(problem.steps(), segments, problem.multipliers())
+        // An invalid grid (more than MAX_STEPS) gets a one-step workspace, as in `Layout::of`.
+        let steps = Some(problem.steps()).filter(|&n| n <= crate::MAX_STEPS);
+        Self::with_layout(steps.unwrap_or(1), segments, problem.multipliers())
     }
 
     /// A workspace for `steps` steps in `segments` segments (clamped to `1 ..= steps`) and
@@ -104,6 +111,8 @@ impl<const D: usize> MultipleShooting<D> {
             trial: Point::new(kseg, multipliers, n),
             delta: vec![0.0; n],
             floor: vec![0.0; n],
+            row_scale: vec![1.0; n],
+            unknown_scale: vec![1.0; n],
             band: BandMatrix::zeros(n, width, width),
             history: History::default(),
             states: vec![State::zeros(); steps + 1],
@@ -154,6 +163,8 @@ pub(crate) struct MultipleDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     pub initial: Initial<D>,
     pub fin: Final<D>,
     pub ws: &'w mut MultipleShooting<D>,
+    /// The diagonal of `b(q0)` (see [`Scales::complete`]).
+    pub coupling: Vector<D>,
     pub shape: PhantomData<K>,
 }
 
@@ -215,6 +226,41 @@ fn shoot<S: System<D, M>, K: StepShape, const D: usize, const M: usize>(
 impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize>
     MultipleDriver<'_, '_, S, K, D, M>
 {
+    /// Measures the scales of the current point: its segment starts and ends, the ends the
+    /// problem gives, completed with the coupling (see [`crate::scales`]); the continuity rows
+    /// and the unknowns of a phase `(q, λ, p_q, p_λ)` take the phase scales, the final rows
+    /// theirs.
+    fn measure(&mut self) {
+        let ws = &mut *self.ws;
+        let point = &ws.current;
+        let horizon = self.flow.step_size() * ws.steps as f64;
+        let mut s = Scales::new(horizon);
+        for (y, p) in point.starts.iter().chain(&point.ends) {
+            s.observe(y, p);
+        }
+        s.observe_ends(&self.initial, &self.fin);
+        s.observe_multipliers(&point.nu);
+        s.complete(&self.coupling, ws.steps);
+        let kseg = point.starts.len();
+        let d4 = 4 * D;
+        for row in ws.row_scale[..d4 * (kseg - 1)].chunks_exact_mut(d4) {
+            s.phase(row);
+        }
+        if let Some(fin) = &point.fin {
+            s.final_rows(&self.fin, fin, &mut ws.row_scale[d4 * (kseg - 1)..]);
+        }
+        let mut phase = [[0.0; D]; 4];
+        s.phase(phase.as_flattened_mut());
+        let phase = phase.as_flattened();
+        // The first start: λ_0 and p_{q,0}; then whole phases; then ν.
+        ws.unknown_scale[..2 * D].copy_from_slice(&phase[D..3 * D]);
+        let nu_col = 2 * D + d4 * (kseg - 1);
+        for unknown in ws.unknown_scale[2 * D..nu_col].chunks_exact_mut(d4) {
+            unknown.copy_from_slice(phase);
+        }
+        ws.unknown_scale[nu_col..].fill(s.multiplier);
+    }
+
     /// Calls `f(row, column, value)` for every entry of the block-bidiagonal Newton matrix.
     fn entries(point: &Point<D>, fin: &FinalRows<D>, mut f: impl FnMut(usize, usize, f64)) {
         let kseg = point.starts.len();
@@ -282,15 +328,17 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         let ws = &mut *self.ws;
         let (y, p) = ws.current.starts[0];
         ws.current.starts[0] = self.initial.start(&y.lam, &p.q);
-        shoot::<S, K, D, M>((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)
+        shoot::<S, K, D, M>((&self.flow, &self.fin), &ws.bounds, &mut ws.current, true)?;
+        self.measure();
+        Ok(())
     }
 
     fn residual(&self) -> f64 {
-        engine::amax(&self.ws.current.residual)
+        scales::relative_norms(&self.ws.current.residual, &self.ws.row_scale).1
     }
 
     fn residual_norm(&self) -> f64 {
-        engine::norm2(&self.ws.current.residual)
+        scales::relative_norms(&self.ws.current.residual, &self.ws.row_scale).0
     }
 
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
@@ -305,22 +353,25 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             });
         };
         ws.band.clear();
-        ws.floor.fill(0.0);
-        // Integration adds rounding at every step: ε √N (1 + ‖start‖∞) per row.
-        let scale = ws
-            .current
-            .starts
-            .iter()
-            .fold(1.0_f64, |m, (y, p)| m.max(1.0 + y.amax().max(p.amax())));
-        let base = libm::sqrt(ws.steps as f64) * scale;
-        ws.floor.fill(base);
+        // Integration adds rounding at every step: ε √N s_i for a row of scale s_i. The matrix
+        // is weighed, row i by 1/s_i and column j by X_j (powers of two): its pivot test does
+        // not depend on the problem's units.
+        let root = libm::sqrt(ws.steps as f64);
+        for (f, s) in ws.floor.iter_mut().zip(&ws.row_scale) {
+            *f = root * s;
+        }
         let (band, floor, point) = (&mut ws.band, &mut ws.floor, &ws.current);
+        let (rows, columns) = (&ws.row_scale, &ws.unknown_scale);
         Self::entries(point, &fin, |i, j, v| {
-            band.add(i, j, v);
+            band.add(
+                i,
+                j,
+                v * dense::power_of_two(1.0 / rows[i]) * dense::power_of_two(columns[j]),
+            );
             floor[i] += (v * Self::unknown(point, j)).abs();
         });
-        for f in &mut ws.floor {
-            *f = engine::shooting_floor(*f, base);
+        for (f, s) in ws.floor.iter_mut().zip(&ws.row_scale) {
+            *f = engine::shooting_floor(*f, root * s);
         }
         if let Err(e) = ws.band.factor() {
             // Row → segment → its first node.
@@ -330,8 +381,9 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
                 node: ws.bounds[seg],
             });
         }
-        for (d, r) in ws.delta.iter_mut().zip(&ws.current.residual) {
-            *d = -r;
+        let residual = ws.current.residual.iter().zip(&ws.row_scale);
+        for (d, (r, s)) in ws.delta.iter_mut().zip(residual) {
+            *d = -r * dense::power_of_two(1.0 / s);
         }
         if ws.band.solve_in_place(&mut ws.delta).is_err() {
             return Err(SolveError::SingularJacobian {
@@ -339,9 +391,19 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
                 node: 0,
             });
         }
+        for (d, x) in ws.delta.iter_mut().zip(&ws.unknown_scale) {
+            *d *= dense::power_of_two(*x);
+        }
         let point = &ws.current;
-        let unknowns = (0..ws.delta.len()).map(|j| Self::unknown(point, j));
-        let rows = (ws.current.residual.as_slice(), ws.floor.as_slice());
+        let scales = ws.unknown_scale.iter().copied();
+        let unknowns = (0..ws.delta.len())
+            .map(|j| Self::unknown(point, j))
+            .zip(scales);
+        let rows = (
+            ws.current.residual.as_slice(),
+            ws.floor.as_slice(),
+            Some(&ws.row_scale[..]),
+        );
         Direction::new(&ws.delta, rows, unknowns, tolerance)
     }
 
@@ -374,12 +436,14 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         }
         // The full step, usually accepted, is integrated with sensitivities right away.
         shoot::<S, K, D, M>((&self.flow, &self.fin), &ws.bounds, trial, alpha == 1.0)?;
-        Ok(engine::norms(&trial.residual))
+        // Measured by the scales of the current point, as its residual is.
+        Ok(scales::relative_norms(&trial.residual, &ws.row_scale))
     }
 
     fn accept(&mut self) {
         let ws = &mut *self.ws;
         core::mem::swap(&mut ws.current, &mut ws.trial);
+        self.measure();
     }
 
     fn iterate(&self) -> Iterate {
@@ -456,6 +520,10 @@ impl<const D: usize> Driven<D> for MultipleShooting<D> {
                 initial: problem.initial,
                 fin: problem.fin,
                 ws: self,
+                coupling: problem
+                    .model()
+                    .coupling(&problem.initial.q0)
+                    .map_or(Vector::zeros(), |b| b.diagonal()),
                 shape: PhantomData,
             };
             let report = engine::run(&mut driver, options, observer)?;

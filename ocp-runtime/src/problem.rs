@@ -11,6 +11,11 @@ use crate::solution::Solution;
 use crate::solve::Solver;
 use crate::system::System;
 
+/// The most steps a grid may have: 2²⁴ (about 16.8 million; a full discretisation of the
+/// smallest models needs some 2 kB a step). More is an invalid problem, reported before
+/// anything is allocated.
+pub const MAX_STEPS: usize = 1 << 24;
+
 /// An optimal control problem for the model `S`.
 ///
 /// ```text
@@ -247,6 +252,9 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         }
         if self.steps < 2 {
             return invalid("the grid needs at least N = 2 steps");
+        }
+        if self.steps > MAX_STEPS {
+            return invalid("the grid has more than MAX_STEPS = 2²⁴ steps");
         }
         if !(self.step() > 0.0 && self.step().is_finite()) {
             return invalid("the step h = T/N must be positive and finite");

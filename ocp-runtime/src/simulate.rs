@@ -26,8 +26,9 @@ use crate::system::System;
 /// ```
 ///
 /// # Errors
-/// [`SolveError::InvalidProblem`] for `steps = 0` or a horizon that is not positive and
-/// finite; [`SolveError::NonFiniteResidual`] (with the node) when the state stops being finite.
+/// [`SolveError::InvalidProblem`] for `steps = 0`, more than [`MAX_SIMULATION_STEPS`], or a
+/// horizon that is not positive and finite; [`SolveError::Simulation`] (with the step) when
+/// the state stops being finite.
 pub fn simulate<S: System<D, M>, const D: usize, const M: usize>(
     model: &S,
     start: (Vector<D>, Vector<D>),
@@ -64,7 +65,7 @@ pub fn simulate<S: System<D, M>, const D: usize, const M: usize>(
 /// fixed-point iteration from the explicit Euler predictor, to round-off.
 ///
 /// # Errors
-/// As [`simulate`], and [`SolveError::FlowStepFailed`] (with the node) for a step whose
+/// As [`simulate`], and [`SolveError::Simulation`] (with the step) for a step whose
 /// iteration does not converge (a step too large for the plant's stiffness).
 pub fn simulate_midpoint<S: System<D, M>, const D: usize, const M: usize>(
     model: &S,
@@ -97,6 +98,10 @@ pub fn simulate_midpoint<S: System<D, M>, const D: usize, const M: usize>(
     )
 }
 
+/// The most steps a simulation takes (about a minute of RK4 steps on a small model): more is
+/// an error, not a hang.
+pub const MAX_SIMULATION_STEPS: usize = 1 << 30;
+
 /// Fixed-point iterations of one implicit midpoint step before it counts as failed.
 const MIDPOINT_ITERATIONS: usize = 100;
 
@@ -118,34 +123,33 @@ fn march<S: System<D, M>, const D: usize, const M: usize>(
         &mut Acceleration<'_, D>,
     ) -> Option<(Vector<D>, Vector<D>)>,
 ) -> Result<(Vector<D>, Vector<D>), SolveError> {
-    if steps == 0 || !(horizon > 0.0 && horizon.is_finite()) {
+    if steps == 0 || steps > MAX_SIMULATION_STEPS || !(horizon > 0.0 && horizon.is_finite()) {
         return Err(SolveError::InvalidProblem {
-            reason: "a simulation needs at least one step and a positive, finite horizon",
+            reason: "a simulation needs from 1 to 2³⁰ steps and a positive, finite horizon",
         });
     }
-    let h = horizon / steps as f64;
+    // t_k = (k/N) T: the last node is at T exactly.
+    let time = |k: usize| horizon * (k as f64 / steps as f64);
     let mut acceleration = |t: f64, q: &Vector<D>, v: &Vector<D>| {
         model.drift_at(t, q, v) + model.anchor_at(t, q) * control(t)
     };
     let (mut q, mut v) = (q0, v0);
     visit(0, 0.0, &q, &v);
     for k in 0..steps {
-        let t = k as f64 * h;
-        let Some((q1, v1)) = advance(t, h, (q, v), &mut acceleration) else {
-            return Err(SolveError::FlowStepFailed {
-                iteration: 0,
-                node: k,
-                residual: f64::NAN,
-            });
+        let (t, t1) = (time(k), time(k + 1));
+        let failed = |reason| SolveError::Simulation {
+            step: k,
+            time: t,
+            reason,
         };
+        let (q1, v1) = advance(t, t1 - t, (q, v), &mut acceleration).ok_or_else(|| {
+            failed("the implicit step did not converge (too large for the plant)")
+        })?;
         (q, v) = (q1, v1);
         if !(q.iter().chain(v.iter()).all(|x| x.is_finite())) {
-            return Err(SolveError::NonFiniteResidual {
-                iteration: 0,
-                node: k + 1,
-            });
+            return Err(failed("the state is no longer finite"));
         }
-        visit(k + 1, (k + 1) as f64 * h, &q, &v);
+        visit(k + 1, t1, &q, &v);
     }
     Ok((q, v))
 }

@@ -14,6 +14,7 @@ use crate::error::{Iterate, SolveError};
 use crate::flow::{Flow, Sensitivity};
 use crate::guess::Guess;
 use crate::problem::Problem;
+use crate::scales::{self, Scales};
 use crate::shape::{StepShape, with_step_shape};
 #[cfg(feature = "alloc")]
 use crate::solution::{Solution, Trajectory};
@@ -89,6 +90,10 @@ struct Point<const D: usize> {
     end: (State<D>, State<D>),
     /// `∂(y_N, p_N)/∂(λ_0, p_{q,0})` when it was integrated along.
     sens: Option<Sensitivity<D>>,
+    /// The scales of the trajectory (see [`crate::scales`]): of the final rows and of the
+    /// unknowns `(λ_0, p_{q,0}, ν)`.
+    row_scale: [[f64; D]; 4],
+    unknown_scale: [[f64; D]; 4],
 }
 
 /// Single shooting as a Newton [`Driver`], for the step shape `K` of its scheme.
@@ -101,6 +106,12 @@ pub(crate) struct SingleDriver<'w, 'a, S, K, const D: usize, const M: usize> {
     current: Point<D>,
     trial: Point<D>,
     delta: [[f64; D]; 4],
+    /// The diagonal of `b(q0)` (see [`Scales::complete`]).
+    coupling: Vector<D>,
+    /// The row scales of the merit `‖F/s‖₂`, those of the starting point: fixed for the whole
+    /// solve, since the trajectory's own scales move with λ_0 and a merit measured by a moving
+    /// yardstick can undo across iterations what each line search gained.
+    merit_scale: [[f64; D]; 4],
     shape: PhantomData<K>,
 }
 
@@ -119,8 +130,13 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             rows: None,
             end: (State::zeros(), State::zeros()),
             sens: None,
+            row_scale: [[1.0; D]; 4],
+            unknown_scale: [[1.0; D]; 4],
         };
+        let b = flow.model().coupling(&initial.q0);
         Self {
+            coupling: b.map_or(Vector::zeros(), |b| b.diagonal()),
+            merit_scale: [[1.0; D]; 4],
             flow,
             initial,
             fin,
@@ -147,7 +163,9 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             sens.set(D + i, i, 1.0);
             sens.set(2 * D + i, D + i, 1.0);
         }
+        let mut scales = Scales::new(self.flow.step_size() * self.steps as f64);
         for k in 0..self.steps {
+            scales.observe(&y, &p);
             if with_sens {
                 let step = self
                     .flow
@@ -158,12 +176,15 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
                 (y, p) = (step.y, step.p);
             }
         }
+        scales.observe(&y, &p);
         let k = self.ws.multipliers;
         let rows = self.fin.rows(
             self.flow.model(),
             (&y, &p, &point.nu.as_flattened()[..k]),
             with_sens,
         );
+        let nu = &point.nu.as_flattened()[..k];
+        (point.row_scale, point.unknown_scale) = self.scales_of(scales, &rows, nu);
         if !rows.residual().iter().all(|v| v.is_finite()) {
             return Err(SolveError::NonFiniteResidual {
                 iteration: 0,
@@ -174,6 +195,30 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
         point.end = (y, p);
         point.sens = with_sens.then_some(sens);
         Ok(())
+    }
+
+    /// The scales of the final rows `rows` and of the unknowns, from the trajectory's
+    /// `scales` (completed here; `ν` the multipliers).
+    fn scales_of(
+        &self,
+        mut scales: Scales<D>,
+        rows: &FinalRows<D>,
+        nu: &[f64],
+    ) -> ([[f64; D]; 4], [[f64; D]; 4]) {
+        scales.observe_ends(&self.initial, &self.fin);
+        scales.observe_multipliers(nu);
+        scales.complete(&self.coupling, self.steps);
+        let mut row = [[1.0; D]; 4];
+        scales.final_rows(&self.fin, rows, &mut row.as_flattened_mut()[..rows.count()]);
+        let mut unknown = [[scales.multiplier; D]; 4];
+        unknown[0].copy_from_slice(scales.adjoint.as_slice());
+        unknown[1].copy_from_slice(scales.momentum.as_slice());
+        (row, unknown)
+    }
+
+    /// `(‖F/s‖₂, ‖F/s‖∞)` of the final rows of `point`, measured by the scales `scale`.
+    fn relative_norms(point: &Point<D>, scale: &[[f64; D]; 4]) -> (f64, f64) {
+        scales::relative_norms(Self::rows(point), scale.as_flattened())
     }
 
     fn rows(point: &Point<D>) -> &[f64] {
@@ -189,9 +234,10 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
         u[1].copy_from_slice(p.pq0.as_slice());
         u.as_flattened_mut()[2 * D..2 * D + k].copy_from_slice(&p.nu.as_flattened()[..k]);
         let u = u.as_flattened();
-        // Integration adds rounding at every step: ε √N (1 + ‖(y_N, p_N)‖∞) per row.
-        let end_scale = 1.0 + p.end.0.amax().max(p.end.1.amax());
-        let mut floor = [[libm::sqrt(self.steps as f64) * end_scale; D]; 4];
+        // Integration adds rounding at every step: ε √N s_i for a row of scale s_i.
+        let root = libm::sqrt(self.steps as f64);
+        let mut floor = p.row_scale.map(|row| row.map(|s| root * s));
+        let base = floor;
         let mut jac = Square::<D, 4>::zeros();
         for r in 0..n {
             for c in 0..n {
@@ -206,9 +252,8 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
                 floor[r / D][r % D] += (v * u[c]).abs();
             }
         }
-        let base = libm::sqrt(self.steps as f64) * end_scale;
-        for f in floor.as_flattened_mut() {
-            *f = engine::shooting_floor(*f, base);
+        for (f, base) in floor.as_flattened_mut().iter_mut().zip(base.as_flattened()) {
+            *f = engine::shooting_floor(*f, *base);
         }
         (jac, floor)
     }
@@ -229,6 +274,7 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             rows: None,
             end: base.end,
             sens: None,
+            ..*base
         }
     }
 }
@@ -244,15 +290,18 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         let mut current = self.current;
         self.shoot(&mut current, true)?;
         self.current = current;
+        self.merit_scale = current.row_scale;
         Ok(())
     }
 
+    /// `‖F/s‖∞` by the scales of the current trajectory: the convergence test is relative to
+    /// the solution's own scales.
     fn residual(&self) -> f64 {
-        engine::amax(Self::rows(&self.current))
+        Self::relative_norms(&self.current, &self.current.row_scale).1
     }
 
     fn residual_norm(&self) -> f64 {
-        engine::norm2(Self::rows(&self.current))
+        Self::relative_norms(&self.current, &self.merit_scale).0
     }
 
     fn direction(&mut self, tolerance: f64) -> Result<Direction, SolveError> {
@@ -273,6 +322,27 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         for (d, r) in delta.as_flattened_mut().iter_mut().zip(rows.residual()) {
             *d = -r;
         }
+        // Rows weighed by 1/s_i and columns by the unknowns' scales (powers of two): the pivot
+        // test of the factorisation does not depend on the problem's units.
+        let p = &self.current;
+        let (row_scale, unknown_scale) =
+            (p.row_scale.as_flattened(), p.unknown_scale.as_flattened());
+        let (mut weights, mut columns) = ([[1.0; D]; 4], [[1.0; D]; 4]);
+        for (w, s) in weights.as_flattened_mut().iter_mut().zip(row_scale) {
+            *w = dense::power_of_two(1.0 / s);
+        }
+        for (c, x) in columns.as_flattened_mut().iter_mut().zip(unknown_scale) {
+            *c = dense::power_of_two(*x);
+        }
+        let (weights, columns) = (weights.as_flattened(), columns.as_flattened());
+        for r in 0..n {
+            for c in 0..n {
+                jac.set(r, c, jac.get(r, c) * weights[r] * columns[c]);
+            }
+        }
+        for (d, w) in delta.as_flattened_mut().iter_mut().zip(weights) {
+            *d *= w;
+        }
         let mut pivots = [[0usize; D]; 4];
         let pivots = &mut pivots.as_flattened_mut()[..n];
         dense::factor_in_place(jac.as_mut_slice(), 4 * D, n, pivots).map_err(|_| {
@@ -282,16 +352,18 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             }
         })?;
         dense::substitute_in_place(jac.as_slice(), 4 * D, n, pivots, delta.as_flattened_mut());
+        for (d, c) in delta.as_flattened_mut().iter_mut().zip(columns) {
+            *d *= c;
+        }
         self.delta = delta;
-        let p = &self.current;
         let unknowns = p.lam0.iter().chain(p.pq0.iter()).chain(p.nu.as_flattened());
-        let rows = (rows.residual(), &floor.as_flattened()[..n]);
-        Direction::new(
-            &delta.as_flattened()[..n],
-            rows,
-            unknowns.copied(),
-            tolerance,
-        )
+        let unknowns = unknowns.zip(unknown_scale).map(|(x, s)| (*x, *s));
+        let rows = (
+            rows.residual(),
+            &floor.as_flattened()[..n],
+            Some(&row_scale[..n]),
+        );
+        Direction::new(&delta.as_flattened()[..n], rows, unknowns, tolerance)
     }
 
     fn trial(&mut self, alpha: f64) -> Result<(f64, f64), SolveError> {
@@ -299,8 +371,11 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         // The full step, usually accepted, carries its sensitivity to the next iteration.
         self.shoot(&mut trial, alpha == 1.0)?;
         self.trial = trial;
-        let rows = Self::rows(&self.trial);
-        Ok(engine::norms(rows))
+        // The merit by its fixed scales, as the current residual norm is; the largest entry by
+        // the current iterate's, as its residual is.
+        let merit = Self::relative_norms(&self.trial, &self.merit_scale).0;
+        let largest = Self::relative_norms(&self.trial, &self.current.row_scale).1;
+        Ok((merit, largest))
     }
 
     fn accept(&mut self) {

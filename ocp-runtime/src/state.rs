@@ -50,6 +50,18 @@ impl<const D: usize> State<D> {
         out[D..2 * D].copy_from_slice(self.lam.as_slice());
     }
 
+    /// `(|q_i|, |λ_i|)`, entry by entry.
+    #[inline]
+    pub fn abs(&self) -> Self {
+        Self::new(self.q.abs(), self.lam.abs())
+    }
+
+    /// The larger of `self` and `other`, entry by entry.
+    #[inline]
+    pub fn sup(&self, other: &Self) -> Self {
+        Self::new(self.q.sup(&other.q), self.lam.sup(&other.lam))
+    }
+
     /// Part `0` (q) or `1` (λ).
     #[inline]
     pub fn part(&self, i: usize) -> &Vector<D> {

@@ -509,7 +509,17 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
             tally.runaways += 1;
         }
         match outcome {
-            Err(_) => tally.panics += 1,
+            Err(payload) => {
+                if std::env::var_os("HOSTILE_VERBOSE").is_some() {
+                    let message = payload
+                        .downcast_ref::<String>()
+                        .map(String::as_str)
+                        .or_else(|| payload.downcast_ref::<&str>().copied())
+                        .unwrap_or("?");
+                    eprintln!("panic: case {} kind {kind}: {message}", tally.cases - 1);
+                }
+                tally.panics += 1
+            }
             Ok(None) => tally.errors += 1,
             Ok(Some(true)) => tally.ok += 1,
             Ok(Some(false)) => {

@@ -83,10 +83,24 @@ impl Batch {
     }
 
     /// The stack size of the spawned workers in bytes (default: the standard library's,
-    /// 2 MiB unless `RUST_MIN_STACK` says otherwise; the calling thread is a worker too).
+    /// 2 MiB unless `RUST_MIN_STACK` says otherwise; the calling thread is a worker too). Below
+    /// [`Batch::MIN_STACK_SIZE`] every job fails with [`SolveError::InvalidProblem`] (a worker
+    /// that overflows its stack aborts the process).
     pub fn stack_size(mut self, bytes: usize) -> Self {
         self.stack_size = Some(bytes);
         self
+    }
+
+    /// The smallest stack size [`Batch::stack_size`] accepts: 256 KiB, several times what a
+    /// solve of the largest models in the repository uses.
+    pub const MIN_STACK_SIZE: usize = 256 * 1024;
+
+    /// The error of every job when the stack size is below [`Self::MIN_STACK_SIZE`].
+    fn stack_error(&self) -> Option<SolveError> {
+        let small = self.stack_size.is_some_and(|b| b < Self::MIN_STACK_SIZE);
+        small.then_some(SolveError::InvalidProblem {
+            reason: "the batch's stack size is below Batch::MIN_STACK_SIZE (256 KiB)",
+        })
     }
 
     /// The number of workers a batch of `jobs` jobs runs on: the requested threads (all
@@ -122,6 +136,9 @@ impl Batch {
         F: Fn(&J) -> P + Sync,
     {
         let jobs: Vec<J> = jobs.into_iter().collect();
+        if let Some(e) = self.stack_error() {
+            return jobs.iter().map(|_| Err(e.clone())).collect();
+        }
         let chains: Vec<&[J]> = jobs.chunks(self.chain).collect();
         let mut done = self.run_chains(&chains, &problem);
         // Every chain index was claimed exactly once: sorting restores the input order.
@@ -204,7 +221,7 @@ impl Batch {
     /// Multi-start: solves the problem of `solver()` (a [`Problem`](crate::Problem) or a
     /// configured [`Solver`]) from every guess, as [`Solver::solve`] does (with its
     /// fallbacks unless the solver turns them off), on the pool, and sorts what they reach
-    /// into distinct extremals (costs equal to 10⁻⁸ relative, the same certificate); the best
+    /// into distinct extremals (the same nodes to 10⁻⁶ relative, the same certificate); the best
     /// is the certified minimum of least cost (or, without one, the solution of least cost).
     /// Deterministic: the outcome does not depend on the number of threads.
     pub fn multi_start<'a, S, P, F, const D: usize, const M: usize>(
@@ -217,6 +234,9 @@ impl Batch {
         P: Into<Solver<'a, S, D, M>>,
         F: Fn() -> P + Sync,
     {
+        if let Some(e) = self.stack_error() {
+            return MultiStart::from_outcomes(guesses.iter().map(|_| Err(e.clone())));
+        }
         let workers = self.workers(guesses.len()).min(guesses.len()).max(1);
         let mut done = self.pool(guesses, workers, |_: &mut (), guess| {
             solver().into().initial_guess(guess.clone()).solve()
@@ -307,8 +327,9 @@ pub struct MultiStart<const D: usize, const M: usize> {
     pub best: Option<Solution<D, M>>,
     /// The distinct extremals reached, by increasing cost.
     pub extremals: Vec<ExtremalFound>,
-    /// How many guesses failed.
-    pub failures: usize,
+    /// The guesses that failed, each with its error (an invalid problem fails every guess
+    /// with the same [`SolveError::InvalidProblem`]).
+    pub failures: Vec<GuessFailed>,
 }
 
 /// One extremal a multi-start reached.
@@ -324,31 +345,58 @@ pub struct ExtremalFound {
     pub first_guess: usize,
 }
 
+/// A guess of a multi-start whose solve failed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuessFailed {
+    /// Its index in the guesses.
+    pub guess: usize,
+    /// Why.
+    pub error: SolveError,
+}
+
+/// Whether two solutions of one problem are the same extremal: the same verdict and the same
+/// nodes `q_k` to `10⁻⁶` of their largest coordinate (a comparison of costs alone merges two
+/// mirror images of one manoeuvre, and splits one extremal whose cost is zero or at round-off).
+fn same_extremal<const D: usize, const M: usize>(a: &Solution<D, M>, b: &Solution<D, M>) -> bool {
+    if a.certificate().extremal != b.certificate().extremal || a.steps() != b.steps() {
+        return false;
+    }
+    let nodes = 0..=a.steps();
+    let scale = nodes
+        .clone()
+        .fold(0.0_f64, |m, k| m.max(a.q(k).amax()).max(b.q(k).amax()));
+    let gap = nodes.fold(0.0_f64, |m, k| m.max((a.q(k) - b.q(k)).amax()));
+    gap <= 1e-6 * scale
+}
+
 impl<const D: usize, const M: usize> MultiStart<D, M> {
     fn from_outcomes(outcomes: impl Iterator<Item = BatchResult<D, M>>) -> Self {
         let mut found = Self {
             best: None,
             extremals: Vec::new(),
-            failures: 0,
+            failures: Vec::new(),
         };
+        // One solution of each extremal found, in the order of `found.extremals`.
+        let mut representatives: Vec<Solution<D, M>> = Vec::new();
         for (guess, outcome) in outcomes.enumerate() {
-            let Ok(sol) = outcome else {
-                found.failures += 1;
-                continue;
+            let sol = match outcome {
+                Ok(sol) => sol,
+                Err(error) => {
+                    found.failures.push(GuessFailed { guess, error });
+                    continue;
+                }
             };
-            let extremal = sol.certificate().extremal;
-            let same = |e: &&mut ExtremalFound| {
-                e.extremal == extremal
-                    && (e.cost - sol.cost()).abs() <= 1e-8 * e.cost.abs().max(1e-300)
-            };
-            match found.extremals.iter_mut().find(same) {
-                Some(e) => e.count += 1,
-                None => found.extremals.push(ExtremalFound {
-                    cost: sol.cost(),
-                    extremal,
-                    count: 1,
-                    first_guess: guess,
-                }),
+            match representatives.iter().position(|r| same_extremal(r, &sol)) {
+                Some(i) => found.extremals[i].count += 1,
+                None => {
+                    found.extremals.push(ExtremalFound {
+                        cost: sol.cost(),
+                        extremal: sol.certificate().extremal,
+                        count: 1,
+                        first_guess: guess,
+                    });
+                    representatives.push(sol.clone());
+                }
             }
             let rank = |s: &Solution<D, M>| (!s.certificate().is_minimum(), s.cost());
             if found.best.as_ref().is_none_or(|b| rank(&sol) < rank(b)) {

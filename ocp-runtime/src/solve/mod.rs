@@ -21,7 +21,7 @@ mod free_time;
 pub(crate) mod workspace;
 
 #[cfg(feature = "std")]
-pub use batch::{Batch, BatchResult, ExtremalFound, MultiStart};
+pub use batch::{Batch, BatchResult, ExtremalFound, GuessFailed, MultiStart};
 #[cfg(feature = "alloc")]
 pub use fallback::Start;
 pub use workspace::{Layout, Workspace};

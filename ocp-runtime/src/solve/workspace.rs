@@ -57,12 +57,15 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The layout of `problem`.
+    /// The layout of `problem`; a grid of more than [`MAX_STEPS`](crate::MAX_STEPS) steps
+    /// (an invalid problem) is laid out as one step, so that making its workspace allocates
+    /// almost nothing and every solve in it reports the invalid problem.
     pub fn of<S: System<D, M>, const D: usize, const M: usize>(
         problem: &Problem<'_, S, D, M>,
     ) -> Self {
+        let steps = problem.steps();
         Self {
-            steps: problem.steps(),
+            steps: if steps > crate::MAX_STEPS { 1 } else { steps },
             multipliers: problem.multipliers(),
             interior_points: problem.scheme.interior_points(),
         }
