@@ -34,7 +34,7 @@ pub(crate) struct Trajectory<'s, const D: usize> {
 /// Nodes `t_k = k h`, `k = 0 … N`. The momenta are the discrete Legendre transforms
 /// `p_k = p⁻_k = −D1 L_d(y_k, y_{k+1})` for `k < N` and `p_N = p⁺_N = D2 L_d(y_{N−1}, y_N)`
 /// (on a solution `p⁺_k = p⁻_k` at interior nodes), the discrete velocities `v_k = −p_{λ,k}`.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Solution<const D: usize, const M: usize> {
     /// Name of the model.
     pub model: &'static str,
@@ -192,6 +192,32 @@ fn node_outputs<S: System<D, M>, const D: usize, const M: usize>(
         })
         .collect();
     Ok((hamiltonian, momentum_maps))
+}
+
+/// A summary a person can read: the cost and its parts, the end point, how the solve went
+/// (never the thousands of numbers of the trajectory; they are fields).
+impl<const D: usize, const M: usize> core::fmt::Debug for Solution<D, M> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let end = self.states.last().map(|y| y.q.as_slice().to_vec());
+        f.debug_struct("Solution")
+            .field("model", &self.model)
+            .field("scheme", &self.scheme)
+            .field("horizon", &self.horizon)
+            .field("steps", &self.steps())
+            .field("cost", &self.cost())
+            .field("running_cost", &self.running_cost)
+            .field("terminal_cost", &self.terminal_cost)
+            .field("time_cost", &self.time_cost)
+            .field("q_end", &end)
+            .field("iterations", &self.iterations)
+            .field("linearisations", &self.linearisations)
+            .field("final_residual", &self.final_residual)
+            .field("termination", &self.termination)
+            .field("certificate", &self.certificate.extremal)
+            .field("start", &self.start)
+            .field("failed_iterations", &self.failed_iterations)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<const D: usize, const M: usize> Solution<D, M> {
