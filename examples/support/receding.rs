@@ -1,22 +1,65 @@
-//! The receding-horizon orbit raising of `receding_horizon.rs`, shared with the `solve`
-//! bench: at every control period the problem "reach the circular orbit r_T within the
-//! horizon" is re-solved from the plant's current state, warm-started from the previous
-//! solution shifted by one period, and the first control is applied to a simulated plant (RK4,
-//! with a 3 % thrust error the controller does not know about). Heap allocations inside the
-//! loop are counted by the [`counting_alloc`](super::counting_alloc) allocator, which the
-//! binary must install.
+//! The receding-horizon controller of `receding_horizon.rs`, shared with the `solve` bench and
+//! the dependent-crate measurement: a tracking controller for the circular orbit of radius
+//! `r_T`. At every control period it re-solves, from the plant's current state, the problem
+//! "stay close to the circular orbit over the next `H` time units", the running cost
+//! `ℓ = ½ w ((r − r_T)² + ṙ² + (φ̇ − Ω_T)²)` and a terminal cost of the same form, the final
+//! state free, warm-started from the previous solution shifted by one period; the first
+//! control goes to a simulated plant (RK4, with a 3 % thrust error the controller does not
+//! know about). Heap allocations inside the loop are counted by the
+//! [`counting_alloc`](super::counting_alloc) allocator, which the binary must install.
 
 use std::time::Instant;
 
 use super::counting_alloc::allocations;
-use ocp::models::OrbitPolar;
 use ocp::prelude::*;
 
-/// The settings: control periods, steps per horizon, target radius.
+/// The planar orbit (μ = 1) with one tangential thrust, `r̈ = r φ̇² − 1/r²`,
+/// `φ̈ = −2 ṙ φ̇ / r + u / r`, and the cost of the distance to the circular orbit of radius
+/// `r_ref` (angular velocity `Ω = r_ref^{−3/2}`): `ℓ = ½ w ((r − r_ref)² + ṙ² + (φ̇ − Ω)²)`,
+/// `φ = ½ w_T ((r − r_ref)² + ṙ² + (φ̇ − Ω)²)`. Neither depends on φ: the rotation stays a
+/// symmetry.
+#[derive(Clone, Copy, Debug)]
+pub struct OrbitTracking {
+    pub r_ref: f64,
+    pub weight: f64,
+    pub terminal_weight: f64,
+}
+
+#[ocp_system]
+impl OrbitTracking {
+    fn drift<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        let [r, _phi] = q;
+        let [rd, phid] = v;
+        [r * phid * phid - 1.0 / (r * r), -2.0 * rd * phid / r]
+    }
+
+    fn anchor<S: Scalar>(&self, q: [S; 2]) -> [[S; 1]; 2] {
+        [[S::zero()], [q[0].recip()]]
+    }
+
+    fn running_cost<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> S {
+        let (e, w) = (q[0] - self.r_ref, v[1] - self.r_ref.powf(-1.5));
+        0.5 * self.weight * (e * e + v[0] * v[0] + w * w)
+    }
+
+    fn terminal<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> S {
+        let (e, w) = (q[0] - self.r_ref, v[1] - self.r_ref.powf(-1.5));
+        0.5 * self.terminal_weight * (e * e + v[0] * v[0] + w * w)
+    }
+
+    #[symmetry]
+    fn rotation<S: Scalar>(&self, _q: [S; 2]) -> [S; 2] {
+        [S::zero(), S::one()]
+    }
+}
+
+/// The settings: control periods, steps per horizon (one step is one control period), the
+/// horizon `H` and the target radius.
 #[derive(Clone, Copy, Debug)]
 pub struct Settings {
     pub periods: usize,
     pub steps: usize,
+    pub horizon: f64,
     pub r_target: f64,
 }
 
@@ -25,8 +68,25 @@ impl Default for Settings {
         Self {
             periods: 240,
             steps: 40,
+            horizon: 4.0,
             r_target: 1.5,
         }
+    }
+}
+
+impl Settings {
+    /// The tracking weights: `w = 1` on the way, `w_T = 10` at the end of the horizon.
+    pub fn model(&self) -> OrbitTracking {
+        OrbitTracking {
+            r_ref: self.r_target,
+            weight: 1.0,
+            terminal_weight: 10.0,
+        }
+    }
+
+    /// The control period `H / N`.
+    pub fn period(&self) -> f64 {
+        self.horizon / self.steps as f64
     }
 }
 
@@ -42,10 +102,11 @@ pub struct Outcome {
     pub allocations: usize,
     /// The period and error of a failed solve, if one failed.
     pub failed: Option<(usize, SolveError)>,
-    /// The plant's final state and the applied `∫ ½ u²`.
+    /// The plant's final state, the applied `∫ ½ u²` and the applied `∫ ℓ`.
     pub q: Vector<2>,
     pub v: Vector<2>,
-    pub cost: f64,
+    pub control_cost: f64,
+    pub state_cost: f64,
 }
 
 impl Outcome {
@@ -58,7 +119,8 @@ impl Outcome {
             failed: None,
             q,
             v,
-            cost: 0.0,
+            control_cost: 0.0,
+            state_cost: 0.0,
         }
     }
 
@@ -73,10 +135,13 @@ impl Outcome {
 }
 
 /// The true plant `q̈ = f(q, q̇) + ρ(q) u` over one period with `u` held, by RK4 substeps.
-fn advance(model: &OrbitPolar, (q, v): (&mut Vector<2>, &mut Vector<2>), u: f64, dt: f64) {
+fn advance(model: &OrbitTracking, (q, v): (&mut Vector<2>, &mut Vector<2>), u: f64, dt: f64) {
     let substeps = 8;
     let h = dt / substeps as f64;
-    let acc = |q: &Vector<2>, v: &Vector<2>| model.drift(q, v) + model.anchor(q) * u;
+    // The model's `System` functions (its own generic ones have the same names).
+    let acc = |q: &Vector<2>, v: &Vector<2>| {
+        System::<2, 1>::drift(model, q, v) + System::<2, 1>::anchor(model, q) * u
+    };
     for _ in 0..substeps {
         let (k1q, k1v) = (*v, acc(q, v));
         let (q2, v2) = (*q + k1q * (0.5 * h), *v + k1v * (0.5 * h));
@@ -91,7 +156,10 @@ fn advance(model: &OrbitPolar, (q, v): (&mut Vector<2>, &mut Vector<2>), u: f64,
 }
 
 /// The control of the plan's first step (at its midpoint), which the plant gets.
-fn first_control(model: &OrbitPolar, ws: &ocp::FullDiscretisation<2>) -> Result<f64, SolveError> {
+fn first_control(
+    model: &OrbitTracking,
+    ws: &ocp::FullDiscretisation<2>,
+) -> Result<f64, SolveError> {
     let (y0, y1) = (ws.states()[0], ws.states()[1]);
     let mid = 0.5 * (y0 + y1);
     let u = model
@@ -104,25 +172,21 @@ fn first_control(model: &OrbitPolar, ws: &ocp::FullDiscretisation<2>) -> Result<
     Ok(u[0])
 }
 
-/// The horizon: the Hohmann transfer time to `r_target` (the control period is one grid step).
-pub fn horizon(r_target: f64) -> f64 {
-    std::f64::consts::PI * ((1.0 + r_target) / 2.0).powf(1.5)
-}
-
-/// Runs the control loop; `Err` when the first (cold) solve fails.
+/// Runs the control loop from the circular orbit of radius 1; `Err` when the first (cold)
+/// solve fails.
 pub fn run(settings: Settings) -> Result<Outcome, SolveError> {
     let Settings {
         periods,
         steps,
-        r_target: rt,
+        horizon,
+        ..
     } = settings;
-    let model = OrbitPolar { mu: 1.0 };
-    let dt = horizon(rt) / steps as f64;
-    let target = Final::fixed([rt, 0.0], [0.0, rt.powf(-1.5)]).free_q(1);
+    let model = settings.model();
+    let dt = settings.period();
     let problem = |q: &Vector<2>, v: &Vector<2>| {
-        Problem::new(&model, horizon(rt), steps)
+        Problem::new(&model, horizon, steps)
             .initial([q[0], q[1]], [v[0], v[1]])
-            .final_conditions(target)
+            .final_conditions(Final::free())
     };
     let thrust_error = 1.03;
     let (mut q, mut v) = (Vector::from([1.0, 0.0]), Vector::from([0.0, 1.0]));
@@ -155,7 +219,8 @@ pub fn run(settings: Settings) -> Result<Outcome, SolveError> {
                 break;
             }
         };
-        out.cost += 0.5 * u * u * dt;
+        out.control_cost += 0.5 * u * u * dt;
+        out.state_cost += model.state_cost(&q, &v) * dt;
         advance(&model, (&mut q, &mut v), thrust_error * u, dt);
     }
     out.allocations = allocations() - before;
