@@ -110,7 +110,15 @@ fn a_thousand_steps_in_any_units() {
                 (scaled / exact - 1.0).abs() <= representation,
                 "{scheme} T = {horizon:e}, x = {x:e}: J T³/x² = {scaled} against {exact}"
             );
-            assert!(sol.iterations().abs_diff(unit.iterations()) <= 1);
+            // Gauss4's floor at N = 1000 (3e-12) is above the tolerance: the steps taken
+            // there are refinement in round-off noise, as many as the noise decides. The
+            // iterations that do the work, from residuals above 1e-9, are the same.
+            let working = |s: &Solution<1, 1>| {
+                let history = &s.residual_history[..s.residual_history.len() - 1];
+                history.iter().filter(|&&r| r > 1e-9).count()
+            };
+            assert_eq!(working(&sol), working(&unit), "{scheme} {horizon:e} {x:e}");
+            assert!(sol.iterations() <= working(&sol) + 4, "{:?}", sol.residual_history);
         }
     }
 }

@@ -166,11 +166,16 @@ impl BandMatrix {
     }
 
     /// Multiplies entry `(i, j)` of rows `rows` by `row_weight[i] · column_weight[j]` (over the
-    /// band of each row), an equilibration of the rows before they are factorised.
+    /// band of each row), then each row by the power of two that brings its largest entry
+    /// into `(1/2, 1]`, which `row_weight[i]` takes in: an equilibration of the rows before
+    /// they are factorised. The physical weights alone leave a row whose quantity vanishes on
+    /// the iterate (a tracking problem at its reference) many orders of magnitude from the
+    /// others, where the pivot test against the largest entry fails; the second weight is
+    /// invariant under the units too.
     pub fn weigh_rows(
         &mut self,
         rows: core::ops::Range<usize>,
-        row_weight: &[f64],
+        row_weight: &mut [f64],
         column_weight: &[f64],
     ) {
         for i in rows.start.max(self.base)..rows.end.min(self.n) {
@@ -181,8 +186,15 @@ impl BandMatrix {
             let w = row_weight[i];
             // One weight at a time: `w · c` alone can overflow where the weighed entry does
             // not, and `0 · ∞` would fill the band's zeros with NaN.
+            let mut largest = 0.0_f64;
             for (a, c) in row.iter_mut().zip(&column_weight[first..=last]) {
                 *a = (*a * w) * c;
+                largest = largest.max(a.abs());
+            }
+            let normal = crate::dense::power_of_two(1.0 / largest);
+            if normal != 1.0 {
+                row.iter_mut().for_each(|a| *a *= normal);
+                row_weight[i] = w * normal;
             }
         }
     }

@@ -419,9 +419,13 @@ pub(crate) trait KktSolver {
 #[derive(Clone, Debug)]
 pub(crate) struct BandLu {
     band: BandMatrix,
-    /// `w_i` and `c_j` (all 1 until [`Self::weigh`]).
+    /// `w_i` and `c_j` of the factorisation held (all 1 until the first after
+    /// [`Self::weigh`]): its solves weigh with these, whatever the next one is weighed by.
     row_weight: Vec<f64>,
     column_weight: Vec<f64>,
+    /// The weights [`Self::weigh`] set for the next factorisation.
+    next_row_weight: Vec<f64>,
+    next_column_weight: Vec<f64>,
 }
 
 impl BandLu {
@@ -433,16 +437,18 @@ impl BandLu {
             band: BandMatrix::zeros(n, w, w),
             row_weight: vec![1.0; n],
             column_weight: vec![1.0; n],
+            next_row_weight: vec![1.0; n],
+            next_column_weight: vec![1.0; n],
         }
     }
 
     /// The weights of the next factorisation: `w_i = 1/s_i` for the row scales `row_scale`,
     /// `c_j = X_j` for the unknown scales `unknown_scale`.
     pub fn weigh(&mut self, row_scale: &[f64], unknown_scale: &[f64]) {
-        for (w, s) in self.row_weight.iter_mut().zip(row_scale) {
+        for (w, s) in self.next_row_weight.iter_mut().zip(row_scale) {
             *w = crate::dense::power_of_two(1.0 / s);
         }
-        for (c, x) in self.column_weight.iter_mut().zip(unknown_scale) {
+        for (c, x) in self.next_column_weight.iter_mut().zip(unknown_scale) {
             *c = crate::dense::power_of_two(*x);
         }
     }
@@ -468,7 +474,11 @@ impl KktSolver for BandLu {
         // of node N − 1 (the final rows reach back to node N − 1 and into ν).
         let columns = 2 * D * kkt.steps.saturating_sub(1);
         let forward = source.rhs().is_some();
-        let (row_weight, column_weight) = (&self.row_weight[..], &self.column_weight[..]);
+        // The weights of this factorisation: those set for it, each row's then brought to
+        // its largest entry as the row is written (see `BandMatrix::weigh_rows`).
+        self.row_weight.copy_from_slice(&self.next_row_weight);
+        self.column_weight.copy_from_slice(&self.next_column_weight);
+        let (row_weight, column_weight) = (&mut self.row_weight[..], &self.column_weight[..]);
         let mut produce = |band: &mut BandMatrix| {
             let last = if J::ALL_AT_ONCE { kkt.steps } else { next };
             let mut written = 0;
