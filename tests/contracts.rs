@@ -399,3 +399,61 @@ fn times_end_at_the_horizon_and_nan_times_give_nan() {
         }
     }
 }
+
+/// `q̈ = √(T − t) + u`: a model defined only on `[0, T]` (NaN past it).
+pub struct EndsAtTheHorizon {
+    pub end: f64,
+}
+
+#[ocp::ocp_system]
+impl EndsAtTheHorizon {
+    fn drift<S: ocp::Scalar>(&self, t: S, _q: [S; 1], _v: [S; 1]) -> [S; 1] {
+        [(self.end - t).sqrt()]
+    }
+    fn anchor<S: ocp::Scalar>(&self, _t: S, _q: [S; 1]) -> [[S; 1]; 1] {
+        [[S::one()]]
+    }
+}
+
+/// The grid ends at T exactly: no quadrature node, guess, simulation or replay step evaluates
+/// the model past it, whatever T/N rounds to, for every scheme and driver.
+#[test]
+fn a_model_defined_only_up_to_the_horizon_solves_on_every_grid() {
+    // Grids where `(N − 1)h + h` or `N h` rounds past T.
+    for (end, steps) in [
+        (1.0 / 3.0, 6),
+        (1.3, 6),
+        (7.3, 7),
+        (0.9, 7),
+        (0.3, 10),
+        (0.1, 11),
+    ] {
+        let model = EndsAtTheHorizon { end };
+        let path = |t: f64| [t / end];
+        for scheme in Scheme::ALL {
+            let problem = Problem::new(&model, end, steps)
+                .scheme(scheme)
+                .initial([0.0], [0.0])
+                .final_conditions(Final::fixed([1.0], [0.0]));
+            let case = format!("{scheme} T = {end}, N = {steps}");
+            let sol = problem.solve().unwrap_or_else(|e| panic!("{case}: {e}"));
+            assert!(sol.cost().is_finite() && sol.hamiltonian.iter().all(|h| h.is_finite()));
+            let from_path = problem.solver().initial_guess(Guess::path(&path)).solve();
+            let from_path = from_path.unwrap_or_else(|e| panic!("{case}, path: {e}"));
+            assert!(
+                (from_path.cost() - sol.cost()).abs() <= 1e-9 * sol.cost(),
+                "{case}"
+            );
+            let shooting = problem
+                .solver()
+                .solve_in(&mut MultipleShooting::new(&problem, 2));
+            shooting.unwrap_or_else(|e| panic!("{case}, multiple shooting: {e}"));
+            for replay_steps in [1, 7, 64] {
+                let (miss_q, _) = sol
+                    .replay(&model, replay_steps)
+                    .unwrap_or_else(|e| panic!("{case}, replay {replay_steps}: {e}"));
+                assert!(miss_q.is_finite(), "{case}");
+            }
+        }
+    }
+}

@@ -375,6 +375,9 @@ pub struct Discretisation<'a, S, const D: usize, const M: usize> {
     scheme: Scheme,
     h: f64,
     t0: f64,
+    /// The end `T` of the grid (∞ if none): no point is evaluated past it, and a point within
+    /// round-off of it is evaluated at it.
+    end: f64,
     /// The admissible controls every step is evaluated with.
     controls: Controls<M>,
 }
@@ -396,8 +399,17 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             scheme,
             h,
             t0: 0.0,
+            end: f64::INFINITY,
             controls: model.admissible_controls(),
         }
+    }
+
+    /// The same discretisation on a grid that ends at `end`: the points `t0 + c h` of its
+    /// last step, which can round past `end` (`(N − 1)h + h ≠ T` in floating point), are
+    /// evaluated at `end` exactly, so that a model defined only on `[0, T]` is never
+    /// evaluated outside it.
+    pub fn ending_at(self, end: f64) -> Self {
+        Self { end, ..self }
     }
 
     /// The same discretisation with the admissible controls `controls` (a problem's).
@@ -432,8 +444,15 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         self.model_at_time(self.t0 + c * self.h)
     }
 
-    /// The model at the absolute time `t`, with the discretisation's admissible controls.
+    /// The model at the absolute time `t`, with the discretisation's admissible controls
+    /// (at the grid's end for a `t` past it or within a few ulps of it).
     pub fn model_at_time(&self, t: f64) -> AtTime<'a, S, M> {
+        let end = self.end;
+        let t = if end.is_finite() && (t > end || end - t <= 4.0 * f64::EPSILON * end.abs()) {
+            end
+        } else {
+            t
+        };
         self.model.at_time(t).with_controls(self.controls)
     }
 

@@ -229,7 +229,7 @@ pub(crate) fn interpolated_state<S: System<D, M>, const D: usize, const M: usize
     };
     let (q, v, a) = (derivative(0), derivative(1), derivative(2));
     let lam = if costate {
-        let model = problem.model.at_time(k as f64 * problem.step());
+        let model = problem.model.at_time(problem.node_time(k));
         inverse_dynamics_costate(&model, &q, &v, &a)
     } else {
         Vector::zeros()
@@ -244,7 +244,7 @@ fn path_state<S: System<D, M>, const D: usize, const M: usize>(
     path: PathFn<'_, D>,
     k: usize,
 ) -> State<D> {
-    let t = k as f64 * problem.step();
+    let t = problem.node_time(k);
     // Differences of step δ: truncation O(δ²), rounding O(ε/δ²) in q̈.
     let delta = 1e-4 * problem.horizon;
     let at = |t: f64| Vector::<D>::from(path(t));

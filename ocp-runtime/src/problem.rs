@@ -220,6 +220,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         self.horizon / self.steps as f64
     }
 
+    /// The time `t_k = (k/N) T` of node `k` (`t_N = T` exactly; `k h` can round past it).
+    pub fn node_time(&self, k: usize) -> f64 {
+        self.horizon * (k as f64 / self.steps as f64)
+    }
+
     /// The initial state.
     pub fn initial_state(&self) -> &Initial<D> {
         &self.initial
@@ -234,6 +239,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
     pub fn discretisation(&self) -> Discretisation<'a, S, D, M> {
         Discretisation::new(self.model, self.scheme, self.step())
             .with_controls(self.admissible_controls())
+            .ending_at(self.horizon)
     }
 
     /// Number of terminal multipliers ν the final conditions bring in.

@@ -130,7 +130,9 @@ fn march<S: System<D, M>, const D: usize, const M: usize>(
     }
     // t_k = (k/N) T: the last node is at T exactly.
     let time = |k: usize| horizon * (k as f64 / steps as f64);
+    // `t_k + h` of the last step can round past T: no evaluation is.
     let mut acceleration = |t: f64, q: &Vector<D>, v: &Vector<D>| {
+        let t = t.min(horizon);
         model.drift_at(t, q, v) + model.anchor_at(t, q) * control(t)
     };
     let (mut q, mut v) = (q0, v0);
