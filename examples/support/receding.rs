@@ -21,6 +21,8 @@ use ocp::prelude::*;
 #[derive(Clone, Copy, Debug)]
 pub struct OrbitTracking {
     pub r_ref: f64,
+    /// `Ω = r_ref^{−3/2}` (a field: the cost functions run at every quadrature node).
+    pub omega_ref: f64,
     pub weight: f64,
     pub terminal_weight: f64,
 }
@@ -38,12 +40,12 @@ impl OrbitTracking {
     }
 
     fn running_cost<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> S {
-        let (e, w) = (q[0] - self.r_ref, v[1] - self.r_ref.powf(-1.5));
+        let (e, w) = (q[0] - self.r_ref, v[1] - self.omega_ref);
         0.5 * self.weight * (e * e + v[0] * v[0] + w * w)
     }
 
     fn terminal<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> S {
-        let (e, w) = (q[0] - self.r_ref, v[1] - self.r_ref.powf(-1.5));
+        let (e, w) = (q[0] - self.r_ref, v[1] - self.omega_ref);
         0.5 * self.terminal_weight * (e * e + v[0] * v[0] + w * w)
     }
 
@@ -79,6 +81,7 @@ impl Settings {
     pub fn model(&self) -> OrbitTracking {
         OrbitTracking {
             r_ref: self.r_target,
+            omega_ref: self.r_target.powf(-1.5),
             weight: 1.0,
             terminal_weight: 10.0,
         }

@@ -184,18 +184,21 @@ impl BandMatrix {
             let start = self.index(i, first);
             let row = &mut self.data[start..start + (last + 1 - first)];
             let w = row_weight[i];
+            let columns = &column_weight[first..=last];
             // One weight at a time: `w · c` alone can overflow where the weighed entry does
-            // not, and `0 · ∞` would fill the band's zeros with NaN.
+            // not, and `0 · ∞` would fill the band's zeros with NaN. (Plain loops over equal
+            // slices, which the compiler vectorises.)
             let mut largest = 0.0_f64;
-            for (a, c) in row.iter_mut().zip(&column_weight[first..=last]) {
+            for (a, c) in row.iter().zip(columns) {
+                let x = ((*a * w) * c).abs();
+                largest = if x > largest { x } else { largest };
+            }
+            // Powers of two: `w · normal` is exact, and so is every entry below.
+            let w = w * crate::dense::power_of_two(1.0 / largest);
+            for (a, c) in row.iter_mut().zip(columns) {
                 *a = (*a * w) * c;
-                largest = largest.max(a.abs());
             }
-            let normal = crate::dense::power_of_two(1.0 / largest);
-            if normal != 1.0 {
-                row.iter_mut().for_each(|a| *a *= normal);
-                row_weight[i] = w * normal;
-            }
+            row_weight[i] = w;
         }
     }
 
