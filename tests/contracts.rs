@@ -457,3 +457,124 @@ fn a_model_defined_only_up_to_the_horizon_solves_on_every_grid() {
         }
     }
 }
+
+/// Sizes beyond what memory allows are typed errors before anything is allocated: a grid of
+/// more than `MAX_STEPS` steps (its workspace is laid out as one step), a batch stack below
+/// `Batch::MIN_STACK_SIZE` (a worker that overflows its stack aborts the process).
+#[test]
+fn sizes_beyond_memory_are_errors_before_allocating() {
+    let model = integrator1();
+    for steps in [ocp::MAX_STEPS + 1, usize::MAX / 2, usize::MAX] {
+        let problem = Problem::new(&model, 1.0, steps)
+            .initial([0.0], [0.0])
+            .final_conditions(Final::fixed([1.0], [0.0]));
+        assert!(
+            matches!(problem.solve(), Err(SolveError::InvalidProblem { .. })),
+            "N = {steps}"
+        );
+        let mut ws = FullDiscretisation::new(&problem);
+        let out = problem.solver().solve_in(&mut ws);
+        assert!(matches!(out, Err(SolveError::InvalidProblem { .. })));
+    }
+    let jobs = [1.0, 2.0];
+    for bytes in [0, 1, ocp::Batch::MIN_STACK_SIZE - 1] {
+        let results = ocp::Batch::new(2).stack_size(bytes).solve(&jobs, |&&x| {
+            Problem::new(&model, 1.0, 10)
+                .initial([0.0], [0.0])
+                .final_conditions(Final::fixed([x], [0.0]))
+        });
+        assert!(
+            results
+                .iter()
+                .all(|r| matches!(r, Err(SolveError::InvalidProblem { .. }))),
+            "stack {bytes}"
+        );
+    }
+}
+
+/// Errors that name the cause: a NaN in a path guess is a bad guess (not a non-finite residual
+/// at node 0), and a multi-start keeps every guess's own error.
+#[test]
+fn a_bad_guess_and_a_failed_multi_start_say_why() {
+    let model = integrator1();
+    let problem = || {
+        Problem::new(&model, 1.0, 10)
+            .initial([0.0], [0.0])
+            .final_conditions(Final::fixed([1.0], [0.0]))
+    };
+    let nan_path = |t: f64| [if t > 0.5 { f64::NAN } else { t }];
+    let out = problem()
+        .solver()
+        .initial_guess(Guess::path(&nan_path))
+        .solve();
+    match out {
+        Err(SolveError::InvalidProblem { reason }) => assert!(reason.contains("path"), "{reason}"),
+        other => panic!("{other:?}"),
+    }
+    // An invalid problem: every guess fails with that problem's error, kept with its index.
+    let good_path = |t: f64| [t];
+    let guesses = [
+        Guess::Interpolate,
+        Guess::path(&good_path),
+        Guess::path(&nan_path),
+    ];
+    let invalid = ocp::Batch::new(1).multi_start(
+        || problem().final_conditions(Final::fixed([f64::NAN], [0.0])),
+        &guesses,
+    );
+    assert!(invalid.best.is_none() && invalid.extremals.is_empty());
+    assert_eq!(invalid.failures.len(), 3);
+    for (i, failed) in invalid.failures.iter().enumerate() {
+        assert_eq!(failed.guess, i);
+        assert!(
+            matches!(failed.error, SolveError::InvalidProblem { .. }),
+            "{failed:?}"
+        );
+    }
+    // A valid problem: the bad guess alone fails, with its own reason.
+    let valid = ocp::Batch::new(2).multi_start(problem, &guesses);
+    assert_eq!(valid.failures.len(), 1);
+    assert_eq!(valid.failures[0].guess, 2);
+    assert!(matches!(
+        valid.failures[0].error,
+        SolveError::InvalidProblem { .. }
+    ));
+    assert_eq!(valid.extremals.len(), 1);
+    assert_eq!(valid.extremals[0].count, 2);
+}
+
+/// A `Solution` whose public fields were trimmed by its user still answers without a panic:
+/// its CSV and JSON, its dense output, and a single-shooting solve started from it.
+#[test]
+fn a_trimmed_solution_answers_without_panicking() {
+    let model = integrator1();
+    let problem = Problem::new(&model, 1.0, 10)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]));
+    let sol = problem.solve().unwrap();
+    let trims: [fn(&mut ocp::Solution<1, 1>); 5] = [
+        |s| s.momenta.clear(),
+        |s| s.controls.truncate(1),
+        |s| s.times.truncate(2),
+        |s| s.hamiltonian.clear(),
+        |s| {
+            s.states.truncate(3);
+            s.control_times.clear();
+        },
+    ];
+    for (i, trim) in trims.iter().enumerate() {
+        let mut t = sol.clone();
+        trim(&mut t);
+        let _ = t.to_csv();
+        #[cfg(feature = "std")]
+        let _ = t.to_json();
+        let _ = (t.q_at(0.5), t.u_at(0.5), t.v_at(0.5), t.lam_at(0.5));
+        let _ = format!("{t:?}");
+        let mut shooting = problem.solver().initial_guess(Guess::Solution(&t));
+        let out = shooting.solve_in(&mut ocp::SingleShooting::new(&problem));
+        assert!(
+            out.is_ok() || matches!(out, Err(SolveError::InvalidProblem { .. })),
+            "trim {i}: {out:?}"
+        );
+    }
+}

@@ -118,7 +118,11 @@ fn a_thousand_steps_in_any_units() {
                 history.iter().filter(|&&r| r > 1e-9).count()
             };
             assert_eq!(working(&sol), working(&unit), "{scheme} {horizon:e} {x:e}");
-            assert!(sol.iterations() <= working(&sol) + 4, "{:?}", sol.residual_history);
+            assert!(
+                sol.iterations() <= working(&sol) + 4,
+                "{:?}",
+                sol.residual_history
+            );
         }
     }
 }

@@ -92,10 +92,21 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
         Guess::Path(path)
     }
 
-    /// What is wrong with the guess for a grid of `steps` intervals, if anything.
+    /// What is wrong with the guess for a grid of `steps` intervals over `horizon`, if
+    /// anything (a path is evaluated at the node times: a NaN there is a bad guess, not a
+    /// non-finite residual of the solve).
     #[cfg_attr(not(feature = "alloc"), allow(unused_variables))]
-    pub(crate) fn check(&self, steps: usize) -> Result<(), &'static str> {
+    pub(crate) fn check(&self, steps: usize, horizon: f64) -> Result<(), &'static str> {
         match self {
+            Guess::Path(path) => {
+                let node = |k: usize| path(horizon * (k as f64 / steps as f64));
+                let finite = (0..=steps).all(|k| node(k).iter().all(|x| x.is_finite()));
+                if finite {
+                    Ok(())
+                } else {
+                    Err("the path guess is not finite at some node time t_k = (k/N) T")
+                }
+            }
             #[cfg(feature = "alloc")]
             Guess::States(states) if states.len() != steps + 1 => {
                 Err("a guess of states needs N + 1 states")
@@ -166,9 +177,13 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
         problem: &Problem<'_, S, D, M>,
         k: usize,
     ) -> (State<D>, State<D>) {
+        // A solution's own start where it has one (its fields are public: its momenta may
+        // have been cleared); else as for any guess.
         #[cfg(feature = "alloc")]
         if let (Some(sol), 0) = (self.solution(), k) {
-            return problem.initial.start(&sol.states[0].lam, &sol.momenta[0].q);
+            if let (Some(y), Some(p)) = (sol.states.first(), sol.momenta.first()) {
+                return problem.initial.start(&y.lam, &p.q);
+            }
         }
         let (mut y0, y1) = (self.state(problem, k), self.state(problem, k + 1));
         if k == 0 {

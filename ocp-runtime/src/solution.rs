@@ -506,11 +506,18 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         header.extend(self.symmetry_names.iter().map(|s| format!("I_{s}")));
         let mut out = header.join(",");
         out.push('\n');
-        for k in 0..self.states.len() {
-            let mut row = alloc::vec![k.to_string(), self.times[k].to_string()];
-            row.extend(self.states[k].q.iter().map(f64::to_string));
-            row.extend(self.states[k].lam.iter().map(f64::to_string));
-            row.extend(self.v(k).iter().map(f64::to_string));
+        // The fields are public: a row takes what each of them has (a user may have trimmed
+        // one), empty cells for the rest.
+        let cells = |x: Option<Vector<D>>| match x {
+            Some(x) => x.iter().map(f64::to_string).collect::<Vec<_>>(),
+            None => (0..D).map(|_| String::new()).collect(),
+        };
+        for (k, y) in self.states.iter().enumerate() {
+            let t = self.times.get(k).map_or(String::new(), f64::to_string);
+            let mut row = alloc::vec![k.to_string(), t];
+            row.extend(y.q.iter().map(f64::to_string));
+            row.extend(y.lam.iter().map(f64::to_string));
+            row.extend(cells(self.momenta.get(k).map(|p| -p.lam)));
             match self.controls.get(k * nodes).filter(|_| k < self.steps()) {
                 Some(u) => row.extend(u.iter().map(f64::to_string)),
                 None => row.extend((0..M).map(|_| String::new())),
@@ -548,8 +555,8 @@ mod json {
         fn serialize<Z: Serializer>(&self, s: Z) -> Result<Z::Ok, Z::Error> {
             let q: Vec<&[f64]> = self.states.iter().map(|y| y.q.as_slice()).collect();
             let lam: Vec<&[f64]> = self.states.iter().map(|y| y.lam.as_slice()).collect();
-            let v: Vec<Vec<f64>> = (0..self.states.len())
-                .map(|k| self.v(k).as_slice().to_vec())
+            let v: Vec<Vec<f64>> = (self.momenta.iter())
+                .map(|p| (-p.lam).as_slice().to_vec())
                 .collect();
             let u: Vec<&[f64]> = self.controls.iter().map(|u| u.as_slice()).collect();
             let maps: Vec<(&str, &Vec<f64>)> = self

@@ -142,7 +142,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
         self.problem.validate()?;
         let invalid = |reason: &'static str| SolveError::InvalidProblem { reason };
         self.options.check().map_err(invalid)?;
-        self.guess.check(self.problem.steps).map_err(invalid)
+        let (steps, horizon) = (self.problem.steps, self.problem.horizon);
+        self.guess.check(steps, horizon).map_err(invalid)
     }
 
     /// Solves in `workspace` (of any driver: [`FullDiscretisation`], [`SingleShooting`],
