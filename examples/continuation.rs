@@ -3,8 +3,11 @@
 //! the previous one; then the same problem from a cold start for comparison.
 //!
 //! ```text
-//! cargo run --release --example continuation -- [--to D] [--steps N] [--rt R]
+//! cargo run --release --example continuation -- [--to D] [--steps N] [--rt R] [--json]
 //! ```
+//!
+//! With `--json`, one JSON object as the last line: the settings, the continuation's end
+//! (cost, time, Noether drift) and the cold start's (cost, iterations), `null` where one failed.
 
 use std::time::Instant;
 
@@ -16,15 +19,23 @@ fn main() {
     let mut to = 3.0;
     let mut steps = 1200;
     let mut rt = 2.0;
+    let mut json = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
+        if a == "--json" {
+            json = true;
+            continue;
+        }
         let value = args.next().and_then(|v| v.parse::<f64>().ok());
+        let positive = |v: &f64| *v > 0.0 && v.is_finite();
         match (a.as_str(), value) {
-            ("--to", Some(v)) => to = v,
-            ("--steps", Some(v)) => steps = v as usize,
-            ("--rt", Some(v)) => rt = v,
+            ("--to", Some(v)) if positive(&v) => to = v,
+            ("--steps", Some(v)) if v >= 2.0 && v.fract() == 0.0 && v <= 1e7 => steps = v as usize,
+            ("--rt", Some(v)) if positive(&v) => rt = v,
             _ => {
-                eprintln!("usage: continuation [--to D] [--steps N] [--rt R]");
+                eprintln!(
+                    "usage: continuation [--to D > 0] [--steps N ≥ 2] [--rt R > 0] [--json] (at `{a}`)"
+                );
                 std::process::exit(2);
             }
         }
@@ -86,7 +97,23 @@ fn main() {
 
     print!("cold start at d = {to} (interpolated guess): ");
     let start = Instant::now();
-    match solve(to, None) {
+    let cold = solve(to, None);
+    let warm_json = warm.as_ref().map_or("null".to_string(), |s| {
+        format!(
+            "{{\"cost\":{},\"ms\":{},\"noether_drift\":{}}}",
+            s.cost(),
+            elapsed * 1e3,
+            s.noether_drift(0).unwrap_or(f64::NAN)
+        )
+    });
+    let cold_json = cold.as_ref().map_or("null".to_string(), |s| {
+        format!(
+            "{{\"cost\":{},\"iterations\":{}}}",
+            s.cost(),
+            s.iterations()
+        )
+    });
+    match cold {
         Ok(sol) => {
             let same = warm
                 .as_ref()
@@ -104,5 +131,10 @@ fn main() {
             );
         }
         Err(e) => println!("failed: {e}"),
+    }
+    if json {
+        println!(
+            "{{\"to\":{to},\"r_target\":{rt},\"steps\":{steps},\"continuation\":{warm_json},\"cold\":{cold_json}}}"
+        );
     }
 }

@@ -66,6 +66,21 @@ fn parse_args() -> Result<Args, String> {
             other => return Err(format!("unknown argument `{other}` (try --help)")),
         }
     }
+    if args.steps < 2 {
+        return Err(format!("--steps {}: needs N ≥ 2", args.steps));
+    }
+    if !(args.r_target > 0.0 && args.r_target.is_finite()) {
+        return Err(format!(
+            "--rt {}: needs a positive, finite radius",
+            args.r_target
+        ));
+    }
+    if !(args.revolutions > 0.0 && args.revolutions.is_finite()) {
+        return Err(format!(
+            "--d {}: needs a positive, finite number of revolutions",
+            args.revolutions
+        ));
+    }
     Ok(args)
 }
 

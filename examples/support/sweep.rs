@@ -297,8 +297,16 @@ pub fn merge(grid: &Grid, dir: &Path) -> Result<Vec<Cell>, String> {
             )
         })?;
         let mut lines = text.lines();
-        if lines.next() != Some(header(grid, shard).as_str()) {
-            return Err(format!("{} was not made for this grid", path.display()));
+        let expected = header(grid, shard);
+        match lines.next() {
+            Some(line) if line == expected => {}
+            line => {
+                return Err(format!(
+                    "{} (shard {index} of {count}) was not made for this grid: its header is\n  {}\nwhere this grid's is\n  {expected}",
+                    path.display(),
+                    line.unwrap_or("(none)")
+                ));
+            }
         }
         for (n, line) in lines.enumerate() {
             let at = |e: String| format!("{}:{}: {e}", path.display(), n + 2);
@@ -348,8 +356,19 @@ fn place(grid: &Grid, cells: &mut [Option<Cell>], cell: Cell) -> Result<(), Stri
             cell.row, cell.col
         ));
     }
-    if cell.r_target != grid.radii.value(cell.row) {
-        return Err(format!("cell ({}, {}) has another r_T", cell.row, cell.col));
+    // Every field that the grid fixes: a cell of another sweep is not merged.
+    let (r_target, horizon) = (grid.radii.value(cell.row), grid.times.value(cell.col));
+    if cell.r_target != r_target {
+        return Err(format!(
+            "cell ({}, {}) has r_T = {} where this grid has {r_target}",
+            cell.row, cell.col, cell.r_target
+        ));
+    }
+    if cell.horizon != horizon {
+        return Err(format!(
+            "cell ({}, {}) has the horizon {} where this grid has {horizon}",
+            cell.row, cell.col, cell.horizon
+        ));
     }
     let slot = &mut cells[cell.row * grid.cols() + cell.col];
     if slot.is_some() {
