@@ -461,6 +461,95 @@ fn continuation_case(rng: &mut Rng) -> Option<bool> {
     Some(sol.q(10)[0].is_finite() && (sol.q(10)[0] - to).abs() <= 1e-9)
 }
 
+/// The same rest-to-rest problem `q̈ = u`, 0 → x over T, in units from micro to mega and a
+/// random scheme and grid: an `Ok` must meet its ends relative to the displacement, whatever
+/// its size (an absolute test once passed at the guess with J = 0 and every control 0).
+fn units_case(rng: &mut Rng) -> Option<bool> {
+    let model = DoubleIntegrator::<1> {
+        weight: 0.0,
+        q_target: [0.0],
+        v_target: [0.0],
+    };
+    let horizon = [1e-6, 1e-3, 1.0, 1e3, 1e6, 1e10][rng.below(6)];
+    let x = [1e-12, 1e-6, 1.0, 1e6, 1e12, -1e3][rng.below(6)];
+    let steps = [2, 3, 10, 40][rng.below(4)];
+    STEPS.with(|s| s.set(steps));
+    let scheme = Scheme::ALL[rng.below(Scheme::ALL.len())];
+    let sol = Problem::new(&model, horizon, steps)
+        .scheme(scheme)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([x], [0.0]))
+        .solve()
+        .ok()?;
+    let n = sol.steps();
+    let ends =
+        (sol.q(n)[0] - x).abs() <= 1e-9 * x.abs() && sol.v(n)[0].abs() * horizon <= 1e-9 * x.abs();
+    // The exact discrete optimum moves the point: J·T³/x² is 6 to the scheme's accuracy.
+    let scaled = sol.cost() * horizon.powi(3) / (x * x);
+    Some(ends && (scaled / 6.0 - 1.0).abs() < 0.5)
+}
+
+/// Simulations with hostile horizons, step counts, starts and controls: an error, or an end
+/// state that is finite.
+fn simulation_case(rng: &mut Rng, polar: &OrbitPolar) -> Option<bool> {
+    let steps = [0, 1, 10, 1000, ocp::MAX_SIMULATION_STEPS + 1, usize::MAX][rng.below(6)];
+    let horizon = horizon(rng);
+    let start = (
+        Vector::from([1.0 + rng.value(0.5), rng.value(1.0)]),
+        Vector::from([rng.value(1.0), 1.0 + rng.value(0.5)]),
+    );
+    let u = rng.value(0.1);
+    let midpoint = rng.below(2) == 0;
+    let control = |_: f64| [u].into();
+    let out = if midpoint {
+        ocp::simulate_midpoint(polar, start, horizon, steps, control, |_, _, _, _| {})
+    } else {
+        ocp::simulate(polar, start, horizon, steps, control, |_, _, _, _| {})
+    };
+    let (q, v) = out.ok()?;
+    Some(q.iter().chain(v.iter()).all(|x| x.is_finite()))
+}
+
+/// Bounded controls and free final times with hostile bounds, weights and time bounds: a
+/// typed error, or an `Ok` whose controls are admissible and whose ends are met.
+fn bounded_case(rng: &mut Rng) -> Option<bool> {
+    let model = DoubleIntegrator::<1> {
+        weight: 0.0,
+        q_target: [0.0],
+        v_target: [0.0],
+    };
+    let upper = [1.0, 10.0, 0.1, 0.0, -1.0, f64::NAN, f64::INFINITY][rng.below(7)];
+    let lower = [-1.0, -upper, 0.5, f64::NAN][rng.below(4)];
+    let steps = [2, 10, 40][rng.below(3)];
+    STEPS.with(|s| s.set(steps));
+    let scheme = [Scheme::Midpoint, Scheme::Gauss2, Scheme::Lobatto3][rng.below(3)];
+    let mut problem = Problem::new(&model, [0.5, 1.0, 3.0, -1.0][rng.below(4)], steps)
+        .scheme(scheme)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]))
+        .control_bounds([lower], [upper]);
+    let free = rng.below(2) == 0;
+    if free {
+        problem = problem.free_final_time([1.0, 0.1, 0.0, -1.0, f64::NAN][rng.below(5)]);
+        if rng.below(2) == 0 {
+            let (a, b) = (
+                [0.1, 0.0, -1.0, 2.0][rng.below(4)],
+                [5.0, 1.0, f64::NAN][rng.below(3)],
+            );
+            problem = problem.final_time_bounds(a, b);
+        }
+    }
+    let sol = problem.solve().ok()?;
+    let n = sol.steps();
+    let tol = 1e-9;
+    let ends = (sol.q(n)[0] - 1.0).abs() <= tol && sol.v(n)[0].abs() <= tol;
+    let admissible = sol
+        .controls
+        .iter()
+        .all(|u| u[0] >= lower - tol && u[0] <= upper + tol);
+    Some(ends && admissible && sol.cost().is_finite() && sol.horizon > 0.0)
+}
+
 std::thread_local! {
     /// The grid of the case being run (for its time limit).
     static STEPS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
@@ -472,7 +561,7 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
     let mut tally = Tally::default();
     let polar = OrbitPolar { mu: 1.0 };
     for _ in 0..cases {
-        let kind = rng.below(10);
+        let kind = rng.below(13);
         let cartesian = OrbitCartesian {
             mu: 1.0,
             r_target: [1.5, 2.0, 0.0, f64::NAN, 1e300][rng.below(5)],
@@ -498,7 +587,10 @@ pub fn run(seed: u64, cases: usize, long: bool) -> Tally {
             6 => flow_case(&mut rng, &di2),
             7 => solve_case(&mut rng, &cartesian, long),
             8 => solve_case(&mut rng, &Tracking, long),
-            _ => continuation_case(&mut rng),
+            9 => continuation_case(&mut rng),
+            10 => units_case(&mut rng),
+            11 => simulation_case(&mut rng, &polar),
+            _ => bounded_case(&mut rng),
         }));
         tally.cases += 1;
         if start.elapsed() > runaway(STEPS.with(|s| s.get())) {
