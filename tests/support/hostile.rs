@@ -111,7 +111,15 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
     let h = problem.step();
     let y = &sol.states;
     let n = problem.steps();
+    let verbose = std::env::var_os("HOSTILE_VERBOSE").is_some();
     if y.len() != n + 1 || !y.iter().all(State::is_finite) || !sol.cost().is_finite() {
+        if verbose {
+            eprintln!(
+                "not a solution of N = {n}: {} nodes, cost {}",
+                y.len(),
+                sol.cost()
+            );
+        }
         return f64::INFINITY;
     }
     let scale = 1.0
@@ -136,7 +144,12 @@ fn violation<S: System<D, M>, const D: usize, const M: usize>(
             .slot_derivatives_from(&y[k], &y[k + 1], &mut stages)
         {
             Ok(d) => slots.push(d),
-            Err(_) => return f64::INFINITY,
+            Err(e) => {
+                if verbose {
+                    eprintln!("step {k} cannot be evaluated at the solution: {e}");
+                }
+                return f64::INFINITY;
+            }
         }
     }
     let p0 = -slots[0].0;
