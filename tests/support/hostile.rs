@@ -322,7 +322,8 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         };
         core::array::from_fn(|i| x + i as f64)
     };
-    let guess = match rng.below(8) {
+    let guess_kind = rng.below(8);
+    let guess = match guess_kind {
         0 | 1 => Guess::States(vec![
             State::zeros();
             (n + 1).saturating_sub(rng.below(2) * rng.below(2))
@@ -331,11 +332,12 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         3 => Guess::path(&path),
         _ => Guess::Interpolate,
     };
+    let inertia_control = rng.below(4) == 0;
     let mut solve = problem
         .solver()
         .initial_guess(guess)
         .max_iterations(30)
-        .inertia_control(rng.below(4) == 0);
+        .inertia_control(inertia_control);
     let driver = rng.below(3);
     let start = Instant::now();
     let outcome = match driver {
@@ -378,7 +380,7 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         let v = violation(&solved, &sol);
         if v > 1.0 && std::env::var_os("HOSTILE_VERBOSE").is_some() {
             eprintln!(
-                "violation {v:e}: driver {driver}, {}, {:?}, {:?}, T = {}, N = {n}, {:?} {:?}, J = {}, {:?}",
+                "violation {v:e}: driver {driver}, guess {guess_kind} (wild {wild}, scale {scale}), inertia control {inertia_control}, {}, {:?}, {:?}, T = {}, N = {n}, {:?} {:?}, J = {}, {:?}",
                 problem.discretisation().scheme(),
                 problem.admissible_controls(),
                 problem.free_time(),
