@@ -115,6 +115,10 @@ impl Produced {
     }
 }
 
+/// The range of the largest entry of a weighed row within which [`BandMatrix::weigh_rows`]
+/// leaves it as the physical weights made it.
+const ROW_RANGE: (f64, f64) = (1.0 / 1048576.0, 1048576.0);
+
 impl BandMatrix {
     /// The zero `n × n` matrix with bandwidths `kl`, `ku` (allocates; nothing else does).
     pub fn zeros(n: usize, kl: usize, ku: usize) -> Self {
@@ -166,9 +170,9 @@ impl BandMatrix {
     }
 
     /// Multiplies entry `(i, j)` of rows `rows` by `row_weight[i] · column_weight[j]` (over the
-    /// band of each row), then each row by the power of two that brings its largest entry
-    /// into `(1/2, 1]`, which `row_weight[i]` takes in: an equilibration of the rows before
-    /// they are factorised. The physical weights alone leave a row whose quantity vanishes on
+    /// band of each row), then a row whose largest entry is out of `2^±20` by the power of
+    /// two that brings it into `(1/2, 1]`, which `row_weight[i]` takes in: an equilibration
+    /// of the rows before they are factorised. The physical weights alone leave a row whose quantity vanishes on
     /// the iterate (a tracking problem at its reference) many orders of magnitude from the
     /// others, where the pivot test against the largest entry fails; the second weight is
     /// invariant under the units too.
@@ -189,16 +193,18 @@ impl BandMatrix {
             // not, and `0 · ∞` would fill the band's zeros with NaN. (Plain loops over equal
             // slices, which the compiler vectorises.)
             let mut largest = 0.0_f64;
-            for (a, c) in row.iter().zip(columns) {
-                let x = ((*a * w) * c).abs();
-                largest = if x > largest { x } else { largest };
-            }
-            // Powers of two: `w · normal` is exact, and so is every entry below.
-            let w = w * crate::dense::power_of_two(1.0 / largest);
             for (a, c) in row.iter_mut().zip(columns) {
                 *a = (*a * w) * c;
+                largest = max(a.abs(), largest);
             }
-            row_weight[i] = w;
+            // Only a row far out of scale is brought to its largest entry (a second pass):
+            // within 2^±20 of 1 no row can fail the pivot test against the largest entry
+            // of the matrix while it is regular. Powers of two: every product is exact.
+            if !(ROW_RANGE.0..=ROW_RANGE.1).contains(&largest) {
+                let normal = crate::dense::power_of_two(1.0 / largest);
+                row.iter_mut().for_each(|a| *a *= normal);
+                row_weight[i] = w * normal;
+            }
         }
     }
 
