@@ -279,7 +279,8 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
     } else {
         final_conditions(rng, 2.0)
     };
-    let fixed = Problem::new(model, horizon(rng), grid(rng, long))
+    let first_horizon = horizon(rng);
+    let fixed = Problem::new(model, first_horizon, grid(rng, long))
         .scheme(Scheme::ALL[rng.below(Scheme::ALL.len())])
         .initial(
             core::array::from_fn(|_| 1.0 + rng.value(0.2)),
@@ -380,7 +381,7 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         let v = violation(&solved, &sol);
         if v > 1.0 && std::env::var_os("HOSTILE_VERBOSE").is_some() {
             eprintln!(
-                "violation {v:e}: driver {driver}, guess {guess_kind} (wild {wild}, scale {scale}), inertia control {inertia_control}, {}, {:?}, {:?}, T = {}, N = {n}, {:?} {:?}, J = {}, {:?}",
+                "violation {v:e}: driver {driver}, guess {guess_kind} (wild {wild}, scale {scale}), inertia control {inertia_control}, {}, {:?}, {:?}, T = {} (from {first_horizon}), N = {n}, {:?} {:?}, J = {}, {:?}",
                 problem.discretisation().scheme(),
                 problem.admissible_controls(),
                 problem.free_time(),
