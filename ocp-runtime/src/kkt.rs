@@ -446,10 +446,10 @@ impl BandLu {
     /// `c_j = X_j` for the unknown scales `unknown_scale`.
     pub fn weigh(&mut self, row_scale: &[f64], unknown_scale: &[f64]) {
         for (w, s) in self.next_row_weight.iter_mut().zip(row_scale) {
-            *w = crate::dense::power_of_two(1.0 / s);
+            *w = crate::scales::row_weight(*s);
         }
         for (c, x) in self.next_column_weight.iter_mut().zip(unknown_scale) {
-            *c = crate::dense::power_of_two(*x);
+            *c = crate::scales::column_weight(*x);
         }
     }
 

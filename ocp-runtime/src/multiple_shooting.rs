@@ -10,7 +10,6 @@ use alloc::{vec, vec::Vec};
 
 use crate::band::BandMatrix;
 use crate::boundary::{Final, FinalRows, Initial};
-use crate::dense;
 use crate::discretisation::StageValues;
 use crate::engine::{
     self, Direction, Driver, History, IterationReport, NewtonOptions, SolveReport,
@@ -366,7 +365,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             band.add(
                 i,
                 j,
-                v * dense::power_of_two(1.0 / rows[i]) * dense::power_of_two(columns[j]),
+                v * crate::scales::row_weight(rows[i]) * crate::scales::column_weight(columns[j]),
             );
             floor[i] += (v * Self::unknown(point, j)).abs();
         });
@@ -383,7 +382,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
         }
         let residual = ws.current.residual.iter().zip(&ws.row_scale);
         for (d, (r, s)) in ws.delta.iter_mut().zip(residual) {
-            *d = -r * dense::power_of_two(1.0 / s);
+            *d = -r * crate::scales::row_weight(*s);
         }
         if ws.band.solve_in_place(&mut ws.delta).is_err() {
             return Err(SolveError::SingularJacobian {
@@ -392,7 +391,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             });
         }
         for (d, x) in ws.delta.iter_mut().zip(&ws.unknown_scale) {
-            *d *= dense::power_of_two(*x);
+            *d *= crate::scales::column_weight(*x);
         }
         let point = &ws.current;
         let scales = ws.unknown_scale.iter().copied();

@@ -248,6 +248,19 @@ impl<const D: usize> Scales<D> {
     }
 }
 
+/// The weight of a row of scale `s` in a Newton matrix: `1/s` rounded down to a power of two
+/// (which scales without rounding). The one rule of every driver's equilibration.
+#[inline]
+pub(crate) fn row_weight(s: f64) -> f64 {
+    crate::dense::power_of_two(1.0 / s)
+}
+
+/// The weight of the column of an unknown of scale `x`: `x` rounded down to a power of two.
+#[inline]
+pub(crate) fn column_weight(x: f64) -> f64 {
+    crate::dense::power_of_two(x)
+}
+
 /// `r / s`: the residual `r` relative to its scale `s ≥ 0`; a row without a scale (`s = 0`, a
 /// terminal constraint with no gradient) is measured in units of the smallest normal number,
 /// so that only a zero meets a relative tolerance there (the round-off test of the engine can

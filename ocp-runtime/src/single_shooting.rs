@@ -329,10 +329,10 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
             (p.row_scale.as_flattened(), p.unknown_scale.as_flattened());
         let (mut weights, mut columns) = ([[1.0; D]; 4], [[1.0; D]; 4]);
         for (w, s) in weights.as_flattened_mut().iter_mut().zip(row_scale) {
-            *w = dense::power_of_two(1.0 / s);
+            *w = crate::scales::row_weight(*s);
         }
         for (c, x) in columns.as_flattened_mut().iter_mut().zip(unknown_scale) {
-            *c = dense::power_of_two(*x);
+            *c = crate::scales::column_weight(*x);
         }
         let (weights, columns) = (weights.as_flattened(), columns.as_flattened());
         for r in 0..n {
