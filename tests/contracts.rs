@@ -578,3 +578,55 @@ fn a_trimmed_solution_answers_without_panicking() {
         );
     }
 }
+
+#[test]
+fn a_non_finite_start_or_cost_is_an_error_on_every_route() {
+    // The flow from a NaN start, even with no step to take.
+    let model = OrbitPolar { mu: 1.0 };
+    let flow = Flow::new(&model, Scheme::Midpoint, 0.1);
+    let y = State::new(Vector::from([f64::NAN, 0.0]), Vector::from([0.1, 0.2]));
+    let p = State::new(Vector::from([0.3, 0.1]), Vector::from([0.0, -1.0]));
+    for steps in [0, 3] {
+        let err = flow.integrate(y, p, steps, |_, _, _| {}).unwrap_err();
+        assert!(matches!(err, SolveError::InvalidProblem { .. }), "{err:?}");
+    }
+    // Targets so far off that the cost overflows: solve() and a workspace (cold and warm
+    // after a shift) give the same error.
+    let far = DoubleIntegrator {
+        weight: 1.0,
+        q_target: [1e300],
+        v_target: [0.0],
+    };
+    let problem = Problem::new(&far, 1.0, 10).initial([0.0], [0.0]);
+    let overflow = |r: &SolveError| matches!(r, SolveError::NonFiniteCost { cost, .. } if *cost == f64::INFINITY);
+    assert!(overflow(&problem.solve().unwrap_err()));
+    let mut ws = FullDiscretisation::new(&problem);
+    assert!(overflow(&problem.solver().solve_in(&mut ws).unwrap_err()));
+    ws.shift_left(3);
+    assert!(overflow(
+        &problem.solver().warm_start_in(&mut ws).unwrap_err()
+    ));
+}
+
+#[test]
+fn multiple_shooting_on_one_step_segments_from_a_noisy_guess_ends() {
+    // 5 000 one-step segments from a guess with O(1) noise at every node: a typed error or a
+    // solution, after a bounded number of iterations.
+    let model = OrbitPolar { mu: 1.0 };
+    let problem = Problem::new(&model, 3.0, 5000)
+        .initial([1.0, 0.0], [0.0, 1.0])
+        .final_conditions(Final::fixed([1.5, 1.0], [0.0, 0.5]));
+    let noisy = |t: f64| {
+        let s = (t * 1.29898e4).sin() * 43758.5453;
+        let n = s - s.floor() - 0.5;
+        [1.0 + t / 6.0 + n, t / 3.0 + n]
+    };
+    match problem
+        .solver()
+        .initial_guess(Guess::path(&noisy))
+        .solve_multiple_shooting(5000)
+    {
+        Ok(sol) => assert!((sol.q(5000) - Vector::from([1.5, 1.0])).amax() < 1e-9),
+        Err(err) => assert!(!matches!(err, SolveError::InvalidProblem { .. }), "{err:?}"),
+    }
+}

@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 
 use ocp::models::{DoubleIntegrator, OrbitTransfer};
 use ocp::prelude::*;
-use ocp::{ContinuationOptions, Guess, SolveError, Start, continuation};
+use ocp::{ContinuationOptions, Final, Guess, Problem, SolveError, Start, continuation};
 
 /// A torque-driven pendulum `q̈ = −sin q + u`.
 pub struct Pendulum;
@@ -240,4 +240,98 @@ fn multi_start_returns_the_best_certified_minimum_whatever_the_threads() {
             .solve();
         assert_eq!(alone.expect("reproducible").cost(), e.cost);
     }
+}
+
+/// Orbit raising by a terminal penalty in polar coordinates, `q = (r, φ)`: the final state
+/// free, `φ_T = ½ w [(r − r_T)² + ṙ² + (φ̇ − r_T^{−3/2})²]` (μ = 1).
+pub struct PenaltyRaise {
+    weight: f64,
+    r_target: f64,
+}
+
+#[ocp_system]
+impl PenaltyRaise {
+    fn drift<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> [S; 2] {
+        let [r, _] = q;
+        let [rd, phid] = v;
+        [r * phid * phid - 1.0 / (r * r), -2.0 * rd * phid / r]
+    }
+    fn anchor<S: Scalar>(&self, q: [S; 2]) -> [[S; 1]; 2] {
+        [[S::zero()], [q[0].recip()]]
+    }
+    fn terminal<S: Scalar>(&self, q: [S; 2], v: [S; 2]) -> S {
+        let dr = q[0] - self.r_target;
+        let dw = v[1] - self.r_target.powf(-1.5);
+        0.5 * self.weight * (dr * dr + v[0] * v[0] + dw * dw)
+    }
+}
+
+#[test]
+fn a_terminal_penalty_on_a_free_final_state_is_followed_from_the_free_motion() {
+    // Against the same transfer with the final orbit imposed exactly (free angle): a penalty
+    // solution costs less (the exact one is admissible with φ = 0) and tends to it as w grows.
+    for (revolutions, weight) in [(0.5, 1000.0), (1.5, 100.0)] {
+        let transfer = OrbitTransfer {
+            r_target: 2.0,
+            revolutions,
+        };
+        let steps = (200.0 * revolutions) as usize;
+        let polar = transfer.polar_model();
+        let exact = transfer
+            .polar_problem(&polar, steps)
+            .solve()
+            .unwrap()
+            .cost();
+        let model = PenaltyRaise {
+            weight,
+            r_target: 2.0,
+        };
+        let problem = Problem::new(&model, transfer.horizon(), steps)
+            .initial([1.0, 0.0], [0.0, 1.0])
+            .final_conditions(Final::free());
+        let sol = problem.solve().unwrap();
+        let case = format!("{revolutions} revolutions, w = {weight}");
+        assert!(sol.certificate().is_minimum(), "{case}");
+        assert!(
+            sol.cost() < exact && sol.cost() > exact * (1.0 - 1e-2),
+            "{case}: {} against {exact}",
+            sol.cost()
+        );
+        assert!(
+            matches!(sol.start, Start::TerminalWeightPath { .. }),
+            "{case}: {:?}",
+            sol.start
+        );
+        // What the other starts reached is reported, and is worse by far.
+        assert!(!sol.other_extremals.is_empty(), "{case}");
+        for other in &sol.other_extremals {
+            assert!(other.cost > 10.0 * sol.cost(), "{case}: {other:?}");
+        }
+        // Plain Newton from the default guess does not find it.
+        match problem.solver().fallbacks(false).solve() {
+            Ok(plain) => assert!(plain.cost() > 10.0 * sol.cost(), "{case}"),
+            Err(e) => assert!(
+                matches!(e, SolveError::NotConverged { .. }),
+                "{case}: {e:?}"
+            ),
+        }
+    }
+}
+
+#[test]
+fn a_convex_problem_with_a_free_final_state_reports_one_extremal() {
+    // q̈ = u with φ = ½|q − 1|² + ½|q̇|²: one extremal, reached from the guess and again at
+    // the end of the terminal-weight path (counted once).
+    let model = DoubleIntegrator {
+        weight: 1.0,
+        q_target: [1.0],
+        v_target: [0.0],
+    };
+    let sol = Problem::new(&model, 1.0, 100)
+        .initial([0.0], [0.0])
+        .solve()
+        .unwrap();
+    assert_eq!(sol.start, Start::Guess);
+    assert!(sol.other_extremals.is_empty());
+    assert!(sol.failed_iterations > 0, "the path was followed");
 }

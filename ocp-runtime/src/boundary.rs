@@ -16,6 +16,7 @@
 //! sensitivity `∂(y, p)/∂(unknowns)`.
 
 use crate::dense::Square;
+use crate::jet::CostJet;
 use crate::state::{Matrix, State, Vector};
 use crate::system::System;
 
@@ -92,6 +93,9 @@ pub struct Final<const D: usize> {
     /// A component index past `d` given to one of the per-component builders (reported as
     /// an invalid problem at solve time).
     out_of_range: Option<usize>,
+    /// The factor `s` on the terminal cost, `s φ` (1; below 1 only on the terminal-weight
+    /// path of [`Solver::solve`](crate::Solver::solve)).
+    pub(crate) cost_scale: f64,
 }
 
 impl<const D: usize> Final<D> {
@@ -100,6 +104,7 @@ impl<const D: usize> Final<D> {
         Self {
             kind: Kind::Components { q, v },
             out_of_range: None,
+            cost_scale: 1.0,
         }
     }
 
@@ -118,6 +123,7 @@ impl<const D: usize> Final<D> {
         Self {
             kind: Kind::Manifold,
             out_of_range: None,
+            cost_scale: 1.0,
         }
     }
 
@@ -167,6 +173,39 @@ impl<const D: usize> Final<D> {
             }
         }
         self
+    }
+
+    /// The terminal cost `s φ(q, q̇)` of the problem with its derivatives.
+    pub(crate) fn terminal_jet<S: System<D, M>, const M: usize>(
+        &self,
+        sys: &S,
+        q: &Vector<D>,
+        v: &Vector<D>,
+    ) -> CostJet<D> {
+        let mut phi = sys.terminal_jet(q, v);
+        let s = self.cost_scale;
+        if s != 1.0 {
+            phi.value *= s;
+            phi.grad = phi.grad.map(|g| g * s);
+            phi.hess = phi.hess.map(|row| row.map(|h| h * s));
+        }
+        phi
+    }
+
+    /// The terminal cost `s φ(q, q̇)`.
+    pub(crate) fn terminal_cost<S: System<D, M>, const M: usize>(
+        &self,
+        sys: &S,
+        q: &Vector<D>,
+        v: &Vector<D>,
+    ) -> f64 {
+        self.terminal_jet(sys, q, v).value
+    }
+
+    /// Whether some component of the final state is free (decided by the terminal cost).
+    pub(crate) fn has_free_component(&self) -> bool {
+        let (q, v) = self.free_components();
+        !self.is_manifold() && q.iter().chain(v.iter()).any(|&free| free)
     }
 
     /// Number of terminal multipliers `ν` these conditions bring in for a model with `k`
@@ -219,7 +258,7 @@ impl<const D: usize> Final<D> {
         let mut out = FinalRows::empty(nu.len().min(2 * D));
         let nu = &nu[..out.multipliers];
         let v = -p.lam;
-        let phi = sys.terminal_jet(&y.q, &v);
+        let phi = self.terminal_jet(sys, &y.q, &v);
         let mut hess = phi.hess;
         // ψ and its gradients: (∇_q ψ_j, ∇_q̇ ψ_j) per constraint.
         let mut psi = [[0.0; D]; 2];
@@ -313,7 +352,7 @@ impl<const D: usize> Final<D> {
     ) {
         use EndUnknown::{Lam, Nu, Q, Velocity};
         let v = -p.lam;
-        let mut hess = sys.terminal_jet(&y.q, &v).hess;
+        let mut hess = self.terminal_jet(sys, &y.q, &v).hess;
         let k = nu.len().min(2 * D);
         let mut psi = [[0.0; D]; 2];
         let mut grad = [[[Vector::<D>::zeros(); 2]; D]; 2];

@@ -149,6 +149,29 @@ pub fn continuation<const D: usize, const M: usize>(
     mut solve: impl FnMut(f64, Option<&Solution<D, M>>) -> Result<Solution<D, M>, SolveError>,
     mut observe: impl FnMut(&Stage),
 ) -> Result<Solution<D, M>, ContinuationError> {
+    follow(from, to, options, |stage, previous| {
+        let outcome = solve(stage.0, previous);
+        observe(&Stage {
+            parameter: stage.0,
+            step: stage.1,
+            outcome: match &outcome {
+                Ok(sol) => Ok((sol.iterations(), sol.cost())),
+                Err(e) => Err(e.clone()),
+            },
+        });
+        outcome
+    })
+}
+
+/// The step control of [`continuation`] for any point `T` of a path: `solve((s, step),
+/// previous)` solves at parameter `s`, `step` from the last accepted value (`previous`, `None`
+/// at the start).
+pub(crate) fn follow<T>(
+    from: f64,
+    to: f64,
+    options: ContinuationOptions,
+    mut solve: impl FnMut((f64, f64), Option<&T>) -> Result<T, SolveError>,
+) -> Result<T, ContinuationError> {
     if !(from.is_finite() && to.is_finite()) {
         return Err(ContinuationError::InvalidOptions {
             reason: "the ends of the path must be finite",
@@ -158,11 +181,9 @@ pub fn continuation<const D: usize, const M: usize>(
         .check()
         .map_err(|reason| ContinuationError::InvalidOptions { reason })?;
     let mut stages = 1;
-    let mut current = attempt(&mut solve, &mut observe, (from, 0.0), None).map_err(|source| {
-        ContinuationError::Start {
-            parameter: from,
-            source,
-        }
+    let mut current = solve((from, 0.0), None).map_err(|source| ContinuationError::Start {
+        parameter: from,
+        source,
     })?;
     let direction = if to >= from { 1.0 } else { -1.0 };
     let mut s = from;
@@ -184,7 +205,7 @@ pub fn continuation<const D: usize, const M: usize>(
             });
         }
         stages += 1;
-        match attempt(&mut solve, &mut observe, (next, taken), Some(&current)) {
+        match solve((next, taken), Some(&current)) {
             Ok(sol) => {
                 current = sol;
                 s = next;
@@ -203,23 +224,4 @@ pub fn continuation<const D: usize, const M: usize>(
         }
     }
     Ok(current)
-}
-
-/// One solve at `parameter`, reported to the observer as a stage that took `step`.
-fn attempt<const D: usize, const M: usize>(
-    solve: &mut impl FnMut(f64, Option<&Solution<D, M>>) -> Result<Solution<D, M>, SolveError>,
-    observe: &mut impl FnMut(&Stage),
-    (parameter, step): (f64, f64),
-    previous: Option<&Solution<D, M>>,
-) -> Result<Solution<D, M>, SolveError> {
-    let outcome = solve(parameter, previous);
-    observe(&Stage {
-        parameter,
-        step,
-        outcome: match &outcome {
-            Ok(sol) => Ok((sol.iterations(), sol.cost())),
-            Err(e) => Err(e.clone()),
-        },
-    });
-    outcome
 }

@@ -335,6 +335,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
 
     /// Integrates `steps` steps from `(y, p)`, calling `visit(k, y_k, p_k)` at every node
     /// `k = 0 … steps`; returns the end point. Allocates nothing.
+    ///
+    /// # Errors
+    /// [`SolveError::InvalidProblem`] for a start that is not finite, and the error of the
+    /// first step that fails.
     pub fn integrate(
         &self,
         y: State<D>,
@@ -351,6 +355,13 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Flow<'a, S, D, M> {
         steps: usize,
         mut visit: impl FnMut(usize, &State<D>, &State<D>),
     ) -> Result<(State<D>, State<D>), SolveError> {
+        // Checked here, not left to the first step: with no step to take, a NaN start would
+        // come back as an end point.
+        if !(y.is_finite() && p.is_finite()) {
+            return Err(SolveError::InvalidProblem {
+                reason: "the flow starts from a state or momentum that is not finite",
+            });
+        }
         visit(0, &y, &p);
         for k in 0..steps {
             let s = self.step_as::<K>(k, &y, &p)?;

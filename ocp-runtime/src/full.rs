@@ -263,6 +263,32 @@ impl<'w, 'a, S: System<D, M>, K: StepShape, const D: usize, const M: usize>
             shape: PhantomData,
         }
     }
+
+    /// The discrete cost `Σ_k c_d(y_k, Y_k, y_{k+1}) + φ(q_N, −λ_N)` of the current iterate
+    /// (`trial = false`) or of the trial point; `None` where a step cannot be evaluated.
+    fn cost(&self, trial: bool) -> Option<f64> {
+        let ws = &*self.ws;
+        let (x, momenta) = if trial {
+            (&ws.trial_x, &ws.trial_momenta)
+        } else {
+            (&ws.x, &ws.momenta)
+        };
+        let stages = if trial && K::INTERIOR > 0 {
+            &ws.trial_stages
+        } else {
+            &ws.stages
+        };
+        let n = x.len() - 1;
+        let disc = &self.equations.disc;
+        let mut cost = 0.0;
+        for k in 0..n {
+            cost += (disc.at_step(k))
+                .step_cost_and_controls(&x[k], &x[k + 1], &stages[k], |_, _| {})
+                .ok()?;
+        }
+        let fin = &self.equations.fin;
+        Some(cost + fin.terminal_cost(disc.model(), &x[n].q, &(-momenta[n].lam)))
+    }
 }
 
 /// The diagonal of the coupling `b(q0)` at the initial state (zeros where the model cannot
@@ -1051,28 +1077,15 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> Driver
     }
 
     fn merit(&self, trial: bool) -> Option<(f64, f64)> {
+        let cost = self.cost(trial).filter(|c| c.is_finite())?;
         let ws = &*self.ws;
-        let (x, momenta, residual) = if trial {
-            (&ws.trial_x, &ws.trial_momenta, &ws.trial_residual)
+        let residual = if trial {
+            &ws.trial_residual
         } else {
-            (&ws.x, &ws.momenta, &ws.residual)
+            &ws.residual
         };
-        let stages = if trial && K::INTERIOR > 0 {
-            &ws.trial_stages
-        } else {
-            &ws.stages
-        };
-        let n = x.len() - 1;
-        let disc = &self.equations.disc;
-        let mut cost = 0.0;
-        for k in 0..n {
-            cost += (disc.at_step(k))
-                .step_cost_and_controls(&x[k], &x[k + 1], &stages[k], |_, _| {})
-                .ok()?;
-        }
-        cost += disc.model().terminal_cost(&x[n].q, &(-momenta[n].lam));
-        let violation = constraint_violation(&self.equations.fin, (n, ws.nu.len()), residual);
-        cost.is_finite().then_some((cost, violation))
+        let (n, fin) = (ws.x.len() - 1, &self.equations.fin);
+        Some((cost, constraint_violation(fin, (n, ws.nu.len()), residual)))
     }
 
     fn multiplier_bound(&self) -> f64 {
@@ -1148,7 +1161,16 @@ impl<const D: usize> Driven<D> for FullDiscretisation<D> {
         with_step_shape!(problem.scheme, K => {
             let mut driver = FullDriver::<S, K, D, M>::new(problem, self);
             driver.inertia_control = options.inertia_control;
-            engine::run(&mut driver, options, observer)
+            let report = engine::run(&mut driver, options, observer)?;
+            // A solve in a workspace answers as `solve()` does: converged equations with a
+            // cost that overflows (far-off targets) are not a solution.
+            match driver.cost(false) {
+                Some(cost) if cost.is_finite() => Ok(report),
+                cost => Err(SolveError::NonFiniteCost {
+                    iterations: report.iterations,
+                    cost: cost.unwrap_or(f64::NAN),
+                }),
+            }
         })
     }
 

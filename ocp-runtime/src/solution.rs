@@ -86,14 +86,31 @@ pub struct Solution<const D: usize, const M: usize> {
     pub certificate: Certificate,
     /// Which start gave the solution (the guess, or a fallback of [`crate::Solver::solve`]).
     pub start: Start,
-    /// Newton iterations of the attempts that failed before it (0 from the guess).
+    /// Newton iterations of the other attempts of [`Solver::solve`](crate::Solver::solve)
+    /// and of the coarser grids or path stages before it (0 from the guess alone).
     pub failed_iterations: usize,
+    /// The other extremals [`Solver::solve`](crate::Solver::solve) reached from its other
+    /// starts, by increasing cost (empty when every start that converged reached this one):
+    /// the solution is the certified minimum of least cost among them.
+    pub other_extremals: Vec<OtherExtremal>,
     /// Interior control points of every step (empty for the two-point schemes).
     stages: Vec<StageValues<D>>,
     /// The unbounded optimum `g⁻¹ρᵀλ` at the `s + 1` control points of every step (dense
     /// output, projected on the admissible controls).
     knot_controls: Vec<SVector<f64, M>>,
     admissible_controls: Controls<M>,
+}
+
+/// An extremal of the problem other than the one a [`Solution`] holds, reached from another
+/// start of [`Solver::solve`](crate::Solver::solve).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OtherExtremal {
+    /// The start that reached it.
+    pub start: Start,
+    /// Its cost.
+    pub cost: f64,
+    /// Its second-order verdict.
+    pub extremal: crate::Extremal,
 }
 
 /// The interior stages of every step at their stationary values: the solver's, or solved
@@ -216,6 +233,7 @@ impl<const D: usize, const M: usize> core::fmt::Debug for Solution<D, M> {
             .field("certificate", &self.certificate.extremal)
             .field("start", &self.start)
             .field("failed_iterations", &self.failed_iterations)
+            .field("other_extremals", &self.other_extremals)
             .finish_non_exhaustive()
     }
 }
@@ -252,7 +270,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             running_cost,
         } = outputs;
         let (last, p_last) = (&states[n], &momenta[n]);
-        let terminal_cost = sys.terminal_cost(&last.q, &(-p_last.lam));
+        let terminal_cost = problem.fin.terminal_cost(sys, &last.q, &(-p_last.lam));
         let cost = running_cost + terminal_cost;
         if !cost.is_finite() {
             return Err(SolveError::NonFiniteCost {
@@ -290,10 +308,28 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             certificate,
             start: Start::Guess,
             failed_iterations: 0,
+            other_extremals: Vec::new(),
             stages,
             knot_controls,
             admissible_controls: *disc.controls(),
         })
+    }
+
+    /// Whether `other` (of the same problem) is the same extremal: the same verdict and the
+    /// same nodes `q_k` to `10⁻⁶` of their largest coordinate (a comparison of costs alone
+    /// merges two mirror images of one manoeuvre, and splits one extremal whose cost is zero
+    /// or at round-off).
+    pub(crate) fn is_same_extremal(&self, other: &Self) -> bool {
+        if self.certificate.extremal != other.certificate.extremal || self.steps() != other.steps()
+        {
+            return false;
+        }
+        let nodes = 0..=self.steps();
+        let scale = nodes.clone().fold(0.0_f64, |m, k| {
+            m.max(self.q(k).amax()).max(other.q(k).amax())
+        });
+        let gap = nodes.fold(0.0_f64, |m, k| m.max((self.q(k) - other.q(k)).amax()));
+        gap <= 1e-6 * scale
     }
 
     /// The step containing time `t` (clamped to `[0, T]`) and the fraction `τ ∈ [0, 1]` of it,

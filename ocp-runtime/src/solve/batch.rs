@@ -354,21 +354,6 @@ pub struct GuessFailed {
     pub error: SolveError,
 }
 
-/// Whether two solutions of one problem are the same extremal: the same verdict and the same
-/// nodes `q_k` to `10⁻⁶` of their largest coordinate (a comparison of costs alone merges two
-/// mirror images of one manoeuvre, and splits one extremal whose cost is zero or at round-off).
-fn same_extremal<const D: usize, const M: usize>(a: &Solution<D, M>, b: &Solution<D, M>) -> bool {
-    if a.certificate().extremal != b.certificate().extremal || a.steps() != b.steps() {
-        return false;
-    }
-    let nodes = 0..=a.steps();
-    let scale = nodes
-        .clone()
-        .fold(0.0_f64, |m, k| m.max(a.q(k).amax()).max(b.q(k).amax()));
-    let gap = nodes.fold(0.0_f64, |m, k| m.max((a.q(k) - b.q(k)).amax()));
-    gap <= 1e-6 * scale
-}
-
 impl<const D: usize, const M: usize> MultiStart<D, M> {
     fn from_outcomes(outcomes: impl Iterator<Item = BatchResult<D, M>>) -> Self {
         let mut found = Self {
@@ -386,7 +371,10 @@ impl<const D: usize, const M: usize> MultiStart<D, M> {
                     continue;
                 }
             };
-            match representatives.iter().position(|r| same_extremal(r, &sol)) {
+            match representatives
+                .iter()
+                .position(|r| r.is_same_extremal(&sol))
+            {
                 Some(i) => found.extremals[i].count += 1,
                 None => {
                     found.extremals.push(ExtremalFound {

@@ -21,9 +21,17 @@
 //! A solve that converged to a certified saddle keeps it unless an attempt finds a certified
 //! minimum of no greater cost.
 
+use alloc::vec::Vec;
+
+use crate::continuation::{ContinuationOptions, follow};
+use crate::engine::SolveReport;
 use crate::error::SolveError;
+use crate::full::FullDiscretisation;
 use crate::guess::Guess;
-use crate::solution::Solution;
+use crate::simulate::simulate;
+use crate::solution::{OtherExtremal, Solution};
+use crate::solve::workspace::sealed::Driven;
+use crate::state::{State, Vector};
 use crate::system::System;
 
 use super::Solver;
@@ -51,15 +59,43 @@ pub enum Start {
         /// Refinements up to the problem's grid.
         levels: usize,
     },
+    /// The terminal-weight path: the terminal cost scaled by `s` from `10⁻⁸` (started from
+    /// the uncontrolled motion) to 1 in `stages` solves.
+    TerminalWeightPath {
+        /// Solves along the path (the failed ones included).
+        stages: usize,
+    },
 }
 
 /// Refinements of grid sequencing (the coarsest grid is `N / 2^LEVELS`, at least 8 steps).
 const LEVELS: u32 = 3;
 
-/// What the attempts so far found: the best solution (a minimum, else a saddle) and the
-/// iterations of the attempts that did not give it.
+/// The coarsest grid of a sequence up to `n` steps and the refinements from it:
+/// `(n / 2^L, L)` with the largest `L ≤ LEVELS` that keeps 8 steps (`None` under 16 steps).
+fn coarsest_grid(n: usize) -> Option<(usize, u32)> {
+    let levels = (1..=LEVELS).rev().find(|&l| n >> l >= 8)?;
+    Some((n >> levels, levels))
+}
+
+/// `log₁₀ s` where the terminal-weight path starts: far enough below 1 that the first solve
+/// is a small perturbation of the free motion (one decade is worth about one stage).
+const PATH_START: f64 = -8.0;
+
+/// The step control of the terminal-weight path in `log₁₀ s`.
+const PATH_STEPS: ContinuationOptions = ContinuationOptions {
+    initial_step: 0.5,
+    min_step: 1.0 / 64.0,
+    max_step: 4.0,
+    growth: 1.5,
+    shrink: 0.5,
+    max_stages: 64,
+};
+
+/// What the attempts so far found: the best solution (a minimum, else a saddle), the other
+/// extremals and the iterations of the attempts that did not give the best.
 struct Outcome<const D: usize, const M: usize> {
     first: Result<Solution<D, M>, SolveError>,
+    others: Vec<Solution<D, M>>,
     spent: usize,
 }
 
@@ -72,13 +108,40 @@ impl<const D: usize, const M: usize> Outcome<D, M> {
 
     /// Takes the result of another attempt, labelled `start`.
     fn offer(&mut self, attempt: Result<Solution<D, M>, SolveError>, start: Start) {
-        match attempt {
-            Ok(mut new) if self.improved_by(&new) => {
-                new.start = start;
-                let old = core::mem::replace(&mut self.first, Ok(new));
-                self.spent += iterations(&old);
+        let Ok(mut new) = attempt else {
+            self.spent += iterations(&attempt);
+            return;
+        };
+        new.start = start;
+        self.spent += new.iterations() + new.failed_iterations;
+        if self
+            .first
+            .as_ref()
+            .is_ok_and(|old| old.is_same_extremal(&new))
+        {
+            // Found again: the first start that reached it keeps it.
+            return;
+        }
+        if self.improved_by(&new) {
+            let old = core::mem::replace(&mut self.first, Ok(new));
+            // The iterations of the best are its own, not spent on others; the old best's are.
+            self.spent += iterations(&old);
+            if let Ok(best) = &self.first {
+                self.spent -= best.iterations() + best.failed_iterations;
             }
-            other => self.spent += iterations(&other),
+            if let Ok(old) = old {
+                self.keep(old);
+            }
+        } else {
+            self.keep(new);
+        }
+    }
+
+    /// Keeps `sol` among the other extremals unless it is one already found.
+    fn keep(&mut self, sol: Solution<D, M>) {
+        let known = |s: &Solution<D, M>| s.is_same_extremal(&sol);
+        if !(self.first.as_ref().is_ok_and(known) || self.others.iter().any(known)) {
+            self.others.push(sol);
         }
     }
 
@@ -92,8 +155,19 @@ impl<const D: usize, const M: usize> Outcome<D, M> {
     }
 
     fn finish(self) -> Result<Solution<D, M>, SolveError> {
+        let others = self.others;
         self.first.map(|mut sol| {
             sol.failed_iterations += self.spent;
+            sol.other_extremals = others
+                .iter()
+                .map(|s| OtherExtremal {
+                    start: s.start,
+                    cost: s.cost(),
+                    extremal: s.certificate().extremal,
+                })
+                .collect();
+            sol.other_extremals
+                .sort_by(|a, b| a.cost.total_cmp(&b.cost));
             sol
         })
     }
@@ -109,7 +183,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
         if !self.fallbacks || warm || matches!(first, Err(SolveError::InvalidProblem { .. })) {
             return first;
         }
-        let mut outcome = Outcome { first, spent: 0 };
+        let mut outcome = Outcome {
+            first,
+            others: Vec::new(),
+            spent: 0,
+        };
         let default_guess = matches!(self.guess, Guess::Interpolate);
         if !self.options.inertia_control && !outcome.done() {
             let attempt = self.attempt(self.guess.clone(), true).solve_from_guess();
@@ -127,20 +205,135 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
                 outcome.offer(attempt, start);
             }
         }
+        if default_guess {
+            self.terminal_weight_path(&mut outcome);
+        }
         outcome.finish()
     }
 
-    /// Grid sequencing from `N / 2^LEVELS` steps (at least 8; none for smaller grids).
-    fn grid_sequence(&mut self) -> Option<(Result<Solution<D, M>, SolveError>, Start)> {
+    /// Offers the end of the terminal-weight path (see the module documentation), unless no
+    /// component of the final state is free or the terminal cost leaves the uncontrolled
+    /// motion as it is. The path is followed on the coarsest grid of grid sequencing, and
+    /// refined to the problem's grid only where it found what the other attempts did not:
+    /// a solution after failures or saddles, or one cheaper by more than the coarse grid's
+    /// error can explain (1 %).
+    fn terminal_weight_path(&mut self, outcome: &mut Outcome<D, M>) {
         let n = self.problem.steps;
-        let levels = (1..=LEVELS).rev().find(|&l| n >> l >= 8)?;
-        let coarsest = n >> levels;
+        let (coarsest, levels) = coarsest_grid(n).unwrap_or((n, 0));
+        let Some(free_motion) = self.free_motion(coarsest) else {
+            return;
+        };
+        let mut coarse = self.problem;
+        coarse.steps = coarsest;
+        let (mut stages, mut spent) = (0, 0);
+        // Every stage solves in a copy of the last converged workspace (a stage that fails
+        // leaves it as it was); only the end of the path becomes a `Solution`.
+        let mut last = None;
+        let path = follow(PATH_START, 0.0, PATH_STEPS, |(x, _), previous| {
+            stages += 1;
+            let mut attempt = self.attempt(Guess::Interpolate, false);
+            attempt.problem = coarse;
+            attempt.problem.fin.cost_scale = if x < 0.0 { libm::pow(10.0, x) } else { 1.0 };
+            let report = match previous {
+                Some(ws) => {
+                    let mut ws: FullDiscretisation<D> = Clone::clone(ws);
+                    attempt.warm_start_in(&mut ws).map(|r| (r, ws))
+                }
+                None => {
+                    attempt.guess = Guess::States(free_motion.clone());
+                    let mut ws = FullDiscretisation::new(&coarse);
+                    attempt.solve_in(&mut ws).map(|r| (r, ws))
+                }
+            };
+            spent += iterations_of(&report);
+            report.map(|(report, ws)| {
+                last = Some(report);
+                ws
+            })
+        });
+        let start = Start::TerminalWeightPath { stages };
+        // The stages that failed are spent; why the path stopped is not the problem's error
+        // (the first attempt's is).
+        let (Ok(mut ws), Some(report)) = (path, last) else {
+            outcome.spent += spent;
+            return;
+        };
+        let Ok(mut end) = ws.solution(&coarse, &report) else {
+            outcome.spent += spent;
+            return;
+        };
+        end.failed_iterations += spent - end.iterations();
+        let news = match &outcome.first {
+            Ok(best) => {
+                is_saddle(best) && !is_saddle(&end)
+                    || end.cost() < best.cost() - 1e-2 * best.cost().abs()
+            }
+            Err(_) => true,
+        };
+        if levels == 0 {
+            outcome.offer(Ok(end), start);
+        } else if news {
+            let refined = self.refine(end, levels);
+            outcome.offer(refined, start);
+        } else {
+            outcome.spent += end.iterations() + end.failed_iterations;
+        }
+    }
+
+    /// The nodes of the uncontrolled motion from the initial state on a grid of `steps`
+    /// steps (with `λ = 0`), if some free component of the final state is pulled by the
+    /// terminal cost there.
+    fn free_motion(&self, steps: usize) -> Option<Vec<State<D>>> {
+        let problem = &self.problem;
+        let fin = &problem.fin;
+        if !(self.terminal_path && fin.has_free_component()) {
+            return None;
+        }
+        let mut nodes = Vec::with_capacity(steps + 1);
+        let start = (problem.initial.q0, problem.initial.v0);
+        let no_control = |_| nalgebra::SVector::<f64, M>::zeros();
+        let visit =
+            |_, _, q: &Vector<D>, _: &Vector<D>| nodes.push(State::new(*q, Vector::zeros()));
+        let (q, v) = simulate(
+            problem.model,
+            start,
+            problem.horizon,
+            steps,
+            no_control,
+            visit,
+        )
+        .ok()?;
+        let phi = fin.terminal_jet(problem.model, &q, &v);
+        let (q_free, v_free) = fin.free_components();
+        let pulled = (0..D)
+            .any(|i| (q_free[i] && phi.grad[0][i] != 0.0) || (v_free[i] && phi.grad[1][i] != 0.0));
+        pulled.then_some(nodes)
+    }
+
+    /// Grid sequencing from the coarsest grid (none for grids under 16 steps).
+    fn grid_sequence(&mut self) -> Option<(Result<Solution<D, M>, SolveError>, Start)> {
+        let (coarsest, levels) = coarsest_grid(self.problem.steps)?;
         let mut coarse = self.attempt(Guess::Interpolate, self.options.inertia_control);
         (coarse.problem.steps, coarse.fallbacks) = (coarsest, true);
-        let mut sol = coarse.solve();
+        let sol = coarse.solve().ok()?;
+        let sol = self.refine(sol, levels);
+        let levels = levels as usize;
+        Some((sol, Start::GridSequencing { coarsest, levels }))
+    }
+
+    /// From `coarse`, a solution on the grid `N / 2^levels`, to the problem's grid by
+    /// doubling, each grid warm-started from the last (inertia-controlled where plain Newton
+    /// fails); the iterations on the coarser grids count as failed iterations.
+    fn refine(
+        &mut self,
+        coarse: Solution<D, M>,
+        levels: u32,
+    ) -> Result<Solution<D, M>, SolveError> {
+        let n = self.problem.steps;
+        let mut sol = Ok(coarse);
         let mut spent = 0;
         for level in (0..levels).rev() {
-            let previous = sol.ok()?;
+            let previous = sol?;
             spent += previous.iterations() + previous.failed_iterations;
             let mut finer = self.attempt(Guess::Solution(&previous), false);
             finer.problem.steps = n >> level;
@@ -151,12 +344,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
                 sol = again.solve_from_guess();
             }
         }
-        let sol = sol.map(|mut sol| {
+        sol.map(|mut sol| {
             sol.failed_iterations += spent;
             sol
-        });
-        let levels = levels as usize;
-        Some((sol, Start::GridSequencing { coarsest, levels }))
+        })
     }
 
     /// A solve of the same problem with the same settings from `guess` (inertia-controlled
@@ -174,6 +365,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             options,
             observer: self.observer.as_deref_mut().map(|o| o as _),
             fallbacks: false,
+            terminal_path: false,
         }
     }
 }
@@ -182,16 +374,29 @@ fn is_saddle<const D: usize, const M: usize>(sol: &Solution<D, M>) -> bool {
     matches!(sol.certificate().extremal, crate::Extremal::Saddle { .. })
 }
 
+/// Newton iterations of a solve in a workspace (0 for errors without a count).
+fn iterations_of<W>(r: &Result<(SolveReport, W), SolveError>) -> usize {
+    match r {
+        Ok((report, _)) => report.iterations,
+        Err(e) => error_iterations(e),
+    }
+}
+
 /// Newton iterations an attempt took (0 for errors without a count).
 fn iterations<const D: usize, const M: usize>(r: &Result<Solution<D, M>, SolveError>) -> usize {
     match r {
         Ok(sol) => sol.iterations() + sol.failed_iterations,
-        Err(SolveError::NotConverged { iterations, .. }) => *iterations,
-        Err(
-            SolveError::SingularJacobian { iteration, .. }
-            | SolveError::NonFiniteResidual { iteration, .. }
-            | SolveError::Model { iteration, .. },
-        ) => *iteration,
-        Err(_) => 0,
+        Err(e) => error_iterations(e),
+    }
+}
+
+/// Newton iterations a failed solve took (0 for errors without a count).
+fn error_iterations(e: &SolveError) -> usize {
+    match e {
+        SolveError::NotConverged { iterations, .. } => *iterations,
+        SolveError::SingularJacobian { iteration, .. }
+        | SolveError::NonFiniteResidual { iteration, .. }
+        | SolveError::Model { iteration, .. } => *iteration,
+        _ => 0,
     }
 }

@@ -141,6 +141,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             options: self.options,
             observer: self.observer.as_deref_mut().map(|o| o as _),
             fallbacks: self.fallbacks,
+            terminal_path: self.terminal_path,
         };
         let mut horizon = fixed.horizon;
         loop {

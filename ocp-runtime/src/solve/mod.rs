@@ -61,6 +61,8 @@ pub struct Solver<'a, S, const D: usize, const M: usize> {
     pub(crate) observer: Option<Observer<'a>>,
     /// Whether [`Solver::solve`] may try other starts after the default guess fails.
     pub(crate) fallbacks: bool,
+    /// Whether those starts include the terminal-weight path (not inside another fallback).
+    pub(crate) terminal_path: bool,
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> From<Problem<'a, S, D, M>>
@@ -81,6 +83,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             options: NewtonOptions::default(),
             observer: None,
             fallbacks: true,
+            terminal_path: true,
         }
     }
 
