@@ -297,3 +297,64 @@ fn the_barrier_box_tends_to_the_box_as_its_weight_vanishes() {
         .unwrap();
     assert!((finish.cost() - boxed.cost()).abs() <= 1e-13 * boxed.cost());
 }
+
+#[test]
+fn nodes_at_the_switches_restore_the_order_of_the_schemes() {
+    // On uniform grids J converges with order about 2 through the switches (above); with
+    // nodes moved to the switches, with the order of the scheme, to the reference's accuracy.
+    let transfer = ocp::models::OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = transfer.polar_model();
+    let u_max = BOUNDED_TRANSFER_U_MAX;
+    let solve = |scheme: Scheme, n: usize| {
+        transfer
+            .polar_problem(&model, n)
+            .scheme(scheme)
+            .control_bounds([-u_max], [u_max])
+            .solver()
+            .nodes_at_switches(true)
+            .solve()
+            .unwrap()
+    };
+    let error =
+        |sol: &ocp::Solution<2, 1>| (sol.cost() - BOUNDED_TRANSFER_J).abs() / BOUNDED_TRANSFER_J;
+    for (scheme, grids, order) in [
+        (Scheme::Gauss2, [50, 100, 200], 4.0),
+        (Scheme::Lobatto4, [25, 50, 100], 6.0),
+    ] {
+        let sols: Vec<_> = grids.iter().map(|&n| solve(scheme, n)).collect();
+        let errors: Vec<f64> = sols.iter().map(error).collect();
+        eprintln!("{scheme} with nodes at the switches: relative J errors {errors:?}");
+        for pair in errors.windows(2) {
+            let observed = (pair[0] / pair[1]).log2();
+            assert!(observed > order - 0.5, "{scheme}: {errors:?}");
+        }
+        for sol in &sols {
+            // A node at each switch (to a thousandth of a step), where the reference has it.
+            let switches = sol.switching_times();
+            assert_eq!(switches.len(), 2, "{scheme}");
+            for (t, reference) in switches.iter().zip(BOUNDED_TRANSFER_SWITCHES) {
+                assert!(
+                    (t - reference).abs() < 1e-5,
+                    "{scheme}: {t} against {reference}"
+                );
+                let h = sol.horizon / sol.steps() as f64;
+                let gap = sol
+                    .times
+                    .iter()
+                    .fold(f64::INFINITY, |m, node| m.min((node - t).abs()));
+                assert!(
+                    gap < 1e-3 * h,
+                    "{scheme}: the nearest node is {gap:e} from {t}"
+                );
+            }
+            // The discrete Noether theorem holds on a non-uniform grid too.
+            assert!(sol.noether_drift(0).unwrap() < 1e-12, "{scheme}");
+        }
+    }
+    // Gauss4 on 50 steps: at the accuracy of the reference (its refinements agree to 6e-13).
+    let sol = solve(Scheme::Gauss4, 50);
+    assert!(error(&sol) < 1e-10, "gauss4: {:e}", error(&sol));
+}

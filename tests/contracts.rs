@@ -630,3 +630,36 @@ fn multiple_shooting_on_one_step_segments_from_a_noisy_guess_ends() {
         Err(err) => assert!(!matches!(err, SolveError::InvalidProblem { .. }), "{err:?}"),
     }
 }
+
+#[test]
+fn node_times_that_are_not_a_grid_are_errors() {
+    let model = integrator1();
+    let base = Problem::new(&model, 1.0, 4)
+        .initial([0.0], [0.0])
+        .final_conditions(Final::fixed([1.0], [0.0]));
+    let bad: [&[f64]; 5] = [
+        &[],
+        &[0.0],
+        &[0.1, 0.5, 1.0],
+        &[0.0, 0.5, 0.5, 1.0],
+        &[0.0, f64::NAN, 1.0],
+    ];
+    for nodes in bad {
+        let err = base.node_times(nodes).solve().unwrap_err();
+        assert!(
+            matches!(err, SolveError::InvalidProblem { .. }),
+            "{nodes:?}: {err:?}"
+        );
+    }
+    // Shooting and a free final time need a uniform grid.
+    let nodes = [0.0, 0.1, 0.5, 1.0];
+    let graded = base.node_times(&nodes);
+    assert!(graded.solve().is_ok());
+    for err in [
+        graded.solver().solve_single_shooting().unwrap_err(),
+        graded.solver().solve_multiple_shooting(2).unwrap_err(),
+        graded.free_final_time(1.0).solve().unwrap_err(),
+    ] {
+        assert!(matches!(err, SolveError::InvalidProblem { .. }), "{err:?}");
+    }
+}

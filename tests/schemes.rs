@@ -240,3 +240,44 @@ fn a_warm_start_from_a_solution_reuses_its_stages() {
         assert!((again.cost() - first.cost()).abs() < 1e-14);
     }
 }
+
+#[test]
+fn every_member_keeps_its_order_and_noether_on_a_non_uniform_grid() {
+    // Steps of length h_k ∝ 1 + 0.6 cos(2π s): three times longer at the ends than in the
+    // middle, the same order (the DEL equations take each side's step).
+    let transfer = OrbitTransfer {
+        r_target: 2.0,
+        revolutions: 0.5,
+    };
+    let model = OrbitPolar { mu: 1.0 };
+    let horizon = transfer.horizon();
+    let graded = |n: usize| -> Vec<f64> {
+        let tau = std::f64::consts::TAU;
+        let mut nodes: Vec<f64> = (0..=n)
+            .map(|k| {
+                let s = k as f64 / n as f64;
+                horizon * (s + 0.6 * (tau * s).sin() / tau)
+            })
+            .collect();
+        nodes[n] = horizon;
+        nodes
+    };
+    for scheme in [Scheme::Midpoint, Scheme::Gauss2, Scheme::Lobatto4] {
+        let grids = grids("polar", scheme.order());
+        let mut errors = vec![];
+        for &n in &grids {
+            let nodes = graded(n);
+            let sol = transfer
+                .polar_problem(&model, n)
+                .node_times(&nodes)
+                .scheme(scheme)
+                .solve()
+                .unwrap();
+            assert_eq!(sol.times, nodes);
+            errors.push((sol.cost() - POLAR_J).abs());
+            let drift = sol.noether_drift(0).unwrap();
+            assert!(drift < 1e-12, "{scheme} N = {n}: Noether drift {drift:e}");
+        }
+        check_order("polar", scheme, "J on a graded grid", &grids, &errors);
+    }
+}

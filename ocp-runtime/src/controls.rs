@@ -80,6 +80,27 @@ impl<const M: usize> Controls<M> {
         }
     }
 
+    /// The switching functions at the unbounded optimum `free`: one per face of `U`, positive
+    /// where the control is saturated on that face and negative where it is not (`u_a − upper_a`
+    /// and `lower_a − u_a` for a box, `|u| − radius` for a ball); `f(j, value)` for each. A
+    /// switch is where one changes sign. None for unbounded controls and the smooth barrier.
+    pub(crate) fn switching_functions(
+        &self,
+        free: &SVector<f64, M>,
+        mut f: impl FnMut(usize, f64),
+    ) {
+        match self {
+            Controls::Box { lower, upper } => {
+                for a in 0..M {
+                    f(2 * a, free[a] - upper[a]);
+                    f(2 * a + 1, lower[a] - free[a]);
+                }
+            }
+            Controls::Ball { radius } => f(0, free.norm() - radius),
+            Controls::Unbounded | Controls::BarrierBox { .. } => {}
+        }
+    }
+
     /// Whether `U` is bounded.
     pub fn is_bounded(&self) -> bool {
         !matches!(self, Controls::Unbounded)

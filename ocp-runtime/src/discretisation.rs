@@ -380,6 +380,8 @@ pub struct Discretisation<'a, S, const D: usize, const M: usize> {
     end: f64,
     /// The admissible controls every step is evaluated with.
     controls: Controls<M>,
+    /// The node times `t_0 … t_N` of a non-uniform grid (`None`: uniform, `t_k = t0 + k h`).
+    nodes: Option<&'a [f64]>,
 }
 
 // Manual impls: `S` itself need not be `Clone`.
@@ -401,6 +403,18 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
             t0: 0.0,
             end: f64::INFINITY,
             controls: model.admissible_controls(),
+            nodes: None,
+        }
+    }
+
+    /// The same discretisation on the grid with node times `nodes` (`t_0 … t_N`, increasing):
+    /// step `k` is `[t_k, t_{k+1}]`, of length `h_k = t_{k+1} − t_k`. The discrete action is
+    /// `Σ_k L_d(y_k, y_{k+1}; h_k)`; its DEL equations `D2 L_d(·; h_{k−1}) + D1 L_d(·; h_k) = 0`
+    /// are those of the uniform grid with the step of each side.
+    pub fn on_nodes(self, nodes: &'a [f64]) -> Self {
+        Self {
+            nodes: Some(nodes),
+            ..self
         }
     }
 
@@ -433,9 +447,36 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Discretisation<'a, S, 
         self.t0
     }
 
-    /// Step `k` of the grid that starts here: the step `[t0 + k h, t0 + (k + 1) h]`.
+    /// Step `k` of the grid that starts here: the step `[t0 + k h, t0 + (k + 1) h]`, or
+    /// `[t_k, t_{k+1}]` on a grid of given nodes ([`Self::on_nodes`]; a `k` past its last step
+    /// continues with the last step's length).
     pub fn at_step(&self, k: usize) -> Self {
-        self.starting_at(self.t0 + k as f64 * self.h)
+        match self.nodes {
+            Some(nodes) if nodes.len() >= 2 => {
+                let last = nodes.len() - 2;
+                let (t0, h) = if k <= last {
+                    (nodes[k], nodes[k + 1] - nodes[k])
+                } else {
+                    let h = nodes[last + 1] - nodes[last];
+                    (nodes[last + 1] + (k - last - 1) as f64 * h, h)
+                };
+                Self { t0, h, ..*self }
+            }
+            _ => self.starting_at(self.t0 + k as f64 * self.h),
+        }
+    }
+
+    /// The node times of a grid of given nodes ([`Self::on_nodes`]); `None` on a uniform one.
+    pub fn nodes(&self) -> Option<&'a [f64]> {
+        self.nodes
+    }
+
+    /// The time of node `k` of the grid that starts here (`t0 + k h`, or `t_k`).
+    pub fn node_time(&self, k: usize) -> f64 {
+        match self.nodes {
+            Some(nodes) => nodes.get(k).copied().unwrap_or(f64::NAN),
+            None => self.t0 + k as f64 * self.h,
+        }
     }
 
     /// The model at the time `t0 + c h` of the point `c ∈ [0, 1]` of the step, with the

@@ -538,15 +538,19 @@ fn stage_floor_ratio<const D: usize>(
 fn measure_scales<const D: usize>(
     ends: (&Initial<D>, &Final<D>, &FinalRows<D>),
     (x, nu): (&[State<D>], &[f64]),
-    (horizon, coupling): (f64, &Vector<D>),
+    (horizon, nodes, coupling): (f64, Option<&[f64]>, &Vector<D>),
     (row_scale, unknown_scale): (&mut [f64], &mut [f64]),
 ) -> Scales<D> {
     let (initial, fin, fin_rows) = ends;
     let (n, d2) = (x.len() - 1, 2 * D);
-    let h = horizon / n as f64;
+    let step = |k: usize| match nodes {
+        Some(t) if k + 1 < t.len() => t[k + 1] - t[k],
+        _ => horizon / n as f64,
+    };
     let mut s = Scales::new(horizon);
     for (k, y) in x.iter().enumerate() {
         let next = x.get(k + 1).unwrap_or(y);
+        let h = step(k);
         let p = State::new((y.lam - next.lam) / h, (y.q - next.q) / h);
         s.observe(y, &p);
     }
@@ -865,7 +869,7 @@ impl<S: System<D, M>, K: StepShape, const D: usize, const M: usize> FullDriver<'
         ws.scales = measure_scales(
             (&eq.initial, &eq.fin, &ws.fin_rows),
             (&ws.x, &ws.nu),
-            (self.problem.horizon(), &self.coupling),
+            (self.problem.horizon(), self.problem.nodes, &self.coupling),
             (&mut ws.row_scale, &mut ws.unknown_scale),
         );
         let nodes = ws.unknown_scale.len();
@@ -1123,6 +1127,10 @@ impl<const D: usize> Driven<D> for FullDiscretisation<D> {
     }
 
     fn has_inertia_control(&self) -> bool {
+        true
+    }
+
+    fn takes_node_times(&self) -> bool {
         true
     }
 

@@ -92,19 +92,23 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
         Guess::Path(path)
     }
 
-    /// What is wrong with the guess for a grid of `steps` intervals over `horizon`, if
-    /// anything (a path is evaluated at the node times: a NaN there is a bad guess, not a
-    /// non-finite residual of the solve).
+    /// What is wrong with the guess for a grid of `steps` intervals with node times
+    /// `node_time(k)`, if anything (a path is evaluated at the node times: a NaN there is a
+    /// bad guess, not a non-finite residual of the solve).
     #[cfg_attr(not(feature = "alloc"), allow(unused_variables))]
-    pub(crate) fn check(&self, steps: usize, horizon: f64) -> Result<(), &'static str> {
+    pub(crate) fn check(
+        &self,
+        steps: usize,
+        node_time: impl Fn(usize) -> f64,
+    ) -> Result<(), &'static str> {
         match self {
             Guess::Path(path) => {
-                let node = |k: usize| path(horizon * (k as f64 / steps as f64));
+                let node = |k: usize| path(node_time(k));
                 let finite = (0..=steps).all(|k| node(k).iter().all(|x| x.is_finite()));
                 if finite {
                     Ok(())
                 } else {
-                    Err("the path guess is not finite at some node time t_k = (k/N) T")
+                    Err("the path guess is not finite at some node time t_k")
                 }
             }
             #[cfg(feature = "alloc")]
@@ -133,9 +137,9 @@ impl<'a, const D: usize, const M: usize> Guess<'a, D, M> {
             #[cfg(feature = "alloc")]
             Guess::States(states) => states[k],
             #[cfg(feature = "alloc")]
-            Guess::Solution(sol) => sol.state_at_fraction(k as f64 / problem.steps as f64),
+            Guess::Solution(sol) => sol.state_at_fraction(problem.node_time(k) / problem.horizon),
             #[cfg(feature = "alloc")]
-            Guess::Owned(sol) => sol.state_at_fraction(k as f64 / problem.steps as f64),
+            Guess::Owned(sol) => sol.state_at_fraction(problem.node_time(k) / problem.horizon),
             Guess::Interpolate => interpolated_state(problem, k, false),
             Guess::InverseDynamics => interpolated_state(problem, k, true),
             Guess::Path(path) => path_state(problem, *path, k),
@@ -217,7 +221,7 @@ pub(crate) fn interpolated_state<S: System<D, M>, const D: usize, const M: usize
     let t_end = problem.horizon;
     let ballistic = q0 + v0 * t_end;
     let (q1, v1) = problem.fin.guess(&ballistic, &v0);
-    let s = k as f64 / problem.steps as f64;
+    let s = problem.node_time(k) / t_end;
     // The Hermite basis and its first two derivatives in s.
     let h = [
         [

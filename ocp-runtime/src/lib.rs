@@ -85,7 +85,7 @@ pub use scheme::{Scheme, UnknownScheme};
 pub use simulate::{MAX_SIMULATION_STEPS, simulate, simulate_midpoint};
 pub use single_shooting::SingleShooting;
 #[cfg(feature = "alloc")]
-pub use solution::{OtherExtremal, Solution};
+pub use solution::{OtherExtremal, Solution, grid_through};
 #[cfg(feature = "alloc")]
 pub use solve::Start;
 #[cfg(feature = "std")]

@@ -40,6 +40,8 @@ pub struct Problem<'a, S, const D: usize, const M: usize> {
     controls: Controls<M>,
     /// A free final time (the horizon is then its first guess).
     pub(crate) free_time: Option<FreeTime>,
+    /// The node times of a non-uniform grid (`None`: `t_k = (k/N) T`).
+    pub(crate) nodes: Option<&'a [f64]>,
 }
 
 /// A free final time: the cost gains `weight · T` and `T` is an unknown in `[min, max]`
@@ -78,6 +80,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
             fin: Final::free(),
             controls: Controls::Unbounded,
             free_time: None,
+            nodes: None,
         }
     }
 
@@ -215,14 +218,68 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         self.steps
     }
 
-    /// The step `h = T/N`.
+    /// The step `h = T/N` (the mean step on a grid of given nodes).
     pub fn step(&self) -> f64 {
         self.horizon / self.steps as f64
     }
 
-    /// The time `t_k = (k/N) T` of node `k` (`t_N = T` exactly; `k h` can round past it).
+    /// The time `t_k` of node `k`: `(k/N) T` (`t_N = T` exactly; `k h` can round past it), or
+    /// the given node on a grid of [`Problem::node_times`].
     pub fn node_time(&self, k: usize) -> f64 {
-        self.horizon * (k as f64 / self.steps as f64)
+        match self.nodes {
+            Some(nodes) => nodes.get(k).copied().unwrap_or(f64::NAN),
+            None => self.horizon * (k as f64 / self.steps as f64),
+        }
+    }
+
+    /// The same problem on the grid with node times `nodes = [t_0, …, t_N]`: `t_0 = 0`,
+    /// increasing, `t_N` the horizon; `N` and `T` are taken from it. Steps of their own
+    /// length put nodes where the solution needs them, e.g. at the switching times of a
+    /// bounded control ([`crate::Solution::switching_times`], [`crate::grid_through`]).
+    /// Solved on the full discretisation (shooting and a free final time need a uniform
+    /// grid).
+    ///
+    /// ```
+    /// use ocp::models::DoubleIntegrator;
+    /// use ocp::{Final, Problem};
+    ///
+    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+    /// // Finer at both ends.
+    /// let nodes: Vec<f64> = (0..=40).map(|k| 0.5 - 0.5 * (k as f64 * std::f64::consts::PI / 40.0).cos()).collect();
+    /// let sol = Problem::new(&model, 1.0, 40)
+    ///     .node_times(&nodes)
+    ///     .initial([0.0], [0.0])
+    ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .solve()?;
+    /// assert!((sol.cost() - 6.0).abs() < 1e-2);
+    /// assert_eq!(sol.times, nodes);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
+    pub fn node_times(mut self, nodes: &'a [f64]) -> Self {
+        self.nodes = Some(nodes);
+        self.steps = nodes.len().saturating_sub(1);
+        self.horizon = nodes.last().copied().unwrap_or(f64::NAN);
+        self
+    }
+
+    /// The same problem on `steps` steps: itself if it has as many, else on the uniform grid
+    /// of `steps` steps (the coarser grids of grid sequencing).
+    #[cfg(feature = "alloc")]
+    pub(crate) fn with_steps(self, steps: usize) -> Self {
+        if steps == self.steps {
+            self
+        } else {
+            Self {
+                steps,
+                nodes: None,
+                ..self
+            }
+        }
+    }
+
+    /// Whether the grid is uniform (no [`Problem::node_times`]).
+    pub fn is_uniform(&self) -> bool {
+        self.nodes.is_none()
     }
 
     /// The initial state.
@@ -237,9 +294,13 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
 
     /// The model discretised by the problem's scheme and step, with its admissible controls.
     pub fn discretisation(&self) -> Discretisation<'a, S, D, M> {
-        Discretisation::new(self.model, self.scheme, self.step())
+        let disc = Discretisation::new(self.model, self.scheme, self.step())
             .with_controls(self.admissible_controls())
-            .ending_at(self.horizon)
+            .ending_at(self.horizon);
+        match self.nodes {
+            Some(nodes) => disc.on_nodes(nodes),
+            None => disc,
+        }
     }
 
     /// Number of terminal multipliers ν the final conditions bring in.
@@ -264,6 +325,15 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Problem<'a, S, D, M> {
         }
         if !(self.step() > 0.0 && self.step().is_finite()) {
             return invalid("the step h = T/N must be positive and finite");
+        }
+        if let Some(nodes) = self.nodes {
+            let increasing = nodes.windows(2).all(|w| w[1] > w[0] && w[1].is_finite());
+            if nodes.len() != self.steps + 1 || nodes.first() != Some(&0.0) || !increasing {
+                return invalid("the node times must start at 0, be finite and increase");
+            }
+            if self.free_time.is_some() {
+                return invalid("a free final time needs a uniform grid");
+            }
         }
         if !self.initial_given {
             return invalid("the initial state is not set: call .initial(q0, v0)");

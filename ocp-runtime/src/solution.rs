@@ -93,6 +93,8 @@ pub struct Solution<const D: usize, const M: usize> {
     /// starts, by increasing cost (empty when every start that converged reached this one):
     /// the solution is the certified minimum of least cost among them.
     pub other_extremals: Vec<OtherExtremal>,
+    /// Whether the grid is uniform (else the steps are those of [`Self::times`]).
+    uniform: bool,
     /// Interior control points of every step (empty for the two-point schemes).
     stages: Vec<StageValues<D>>,
     /// The unbounded optimum `g⁻¹ρᵀλ` at the `s + 1` control points of every step (dense
@@ -167,9 +169,11 @@ impl<const M: usize> StepOutputs<M> {
             out.running_cost += at_step
                 .step_cost_and_controls(y0, y1, &step, |c, u| {
                     out.controls.push(u);
-                    // (k + c)/N · T: the last end node is T exactly.
-                    out.control_times
-                        .push(horizon * ((k as f64 + c) / n as f64));
+                    out.control_times.push(match disc.nodes() {
+                        Some(_) => at_step.start_time() + c * at_step.step_size(),
+                        // (k + c)/N · T: the last end node is T exactly.
+                        None => horizon * ((k as f64 + c) / n as f64),
+                    });
                 })
                 .map_err(|e| (k, e))?;
             let knots = scheme.control_points().iter();
@@ -197,9 +201,10 @@ fn node_outputs<S: System<D, M>, const D: usize, const M: usize>(
     disc: &Discretisation<'_, S, D, M>,
     (states, momenta): (&[State<D>], &[State<D>]),
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), (usize, ModelError)> {
-    let h = disc.step_size();
     let hamiltonian = (states.iter().zip(momenta).enumerate())
-        .map(|(k, (y, p))| (disc.model_at_time(k as f64 * h).hamiltonian(y, p)).map_err(|e| (k, e)))
+        .map(|(k, (y, p))| {
+            (disc.model_at_time(disc.node_time(k)).hamiltonian(y, p)).map_err(|e| (k, e))
+        })
         .collect::<Result<Vec<f64>, _>>()?;
     let momentum_maps = (0..S::SYMMETRIES.len())
         .map(|i| {
@@ -284,10 +289,8 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             model: S::NAME,
             scheme: problem.scheme,
             horizon: problem.horizon,
-            // k/N · T: t_N is T exactly.
-            times: (0..=n)
-                .map(|k| problem.horizon * (k as f64 / n as f64))
-                .collect(),
+            // k/N · T on a uniform grid: t_N is T exactly.
+            times: (0..=n).map(|k| problem.node_time(k)).collect(),
             states: states.to_vec(),
             momenta: momenta.to_vec(),
             controls,
@@ -309,6 +312,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             start: Start::Guess,
             failed_iterations: 0,
             other_extremals: Vec::new(),
+            uniform: problem.is_uniform(),
             stages,
             knot_controls,
             admissible_controls: *disc.controls(),
@@ -339,10 +343,31 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         if n == 0 {
             return None;
         }
+        if let Some(times) = self.given_times() {
+            let t = if t.is_nan() { 0.0 } else { t };
+            let k = times.partition_point(|&x| x <= t).clamp(1, n) - 1;
+            let tau = (t - times[k]) / (times[k + 1] - times[k]);
+            return Some((k, tau.clamp(0.0, 1.0)));
+        }
         let s = (t / self.horizon * n as f64).clamp(0.0, n as f64);
         let s = if s.is_nan() { 0.0 } else { s };
         let k = (libm::floor(s) as usize).min(n - 1);
         Some((k, s - k as f64))
+    }
+
+    /// The node times of a grid of given nodes (`None` on a uniform grid, or where the times
+    /// were trimmed).
+    fn given_times(&self) -> Option<&[f64]> {
+        (!self.uniform && self.times.len() == self.states.len() && self.times.len() >= 2)
+            .then_some(&self.times[..])
+    }
+
+    /// The length of step `k`.
+    fn step_length(&self, k: usize) -> f64 {
+        match self.given_times() {
+            Some(times) => times[k + 1] - times[k],
+            None => self.horizon / self.steps() as f64,
+        }
     }
 
     /// `y(t) = Σ_j ℓ_j(τ) Y_j` and `ẏ(t)` on the step polynomial of the scheme (degree `s`:
@@ -367,7 +392,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         let stages = self.stages.get(k).copied().unwrap_or_default();
         let points = stages.points(self.scheme, &self.states[k], &self.states[k + 1]);
         let (value, slope) = self.scheme.basis_at(tau);
-        let h = self.horizon / self.steps() as f64;
+        let h = self.step_length(k);
         let (mut y, mut ydot) = (State::zeros(), State::zeros());
         for j in 0..=self.scheme.degree() {
             y += value[j] * points[j];
@@ -436,12 +461,65 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         let Some((k, tau)) = self.locate(t) else {
             return SVector::zeros();
         };
+        self.admissible_controls.project(self.free_control(k, tau))
+    }
+
+    /// The times where the control enters or leaves a bound, in increasing order: the sign
+    /// changes of the switching functions of the admissible set along the dense output of the
+    /// unbounded optimum `g⁻¹ρᵀλ` (sampled 8 times per step, each change located by bisection
+    /// on the step polynomial to round-off). Empty for unbounded controls.
+    ///
+    /// With nodes at these times ([`crate::grid_through`], [`Problem::node_times`](crate::Problem::node_times))
+    /// no step contains a switch, and J converges with the order of the scheme again instead of
+    /// about 2.
+    pub fn switching_times(&self) -> Vec<f64> {
+        const SAMPLES: usize = 8;
+        let mut times = Vec::new();
+        let switching = |k: usize, tau: f64, j: usize| {
+            let mut value = f64::NAN;
+            let free = self.free_control(k, tau);
+            self.admissible_controls.switching_functions(&free, |i, v| {
+                if i == j {
+                    value = v
+                }
+            });
+            value
+        };
+        let faces = {
+            let mut count = 0;
+            self.admissible_controls
+                .switching_functions(&SVector::zeros(), |_, _| count += 1);
+            count
+        };
+        for k in 0..self.steps() {
+            let start = self
+                .times
+                .get(k)
+                .copied()
+                .unwrap_or(k as f64 * self.step_length(k));
+            for j in 0..faces {
+                for i in 0..SAMPLES {
+                    let (a, b) = (i as f64 / SAMPLES as f64, (i + 1) as f64 / SAMPLES as f64);
+                    let (fa, fb) = (switching(k, a, j), switching(k, b, j));
+                    if !(fa * fb < 0.0 || (fb == 0.0 && fa != 0.0)) {
+                        continue;
+                    }
+                    let tau = bisect(|tau| switching(k, tau, j), (a, fa), b);
+                    times.push(start + tau * self.step_length(k));
+                }
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        times
+    }
+
+    /// The unbounded optimum `g⁻¹ρᵀλ` at the fraction `τ` of step `k` (dense output).
+    fn free_control(&self, k: usize, tau: f64) -> SVector<f64, M> {
         let knots = self.scheme.degree() + 1;
         let (value, _) = self.scheme.basis_at(tau);
-        let free = (self.knot_controls.iter().skip(k * knots).take(knots))
+        (self.knot_controls.iter().skip(k * knots).take(knots))
             .zip(value)
-            .fold(SVector::zeros(), |u, (uj, l)| u + l * uj);
-        self.admissible_controls.project(free)
+            .fold(SVector::zeros(), |u, (uj, l)| u + l * uj)
     }
 
     /// The admissible controls the solution was computed with.
@@ -518,6 +596,10 @@ impl<const D: usize, const M: usize> Solution<D, M> {
         match self.states.as_slice() {
             [] => State::zeros(),
             [only] => *only,
+            states if self.given_times().is_some() => {
+                let (k, w) = self.locate(fraction * self.horizon).unwrap_or((0, 0.0));
+                (1.0 - w) * states[k] + w * states[k + 1]
+            }
             states => {
                 let s = (fraction * n as f64).clamp(0.0, n as f64);
                 let k = (libm::floor(s) as usize).min(n - 1);
@@ -644,4 +726,81 @@ mod json {
             serde_json::to_string(self)
         }
     }
+}
+
+/// A root of `f` in `[a, b]` where `f(a) = fa` and `f(b)` have opposite signs (or `f(b) = 0`),
+/// by bisection to the resolution of `τ`.
+fn bisect(f: impl Fn(f64) -> f64, (mut a, mut fa): (f64, f64), mut b: f64) -> f64 {
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        let fm = f(m);
+        if (fm < 0.0) == (fa < 0.0) && fm != 0.0 {
+            (a, fa) = (m, fm);
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Node times `0 = t_0 < … < t_N = horizon` of `steps` steps with a node at every time of
+/// `through` inside `(0, horizon)`: each interval between those times gets a share of the
+/// steps in proportion to its length (at least one), uniform within it. Times closer than
+/// `10⁻⁶ T` to another are merged. The grid for [`crate::Problem::node_times`] that puts nodes
+/// at the switches of a bounded control ([`Solution::switching_times`]).
+///
+/// ```
+/// let nodes = ocp::grid_through(2.0, 8, &[0.5]);
+/// assert_eq!(nodes.len(), 9);
+/// assert!(nodes.contains(&0.5) && nodes[0] == 0.0 && nodes[8] == 2.0);
+/// ```
+pub fn grid_through(horizon: f64, steps: usize, through: &[f64]) -> Vec<f64> {
+    let merge = 1e-6 * horizon;
+    let mut breaks = vec![0.0];
+    let mut inner: Vec<f64> = through
+        .iter()
+        .copied()
+        .filter(|t| t.is_finite() && *t > merge && *t < horizon - merge)
+        .collect();
+    inner.sort_by(f64::total_cmp);
+    for t in inner {
+        if t - breaks[breaks.len() - 1] > merge {
+            breaks.push(t);
+        }
+    }
+    breaks.push(horizon);
+    let intervals = breaks.len() - 1;
+    if steps < intervals {
+        // Too few steps for a node at every time: the uniform grid.
+        return (0..=steps)
+            .map(|k| horizon * (k as f64 / steps.max(1) as f64))
+            .collect();
+    }
+    // Largest remainders: every interval at least one step, the shares summing to `steps`.
+    let extra = (steps - intervals) as f64;
+    let share = |i: usize| extra * (breaks[i + 1] - breaks[i]) / horizon;
+    let mut counts: Vec<usize> = (0..intervals).map(|i| 1 + share(i) as usize).collect();
+    let mut left = steps - counts.iter().sum::<usize>();
+    let mut order: Vec<usize> = (0..intervals).collect();
+    order.sort_by(|&a, &b| {
+        let frac = |i: usize| share(i) - libm::floor(share(i));
+        frac(b).total_cmp(&frac(a))
+    });
+    for &i in order.iter().cycle() {
+        if left == 0 {
+            break;
+        }
+        counts[i] += 1;
+        left -= 1;
+    }
+    let mut nodes = Vec::with_capacity(steps + 1);
+    for (i, &count) in counts.iter().enumerate() {
+        let (a, b) = (breaks[i], breaks[i + 1]);
+        nodes.extend((0..count).map(|j| a + (b - a) * (j as f64 / count as f64)));
+    }
+    nodes.push(horizon);
+    nodes
 }

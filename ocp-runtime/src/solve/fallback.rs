@@ -220,11 +220,15 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
     fn terminal_weight_path(&mut self, outcome: &mut Outcome<D, M>) {
         let n = self.problem.steps;
         let (coarsest, levels) = coarsest_grid(n).unwrap_or((n, 0));
+        if levels == 0 && !self.problem.is_uniform() {
+            // The free motion is simulated on uniform grids only.
+            return;
+        }
         let Some(free_motion) = self.free_motion(coarsest) else {
             return;
         };
         let mut coarse = self.problem;
-        coarse.steps = coarsest;
+        coarse = coarse.with_steps(coarsest);
         let (mut stages, mut spent) = (0, 0);
         // Every stage solves in a copy of the last converged workspace (a stage that fails
         // leaves it as it was); only the end of the path becomes a `Solution`.
@@ -314,7 +318,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
     fn grid_sequence(&mut self) -> Option<(Result<Solution<D, M>, SolveError>, Start)> {
         let (coarsest, levels) = coarsest_grid(self.problem.steps)?;
         let mut coarse = self.attempt(Guess::Interpolate, self.options.inertia_control);
-        (coarse.problem.steps, coarse.fallbacks) = (coarsest, true);
+        (coarse.problem, coarse.fallbacks) = (coarse.problem.with_steps(coarsest), true);
         let sol = coarse.solve().ok()?;
         let sol = self.refine(sol, levels);
         let levels = levels as usize;
@@ -336,11 +340,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             let previous = sol?;
             spent += previous.iterations() + previous.failed_iterations;
             let mut finer = self.attempt(Guess::Solution(&previous), false);
-            finer.problem.steps = n >> level;
+            finer.problem = finer.problem.with_steps(n >> level);
             sol = finer.solve_from_guess();
             if sol.is_err() {
                 let mut again = self.attempt(Guess::Solution(&previous), true);
-                again.problem.steps = n >> level;
+                again.problem = again.problem.with_steps(n >> level);
                 sol = again.solve_from_guess();
             }
         }
@@ -366,6 +370,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             observer: self.observer.as_deref_mut().map(|o| o as _),
             fallbacks: false,
             terminal_path: false,
+            nodes_at_switches: false,
         }
     }
 }

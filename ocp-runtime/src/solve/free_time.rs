@@ -142,6 +142,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             observer: self.observer.as_deref_mut().map(|o| o as _),
             fallbacks: self.fallbacks,
             terminal_path: self.terminal_path,
+            nodes_at_switches: false,
         };
         let mut horizon = fixed.horizon;
         loop {

@@ -63,6 +63,8 @@ pub struct Solver<'a, S, const D: usize, const M: usize> {
     pub(crate) fallbacks: bool,
     /// Whether those starts include the terminal-weight path (not inside another fallback).
     pub(crate) terminal_path: bool,
+    /// Whether [`Solver::solve`] moves nodes to the switches of bounded controls.
+    pub(crate) nodes_at_switches: bool,
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> From<Problem<'a, S, D, M>>
@@ -84,6 +86,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             observer: None,
             fallbacks: true,
             terminal_path: true,
+            nodes_at_switches: false,
         }
     }
 
@@ -131,6 +134,39 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
         self
     }
 
+    /// With bounded controls, whether [`Solver::solve`] moves nodes to the switches (default
+    /// `false`): the solution on the problem's grid is solved again, warm-started, on the grid
+    /// of as many steps with a node at each of its [`Solution::switching_times`]
+    /// ([`crate::grid_through`]), until the switches stop moving (at most 4 rounds; a round
+    /// that fails keeps the last solution). No step then contains a switch, and J converges
+    /// with the order of the scheme instead of about 2 (MATH.md §13: the bounded transfer at
+    /// gauss3, N = 100, from 1.0e-6 to 4.2e-12 relative). The solution's
+    /// [`times`](Solution::times) are the fitted grid.
+    ///
+    /// ```
+    /// use ocp::models::DoubleIntegrator;
+    /// use ocp::{Final, Problem};
+    ///
+    /// // Rest to rest with |u| ≤ 1.2 in T = 2: saturated for |t − 1| ≥ a = √(3 (1 − 1/1.2)).
+    /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
+    /// let a = (3.0_f64 * (1.0 - 1.0 / 1.2)).sqrt();
+    /// let sol = Problem::new(&model, 2.0, 20)
+    ///     .initial([0.0], [0.0])
+    ///     .final_conditions(Final::fixed([1.0], [0.0]))
+    ///     .control_bounds([-1.2], [1.2])
+    ///     .solver()
+    ///     .nodes_at_switches(true)
+    ///     .solve()?;
+    /// let exact = 1.44 * (1.0 - 2.0 * a / 3.0);
+    /// assert!((sol.cost() - exact).abs() < 1e-12);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
+    #[cfg(feature = "alloc")]
+    pub fn nodes_at_switches(mut self, on: bool) -> Self {
+        self.nodes_at_switches = on;
+        self
+    }
+
     /// Calls `observer` after every Newton iteration.
     pub fn on_iteration(mut self, observer: &'a mut (dyn FnMut(&IterationReport) + Send)) -> Self {
         self.observer = Some(observer);
@@ -145,8 +181,10 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
         self.problem.validate()?;
         let invalid = |reason: &'static str| SolveError::InvalidProblem { reason };
         self.options.check().map_err(invalid)?;
-        let (steps, horizon) = (self.problem.steps, self.problem.horizon);
-        self.guess.check(steps, horizon).map_err(invalid)
+        let problem = &self.problem;
+        self.guess
+            .check(problem.steps, |k| problem.node_time(k))
+            .map_err(invalid)
     }
 
     /// Solves in `workspace` (of any driver: [`FullDiscretisation`], [`SingleShooting`],
@@ -195,6 +233,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
                 reason: "inertia-controlled steps are an option of the full discretisation only",
             });
         }
+        if !(self.problem.is_uniform() || workspace.takes_node_times()) {
+            return Err(SolveError::InvalidProblem {
+                reason: "a grid of given node times is solved on the full discretisation only",
+            });
+        }
         workspace.fits(&self.problem)
     }
 
@@ -222,7 +265,35 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             return self.solve_free_time(free);
         }
         let first = self.solve_from_guess();
-        self.fall_back(first)
+        let sol = self.fall_back(first)?;
+        Ok(self.fit_switches(sol))
+    }
+
+    /// The rounds of [`Solver::nodes_at_switches`] from `sol` (itself when off or unbounded).
+    fn fit_switches(&mut self, mut sol: Solution<D, M>) -> Solution<D, M> {
+        const ROUNDS: usize = 4;
+        if !(self.nodes_at_switches && self.problem.admissible_controls().is_bounded()) {
+            return sol;
+        }
+        let (horizon, steps) = (self.problem.horizon, self.problem.steps);
+        let mut spent = sol.iterations() + sol.failed_iterations;
+        for _ in 0..ROUNDS {
+            let nodes = crate::grid_through(horizon, steps, &sol.switching_times());
+            let moved =
+                (nodes.iter().zip(&sol.times)).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+            if nodes.len() == sol.times.len() && moved <= 1e-10 * horizon {
+                break;
+            }
+            let mut round = self.attempt(Guess::Solution(&sol), self.options.inertia_control);
+            round.problem = round.problem.node_times(&nodes);
+            let Ok(next) = round.solve_from_guess() else {
+                break;
+            };
+            sol = next;
+            spent += sol.iterations();
+        }
+        sol.failed_iterations = spent - sol.iterations();
+        sol
     }
 
     /// Solves the problem by single shooting: Newton on `(λ_0, p_{q,0}, ν)` through the

@@ -102,6 +102,11 @@ pub(crate) mod sealed {
             false
         }
 
+        /// Whether the driver solves on a grid of given node times (not only uniform ones).
+        fn takes_node_times(&self) -> bool {
+            false
+        }
+
         /// Puts the start of `guess` for `problem` in place.
         fn start_from<S: System<D, M>, const M: usize>(
             &mut self,
