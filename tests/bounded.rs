@@ -299,6 +299,32 @@ fn the_barrier_box_tends_to_the_box_as_its_weight_vanishes() {
 }
 
 #[test]
+fn with_nodes_at_the_switches_the_cubic_members_are_exact_on_the_saturated_manoeuvre() {
+    // Every step inside one arc, where q is a cubic in t: the members that integrate the
+    // double integrator exactly on smooth arcs do so here, to round-off.
+    let model = integrator();
+    let (exact, a) = saturated_exact(2.0, 1.2);
+    for scheme in Scheme::ALL {
+        let sol = problem(&model, 20, scheme)
+            .control_bounds([-1.2], [1.2])
+            .solver()
+            .nodes_at_switches(true)
+            .solve()
+            .unwrap();
+        let switches = sol.switching_times();
+        assert_eq!(switches.len(), 2, "{scheme}");
+        let off = (switches[0] - (1.0 - a))
+            .abs()
+            .max((switches[1] - (1.0 + a)).abs());
+        let error = (sol.cost() - exact).abs();
+        eprintln!("{scheme}: J error {error:e}, switches off by {off:e}");
+        if scheme.order() >= 4 {
+            assert!(error < 1e-12 && off < 1e-8, "{scheme}: {error:e}, {off:e}");
+        }
+    }
+}
+
+#[test]
 fn nodes_at_the_switches_restore_the_order_of_the_schemes() {
     // On uniform grids J converges with order about 2 through the switches (above); with
     // nodes moved to the switches, with the order of the scheme, to the reference's accuracy.

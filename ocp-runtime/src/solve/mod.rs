@@ -145,20 +145,23 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
     ///
     /// ```
     /// use ocp::models::DoubleIntegrator;
-    /// use ocp::{Final, Problem};
+    /// use ocp::{Final, Problem, Scheme};
     ///
     /// // Rest to rest with |u| ≤ 1.2 in T = 2: saturated for |t − 1| ≥ a = √(3 (1 − 1/1.2)).
     /// let model = DoubleIntegrator { weight: 0.0, q_target: [0.0], v_target: [0.0] };
     /// let a = (3.0_f64 * (1.0 - 1.0 / 1.2)).sqrt();
     /// let sol = Problem::new(&model, 2.0, 20)
+    ///     .scheme(Scheme::Gauss2)
     ///     .initial([0.0], [0.0])
     ///     .final_conditions(Final::fixed([1.0], [0.0]))
     ///     .control_bounds([-1.2], [1.2])
     ///     .solver()
     ///     .nodes_at_switches(true)
     ///     .solve()?;
-    /// let exact = 1.44 * (1.0 - 2.0 * a / 3.0);
-    /// assert!((sol.cost() - exact).abs() < 1e-12);
+    /// // Every step inside one arc, where q is a cubic: exact to round-off.
+    /// assert!((sol.cost() - 1.44 * (1.0 - 2.0 * a / 3.0)).abs() < 1e-12);
+    /// let switches = sol.switching_times();
+    /// assert!((switches[0] - (1.0 - a)).abs() < 1e-12 && (switches[1] - (1.0 + a)).abs() < 1e-12);
     /// # Ok::<(), ocp::SolveError>(())
     /// ```
     #[cfg(feature = "alloc")]
