@@ -48,12 +48,18 @@ const BOUNDED_U_MAX: f64 = 0.158_391;
 /// `(IPOPT, fatrop)` milliseconds.
 type IpoptFatrop = Option<(f64, f64)>;
 
-const CASADI_MS: [(&str, f64, IpoptFatrop); 4] = [
+const CASADI_MS: [(&str, f64, IpoptFatrop); 6] = [
     ("bounded transfer", 1e-6, Some((108.0, 75.0))),
     ("bounded transfer", 1e-8, None),
+    (FITTED, 1e-6, Some((108.0, 75.0))),
+    (FITTED, 1e-8, None),
     ("tracking", 1e-6, Some((1.5, 0.44))),
     ("tracking", 1e-8, Some((2.2, 0.74))),
 ];
+
+/// The bounded transfer solved by `solve()` with nodes moved to the switches (timed as a
+/// whole: the solve on the uniform grid, the rounds on the fitted grids, the allocations).
+const FITTED: &str = "bounded transfer, nodes at the switches";
 
 /// One measured point: a scheme on a grid.
 struct Point {
@@ -254,6 +260,12 @@ fn main() {
             timing::median_of_50ms(|| drop(problem.solver().solve_in(&mut ws)))
         },
     );
+    let fitted = |n, s| bounded_problem(n, s).solver().nodes_at_switches(true);
+    let fitted_points = sweep(
+        BOUNDED_J,
+        |n, s| outcome(fitted(n, s).solve()),
+        |n, s| timing::median_of_50ms(|| drop(fitted(n, s).solve())),
+    );
     let tracking_problem = |n, scheme| {
         Problem::new(&Tracking, 3.0, n)
             .scheme(scheme)
@@ -276,6 +288,7 @@ fn main() {
         ("Cartesian transfer", &cartesian_points),
         ("SO(3) Kepler", &kepler_points),
         ("bounded transfer", &bounded_points),
+        (FITTED, &fitted_points),
         ("tracking", &tracking_points),
     ];
     for (name, points) in panels {
