@@ -193,3 +193,28 @@ fn a_batch_solves_free_final_times_as_solve_does() {
         assert!((sol.cost() - alone.cost()).abs() <= 1e-12 * alone.cost());
     }
 }
+
+#[test]
+fn where_time_is_the_only_cost_the_final_time_is_its_lower_bound() {
+    // No control is needed (the final state is free, no terminal cost): J = w·T grows with T
+    // (dJ/dT = w − Ē = w), and the answer is the smallest admissible horizon, from above or
+    // below it, on every scheme.
+    let model = integrator();
+    for scheme in [Scheme::Midpoint, Scheme::Gauss2, Scheme::Lobatto4] {
+        for first in [0.7, 3.0] {
+            let sol = Problem::new(&model, first, 20)
+                .scheme(scheme)
+                .initial([0.3], [-0.2])
+                .free_final_time(1.0)
+                .final_time_bounds(0.5, 8.0)
+                .solve()
+                .unwrap();
+            assert_eq!(sol.horizon, 0.5, "{scheme} from T = {first}");
+            assert!(
+                (sol.cost() - 0.5).abs() < 1e-12,
+                "{scheme}: J = {}",
+                sol.cost()
+            );
+        }
+    }
+}

@@ -65,12 +65,13 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             .with_fixed_horizon()
             .with_horizon(current.horizon);
         // A first step exact where Ē ∝ T⁻⁴ (rest-to-rest manoeuvres of a double integrator),
-        // clamped to a factor 4 otherwise (doubling where the energy is not positive).
+        // clamped to a factor 4 otherwise. Where the energy is not positive, g = dJ/dT ≥ w > 0:
+        // J grows with T, and the horizon is halved.
         let energy = w - current.gap;
         let factor = if energy > 0.0 {
             libm::pow(energy / w, 0.25)
         } else {
-            2.0
+            0.5
         };
         let mut next = clamp(current.horizon * factor.clamp(0.25, 4.0), &free);
         // Two horizons where g has opposite signs, once the search has seen them, and the
@@ -104,6 +105,8 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
                 None if secant.is_finite() => {
                     secant.clamp(0.25 * point.horizon, 4.0 * point.horizon)
                 }
+                // g = dJ/dT did not change: downhill in J, by a factor 2.
+                None if point.gap > 0.0 => 0.5 * point.horizon,
                 None => 2.0 * point.horizon,
             };
             next = clamp(next, &free);
