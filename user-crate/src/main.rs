@@ -71,7 +71,9 @@ fn main() {
         );
     }
     let problem = transfer.polar_problem(&model, 1000);
-    let t = timing::median(11, || drop(black_box(problem.solver().solve_single_shooting())));
+    let t = timing::median(11, || {
+        drop(black_box(problem.solver().solve_single_shooting()))
+    });
     println!("  single shooting, N = 1000     {:>9.3} ms", t * 1e3);
     let t = timing::median(11, || {
         drop(black_box(problem.solver().solve_multiple_shooting(10)))
@@ -87,7 +89,41 @@ fn main() {
         let t = timing::median(51, || drop(black_box(problem.solver().solve_in(&mut ws))));
         println!("  full, {scheme}, N = {n:<3}        {:>9.3} ms", t * 1e3);
     }
+    bounded_transfer(&transfer, &model);
     receding_horizon();
+}
+
+/// The bounded transfer of `benches/work_precision.rs` at its targets 1e-6 and 1e-8 (relative
+/// J error against the direct reference): the fastest points there, on a uniform grid and
+/// with nodes at the switches (`solve()` timed whole).
+fn bounded_transfer(transfer: &OrbitTransfer, model: &ocp::models::OrbitPolar) {
+    const J: f64 = 0.050_921_649_417_4;
+    const U_MAX: f64 = 0.158_391;
+    let bounded = |n, scheme| {
+        (transfer.polar_problem(model, n).scheme(scheme)).control_bounds([-U_MAX], [U_MAX])
+    };
+    println!("bounded transfer (|u| ≤ {U_MAX}):");
+    let problem = bounded(64, Scheme::Gauss2);
+    let mut ws = FullDiscretisation::new(&problem);
+    let t = timing::median(51, || drop(black_box(problem.solver().solve_in(&mut ws))));
+    let error = problem
+        .solve()
+        .map_or(f64::NAN, |s| ((s.cost() - J) / J).abs());
+    println!(
+        "  uniform, gauss2, N = 64, solve_in           {:>7.3} ms (error {error:.1e})",
+        t * 1e3
+    );
+    for (scheme, n) in [(Scheme::Gauss3, 12), (Scheme::Gauss3, 24)] {
+        let solver = || bounded(n, scheme).solver().nodes_at_switches(true);
+        let t = timing::median(51, || drop(black_box(solver().solve())));
+        let error = solver()
+            .solve()
+            .map_or(f64::NAN, |s| ((s.cost() - J) / J).abs());
+        println!(
+            "  nodes at the switches, {scheme}, N = {n:<3} solve() {:>7.3} ms (error {error:.1e})",
+            t * 1e3
+        );
+    }
 }
 
 /// The receding-horizon loop of `examples/receding_horizon.rs`, the least disturbed of five
