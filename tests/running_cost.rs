@@ -294,3 +294,35 @@ fn time_dependent_tracking_converges_to_the_exact_cost_at_every_scheme_order() {
         }
     }
 }
+
+#[test]
+fn the_error_estimate_brackets_the_true_error_of_the_regulator() {
+    // Richardson's estimate from N/2 and N/4 (`Solver::error_estimate`) against the closed
+    // form: within a factor 10 wherever the true error lies in 1e-3 … 1e-12.
+    let model = Regulator { wq: 4.0, wv: 1.0 };
+    let mut checked = 0;
+    for fixed in [false, true] {
+        let exact = regulator_exact(&model, fixed);
+        for scheme in Scheme::ALL {
+            for n in [16, 32, 64, 128, 256] {
+                let sol = regulator_problem(&model, n, scheme, fixed)
+                    .solver()
+                    .error_estimate(true)
+                    .solve()
+                    .unwrap();
+                let truth = (sol.cost() - exact).abs();
+                if !(1e-12..=1e-3).contains(&truth) {
+                    continue;
+                }
+                let estimate = sol.error.unwrap().cost;
+                let ratio = estimate / truth;
+                eprintln!(
+                    "fixed {fixed} {scheme} N = {n}: estimate {estimate:.2e}, true {truth:.2e} (×{ratio:.2})"
+                );
+                assert!(ratio > 0.1 && ratio < 10.0, "{scheme} N = {n}: ×{ratio}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "{checked} cases in range");
+}

@@ -86,10 +86,10 @@ pub use simulate::{MAX_SIMULATION_STEPS, simulate, simulate_midpoint};
 pub use single_shooting::SingleShooting;
 #[cfg(feature = "alloc")]
 pub use solution::{OtherExtremal, Solution, grid_through};
-#[cfg(feature = "alloc")]
-pub use solve::Start;
 #[cfg(feature = "std")]
 pub use solve::{Batch, BatchResult, ExtremalFound, GuessFailed, MultiStart};
+#[cfg(feature = "alloc")]
+pub use solve::{ErrorEstimate, Start, control_samples};
 pub use solve::{Layout, Solver, Workspace};
 pub use state::{Block, Matrix, State, Vector};
 pub use system::{AtTime, System};

@@ -93,6 +93,9 @@ pub struct Solution<const D: usize, const M: usize> {
     /// starts, by increasing cost (empty when every start that converged reached this one):
     /// the solution is the certified minimum of least cost among them.
     pub other_extremals: Vec<OtherExtremal>,
+    /// The estimated discretisation errors, where the solve was asked for them
+    /// ([`Solver::error_estimate`](crate::Solver::error_estimate)).
+    pub error: Option<crate::solve::ErrorEstimate>,
     /// Whether the grid is uniform (else the steps are those of [`Self::times`]).
     uniform: bool,
     /// Interior control points of every step (empty for the two-point schemes).
@@ -239,6 +242,7 @@ impl<const D: usize, const M: usize> core::fmt::Debug for Solution<D, M> {
             .field("start", &self.start)
             .field("failed_iterations", &self.failed_iterations)
             .field("other_extremals", &self.other_extremals)
+            .field("error", &self.error)
             .finish_non_exhaustive()
     }
 }
@@ -312,6 +316,7 @@ impl<const D: usize, const M: usize> Solution<D, M> {
             start: Start::Guess,
             failed_iterations: 0,
             other_extremals: Vec::new(),
+            error: None,
             uniform: problem.is_uniform(),
             stages,
             knot_controls,

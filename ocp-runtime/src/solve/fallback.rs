@@ -371,6 +371,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             fallbacks: false,
             terminal_path: false,
             nodes_at_switches: false,
+            error_estimate: false,
         }
     }
 }

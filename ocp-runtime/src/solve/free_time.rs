@@ -146,6 +146,7 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
             fallbacks: self.fallbacks,
             terminal_path: self.terminal_path,
             nodes_at_switches: false,
+            error_estimate: false,
         };
         let mut horizon = fixed.horizon;
         loop {

@@ -15,6 +15,8 @@
 #[cfg(feature = "std")]
 mod batch;
 #[cfg(feature = "alloc")]
+mod estimate;
+#[cfg(feature = "alloc")]
 mod fallback;
 #[cfg(feature = "alloc")]
 mod free_time;
@@ -22,6 +24,8 @@ pub(crate) mod workspace;
 
 #[cfg(feature = "std")]
 pub use batch::{Batch, BatchResult, ExtremalFound, GuessFailed, MultiStart};
+#[cfg(feature = "alloc")]
+pub use estimate::{ErrorEstimate, control_samples};
 #[cfg(feature = "alloc")]
 pub use fallback::Start;
 pub use workspace::{Layout, Workspace};
@@ -65,6 +69,8 @@ pub struct Solver<'a, S, const D: usize, const M: usize> {
     pub(crate) terminal_path: bool,
     /// Whether [`Solver::solve`] moves nodes to the switches of bounded controls.
     pub(crate) nodes_at_switches: bool,
+    /// Whether [`Solver::solve`] estimates the discretisation error of its solution.
+    pub(crate) error_estimate: bool,
 }
 
 impl<'a, S: System<D, M>, const D: usize, const M: usize> From<Problem<'a, S, D, M>>
@@ -87,6 +93,7 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             fallbacks: true,
             terminal_path: true,
             nodes_at_switches: false,
+            error_estimate: false,
         }
     }
 
@@ -167,6 +174,32 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
     #[cfg(feature = "alloc")]
     pub fn nodes_at_switches(mut self, on: bool) -> Self {
         self.nodes_at_switches = on;
+        self
+    }
+
+    /// Whether [`Solver::solve`] estimates the discretisation error of its solution
+    /// (default `false`): the same problem is solved on `N/2` and `N/4` steps, warm-started,
+    /// and [`Solution::error`] gets Richardson's estimates for `J`, the final state and the
+    /// control, with the order the three grids show ([`ErrorEstimate`]). About 0.75 of a
+    /// solve more (fewer iterations: the coarse grids start from the solution). `None` under
+    /// 16 steps, on a grid of given nodes, or where a coarser grid fails.
+    ///
+    /// ```
+    /// use ocp::models::OrbitTransfer;
+    ///
+    /// let transfer = OrbitTransfer { r_target: 2.0, revolutions: 0.5 };
+    /// let model = transfer.polar_model();
+    /// let problem = transfer.polar_problem(&model, 40).scheme(ocp::Scheme::Gauss2);
+    /// let sol = problem.solver().error_estimate(true).solve()?;
+    /// let error = sol.error.unwrap();
+    /// // J* = 0.0378533826489849 (MATH.md §7): the estimate is the true error within 2×.
+    /// let true_error = (sol.cost() - 0.037_853_382_648_984_9).abs();
+    /// assert!(error.cost > 0.5 * true_error && error.cost < 2.0 * true_error);
+    /// # Ok::<(), ocp::SolveError>(())
+    /// ```
+    #[cfg(feature = "alloc")]
+    pub fn error_estimate(mut self, on: bool) -> Self {
+        self.error_estimate = on;
         self
     }
 
@@ -269,7 +302,11 @@ impl<S: System<D, M>, const D: usize, const M: usize> Solver<'_, S, D, M> {
         }
         let first = self.solve_from_guess();
         let sol = self.fall_back(first)?;
-        Ok(self.fit_switches(sol))
+        let mut sol = self.fit_switches(sol);
+        if self.error_estimate {
+            sol.error = self.estimate_error(&sol);
+        }
+        Ok(sol)
     }
 
     /// The rounds of [`Solver::nodes_at_switches`] from `sol` (itself when off or unbounded).
