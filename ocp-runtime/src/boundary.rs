@@ -193,6 +193,7 @@ impl<const D: usize> Final<D> {
     }
 
     /// The terminal cost `s φ(q, q̇)`.
+    #[cfg(feature = "alloc")]
     pub(crate) fn terminal_cost<S: System<D, M>, const M: usize>(
         &self,
         sys: &S,
@@ -203,6 +204,7 @@ impl<const D: usize> Final<D> {
     }
 
     /// Whether some component of the final state is free (decided by the terminal cost).
+    #[cfg(feature = "alloc")]
     pub(crate) fn has_free_component(&self) -> bool {
         let (q, v) = self.free_components();
         !self.is_manifold() && q.iter().chain(v.iter()).any(|&free| free)

@@ -84,6 +84,7 @@ impl<const M: usize> Controls<M> {
     /// where the control is saturated on that face and negative where it is not (`u_a − upper_a`
     /// and `lower_a − u_a` for a box, `|u| − radius` for a ball); `f(j, value)` for each. A
     /// switch is where one changes sign. None for unbounded controls and the smooth barrier.
+    #[cfg(feature = "alloc")]
     pub(crate) fn switching_functions(
         &self,
         free: &SVector<f64, M>,

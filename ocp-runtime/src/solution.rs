@@ -764,7 +764,7 @@ fn bisect(f: impl Fn(f64) -> f64, (mut a, mut fa): (f64, f64), mut b: f64) -> f6
 /// ```
 pub fn grid_through(horizon: f64, steps: usize, through: &[f64]) -> Vec<f64> {
     let merge = 1e-6 * horizon;
-    let mut breaks = vec![0.0];
+    let mut breaks = alloc::vec![0.0];
     let mut inner: Vec<f64> = through
         .iter()
         .copied()

@@ -66,10 +66,13 @@ pub struct Solver<'a, S, const D: usize, const M: usize> {
     /// Whether [`Solver::solve`] may try other starts after the default guess fails.
     pub(crate) fallbacks: bool,
     /// Whether those starts include the terminal-weight path (not inside another fallback).
+    #[cfg(feature = "alloc")]
     pub(crate) terminal_path: bool,
     /// Whether [`Solver::solve`] moves nodes to the switches of bounded controls.
+    #[cfg(feature = "alloc")]
     pub(crate) nodes_at_switches: bool,
     /// Whether [`Solver::solve`] estimates the discretisation error of its solution.
+    #[cfg(feature = "alloc")]
     pub(crate) error_estimate: bool,
 }
 
@@ -91,8 +94,11 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
             options: NewtonOptions::default(),
             observer: None,
             fallbacks: true,
+            #[cfg(feature = "alloc")]
             terminal_path: true,
+            #[cfg(feature = "alloc")]
             nodes_at_switches: false,
+            #[cfg(feature = "alloc")]
             error_estimate: false,
         }
     }
