@@ -2,7 +2,8 @@
 //! horizons, wrong-length guesses, unusable step controls, on the three drivers, the discrete
 //! flow and continuation; one problem in units from 10⁻⁶ to 10¹² (its ends met relative to
 //! its size); simulations with hostile horizons, step counts and starts; bounded controls and
-//! free final times with hostile bounds, weights and time bounds. Every case must end in a typed error or in an `Ok` that satisfies
+//! free final times with hostile bounds, weights and time bounds; given node times (graded or
+//! malformed), nodes moved to the switches and error bars. Every case must end in a typed error or in an `Ok` that satisfies
 //! its own equations, without a panic and within its time budget (5 s, plus 0.25 ms per step
 //! and unit of step work on the fine grids: a higher-order step does the work of several
 //! midpoint steps).

@@ -267,6 +267,30 @@ fn horizon(rng: &mut Rng) -> f64 {
     ][rng.below(12)]
 }
 
+/// Node times for a grid of `n` steps over `horizon`, for one case in eight: graded, or one
+/// of the malformed kinds (each must be an invalid problem).
+fn node_times(rng: &mut Rng, horizon: f64, n: usize) -> Option<Vec<f64>> {
+    if rng.below(8) != 0 {
+        return None;
+    }
+    let graded = |k: usize| {
+        let s = k as f64 / n.max(1) as f64;
+        horizon * s * s * (3.0 - 2.0 * s)
+    };
+    let mut nodes: Vec<f64> = (0..=n).map(graded).collect();
+    match rng.below(6) {
+        0 if n >= 2 => nodes.swap(1, 2),
+        1 if n >= 2 => nodes[1] = nodes[2],
+        2 => nodes[n / 2] = f64::NAN,
+        3 => nodes.push(2.0 * horizon),
+        4 => {
+            nodes.pop();
+        }
+        _ => {}
+    }
+    Some(nodes)
+}
+
 /// One random case on model `S`; returns whether an `Ok` satisfied its equations (`None`
 /// for an error).
 fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
@@ -334,11 +358,25 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         _ => Guess::Interpolate,
     };
     let inertia_control = rng.below(4) == 0;
+    // Given node times (graded, or hostile: unsorted, repeated, NaN, not ending at T, of the
+    // wrong length), nodes moved to the switches, error bars: drawn from a generator of their
+    // own (seeded by this case's draws), so that the cases above stay those of earlier
+    // versions of the harness.
+    let extra =
+        &mut Rng::new(first_horizon.to_bits() ^ (n as u64).rotate_left(32) ^ scale.to_bits());
+    let nodes = node_times(extra, problem.horizon(), n);
+    let problem = match &nodes {
+        Some(nodes) => problem.node_times(nodes),
+        None => problem,
+    };
+    let (at_switches, error_bars) = (extra.below(6) == 0, extra.below(6) == 0);
     let mut solve = problem
         .solver()
         .initial_guess(guess)
         .max_iterations(30)
-        .inertia_control(inertia_control);
+        .inertia_control(inertia_control)
+        .nodes_at_switches(at_switches)
+        .error_estimate(error_bars);
     let driver = rng.below(3);
     let start = Instant::now();
     let outcome = match driver {
@@ -378,10 +416,22 @@ fn solve_case<S: System<D, M>, const D: usize, const M: usize>(
         } else {
             problem
         };
-        let v = violation(&solved, &sol);
+        // On the grid the solution was solved on (nodes at the switches move them).
+        let m = solved.steps();
+        let moved = sol.times.len() == m + 1 && (0..=m).any(|k| solved.node_time(k) != sol.times[k]);
+        let solved = if moved {
+            solved.node_times(&sol.times)
+        } else {
+            solved
+        };
+        let error_ok = sol.error.is_none_or(|e| {
+            e.cost.is_finite() && e.cost >= 0.0 && e.final_state >= 0.0 && e.control >= 0.0
+        });
+        let v = if error_ok { violation(&solved, &sol) } else { f64::INFINITY };
         if v > 1.0 && std::env::var_os("HOSTILE_VERBOSE").is_some() {
             eprintln!(
-                "violation {v:e}: driver {driver}, guess {guess_kind} (wild {wild}, scale {scale}), inertia control {inertia_control}, {}, {:?}, {:?}, T = {} (from {first_horizon}), N = {n}, {:?} {:?}, J = {}, {:?}",
+                "violation {v:e}: driver {driver}, guess {guess_kind} (wild {wild}, scale {scale}), inertia control {inertia_control}, node times {}, at switches {at_switches}, error bars {error_bars}, {}, {:?}, {:?}, T = {} (from {first_horizon}), N = {n}, {:?} {:?}, J = {}, {:?}",
+                nodes.is_some(),
                 problem.discretisation().scheme(),
                 problem.admissible_controls(),
                 problem.free_time(),
