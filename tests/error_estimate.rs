@@ -9,6 +9,12 @@ use ocp::prelude::*;
 
 const POLAR_J: f64 = 0.037_853_382_648_984_9;
 
+/// The transfer r = 1 → 2 at the Hohmann time.
+const TRANSFER: OrbitTransfer = OrbitTransfer {
+    r_target: 2.0,
+    revolutions: 0.5,
+};
+
 fn within_ten(what: &str, estimate: f64, truth: f64, floor: f64) {
     if truth < floor || truth > 1e-3 {
         return;
@@ -23,11 +29,7 @@ fn within_ten(what: &str, estimate: f64, truth: f64, floor: f64) {
 
 #[test]
 fn the_estimates_are_the_true_errors_within_a_factor_ten_on_the_polar_transfer() {
-    let transfer = OrbitTransfer {
-        r_target: 2.0,
-        revolutions: 0.5,
-    };
-    let model = OrbitPolar { mu: 1.0 };
+    let (transfer, model) = (TRANSFER, OrbitPolar { mu: 1.0 });
     let reference = transfer
         .polar_problem(&model, 96)
         .scheme(Scheme::Lobatto5)
@@ -76,11 +78,7 @@ fn the_estimates_are_the_true_errors_within_a_factor_ten_on_the_polar_transfer()
 
 #[test]
 fn no_estimate_where_the_grids_cannot_be_coarsened() {
-    let transfer = OrbitTransfer {
-        r_target: 2.0,
-        revolutions: 0.5,
-    };
-    let model = OrbitPolar { mu: 1.0 };
+    let (transfer, model) = (TRANSFER, OrbitPolar { mu: 1.0 });
     let sol = transfer
         .polar_problem(&model, 12)
         .solver()

@@ -186,7 +186,8 @@ impl<'a, S: System<D, M>, const D: usize, const M: usize> Solver<'a, S, D, M> {
     /// Whether [`Solver::solve`] estimates the discretisation error of its solution
     /// (default `false`): the same problem is solved on `N/2` and `N/4` steps, warm-started,
     /// and [`Solution::error`] gets Richardson's estimates for `J`, the final state and the
-    /// control, with the order the three grids show ([`ErrorEstimate`]). About 0.75 of a
+    /// control, with the scheme's order (raised by at most 2 where the grids converge faster;
+    /// the grids' own where a bounded control switches; [`ErrorEstimate`]). About 0.75 of a
     /// solve more (fewer iterations: the coarse grids start from the solution). `None` under
     /// 16 steps, on a grid of given nodes, or where a coarser grid fails.
     ///
